@@ -21,11 +21,10 @@ from multiprocessing import get_context
 
 import numpy as np
 
-from drake_codesign.control.assemble import certificate_from_result
+from drake_codesign.control.assemble import synthesize_certificate
 from drake_codesign.control.delta import error_bounds
 from drake_codesign.control.lqr import lqr_baseline
 from drake_codesign.control.settings import PRESETS
-from drake_codesign.control.synthesis import synthesize
 
 CONFIGURATIONS = {
     "paper (hover model)": PRESETS["paper"],
@@ -37,9 +36,13 @@ CONFIGURATIONS = {
         thrust_deviation=1.5,
         allowance=0.0,
     ),
-    "improved-map0 (wind 0.5)": PRESETS["improved-map0"],
-    "improved-map0-calm": PRESETS["improved-map0-calm"],
-    "improved-map1 (calm)": PRESETS["improved-map1"],
+    "improved-map0 (wind 0.5, hover)": PRESETS["improved-map0"],
+    "improved-map0, axes, wind 0.5": replace(
+        PRESETS["improved-map0-wind025"], wind=0.5, angle_limit=0.16, thrust_deviation=1.0
+    ),
+    "improved-map0-wind025 (axes)": PRESETS["improved-map0-wind025"],
+    "improved-map0-calm (axes)": PRESETS["improved-map0-calm"],
+    "improved-map1 (calm, axes)": PRESETS["improved-map1"],
 }
 
 
@@ -47,14 +50,15 @@ def _one_run(name: str) -> dict:
     settings = CONFIGURATIONS[name]
     began = time.perf_counter()
     try:
-        result = synthesize(settings)
+        certificate, result = synthesize_certificate(settings)
     except Exception as error:  # noqa: BLE001 -- a failed configuration is a table row
         return {"name": name, "failed": f"{type(error).__name__}: {str(error)[:80]}"}
     total = time.perf_counter() - began
-    certificate = certificate_from_result(result)
     steps: dict[str, list[float]] = {}
     for step in result.steps:
-        steps.setdefault(step.step, []).append(step.wall_time_s)
+        # The per-axis model's solves (axis-x, -y, -z) go in the "initial" column.
+        key = "initial" if step.step.startswith("axis-") else step.step
+        steps.setdefault(key, []).append(step.wall_time_s)
     lqr_began = time.perf_counter()
     baseline = lqr_baseline(settings)
     lqr_time = time.perf_counter() - lqr_began
@@ -124,7 +128,8 @@ def main() -> None:
         )
     print(
         "\nTimes are medians over runs (initial = all initial-step solves of the multiplier "
-        "search); peak MiB is the run's max resident set size."
+        "search, or for the axes model all per-axis solves); peak MiB is the run's max "
+        "resident set size."
     )
 
 

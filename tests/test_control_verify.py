@@ -18,7 +18,11 @@ from drake_codesign.control.error_coordinates import (
     error_to_variables,
     evaluate_controller,
 )
-from drake_codesign.control.polynomial import SparsePolynomial
+from drake_codesign.control.polynomial import (
+    MaxOfPolynomials,
+    SparsePolynomial,
+    polynomial_parts,
+)
 from drake_codesign.control.verify import VerifyOptions, verify_certificate
 
 FAST = VerifyOptions(
@@ -40,7 +44,24 @@ def _load(name: str) -> Certificate:
 
 
 def test_the_team_certificates_are_shipped():
-    assert {"paper", "improved-map0", "improved-map0-calm", "improved-map1"} <= set(SHIPPED)
+    expected = {"paper", "improved-map0", "improved-map0-wind025", "improved-map0-calm"}
+    assert expected | {"improved-map1"} <= set(SHIPPED)
+
+
+@pytest.mark.parametrize("name", ["improved-map0-wind025", "improved-map0-calm", "improved-map1"])
+def test_per_axis_certificates_claim_a_proof(name):
+    c = _load(name)
+    assert isinstance(c.V, MaxOfPolynomials) and len(c.V.parts) == 3
+    assert c.notes["soundness"].startswith("proof for the true trigonometric dynamics")
+
+
+def test_one_broken_axis_fails():
+    """Enlarging the z ellipsoid alone (the other two intact) is caught."""
+    c = _load("improved-map0-wind025")
+    parts = list(c.V.parts)
+    parts[2] = _scaled(parts[2], 0.05)
+    report = verify_certificate(replace(c, V=MaxOfPolynomials(tuple(parts))), SAMPLING_ONLY)
+    assert not report.passed
 
 
 @pytest.mark.parametrize("name", SHIPPED)
@@ -58,11 +79,15 @@ def _broken(certificate: Certificate, how: str) -> Certificate:
         return replace(certificate, eta=certificate.eta * 1.5)
     if how == "perturbed V":
         rng = np.random.default_rng(0)
-        noise = 1.0 + 0.3 * rng.standard_normal(len(certificate.V.coefficients))
-        return replace(
-            certificate,
-            V=SparsePolynomial(certificate.V.exponents, certificate.V.coefficients * noise),
+        parts = tuple(
+            SparsePolynomial(
+                part.exponents,
+                part.coefficients * (1.0 + 0.3 * rng.standard_normal(len(part.coefficients))),
+            )
+            for part in polynomial_parts(certificate.V)
         )
+        V = parts[0] if isinstance(certificate.V, SparsePolynomial) else MaxOfPolynomials(parts)
+        return replace(certificate, V=V)
     if how == "controller scaled":
         controller = dict(certificate.controller)
         for name in ("u_x", "u_y"):

@@ -131,3 +131,31 @@ def test_wind_beyond_the_assumption_is_flagged(planned):
     result = fly_and_check(mission, certificate, name, margin, plan, options)
     assert not result.wind_within_assumption
     assert not result.chain_holds
+
+
+SOUND_WIND = 0.25  # m/s^2: the per-axis certificate's assumption (a proof, not a sample)
+
+
+@pytest.fixture(scope="module")
+def planned_for_sound_wind():
+    """fbl-reach-avoid with the tightest certificate that covers wind 0.25."""
+    mission = load_mission("fbl-reach-avoid")
+    name, certificate = select_certificate(mission.limits, wind=SOUND_WIND)
+    margin, plan, _ = plan_for_certificate(mission, certificate, name)
+    return mission, name, certificate, margin, plan
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_sound_certificate_holds_under_wind_on_the_rotor_level_plant(planned_for_sound_wind, seed):
+    """The per-axis certificate (a proof for the 8-state model) also carries the rotor-level
+    plant through bounded random wind: every link of the chain, no input beyond its bound."""
+    mission, name, certificate, margin, plan = planned_for_sound_wind
+    assert certificate.notes["soundness"].startswith("proof")
+    options = RunOptions(wind=SOUND_WIND, seed=seed, model="full")
+    result = fly_and_check(mission, certificate, name, margin, plan, options)
+    assert result.wind_within_assumption
+    for drone, outcome in result.drones.items():
+        assert outcome.position_error <= certificate.delta_position, drone
+        assert outcome.saturation_events == 0, drone
+    assert result.simulated_robustness > 0
+    assert result.chain_holds

@@ -10,9 +10,9 @@ from __future__ import annotations
 import argparse
 import logging
 
-from drake_codesign.control.assemble import certificate_from_result
+from drake_codesign.control.assemble import synthesize_certificate
 from drake_codesign.control.settings import load_settings
-from drake_codesign.control.synthesis import StepReport, SynthesisError, synthesize
+from drake_codesign.control.synthesis import StepReport, SynthesisError
 from drake_codesign.control.uncertain_model import InconsistentLimitsError
 from drake_codesign.errors import InputError, NoSolutionError
 
@@ -42,12 +42,11 @@ def run(args: argparse.Namespace) -> int:
         settings.objective,
     )
     try:
-        result = synthesize(settings, progress=_progress)
+        certificate, result = synthesize_certificate(settings, progress=_progress)
     except InconsistentLimitsError as error:
         raise InputError(args.config or "settings", "", str(error)) from None
     except SynthesisError as error:
         raise NoSolutionError(f"synthesis failed: {error}") from None
-    certificate = certificate_from_result(result)
     certificate.save(args.out)
     _LOG.info(
         "wrote %s: delta %.4g, position %.4g m, velocity %.4g m/s, attitude %.4g rad (%.1f s)",

@@ -1,14 +1,21 @@
-"""From a synthesis result (P, K) to a certificate: polynomials, bounds delta, notes."""
+"""From a synthesis result to a certificate: polynomials, bounds delta, notes.
+
+:func:`synthesize_certificate` is the one entry point for every model of the settings
+(``sector``/``hover``: one ellipsoid, :mod:`drake_codesign.control.synthesis`; ``axes``:
+one ellipsoid per axis, :mod:`drake_codesign.control.axes`).
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
+from drake_codesign.control.axes import AxesSynthesisResult, synthesize_axes
 from drake_codesign.control.certificate import Certificate
 from drake_codesign.control.delta import error_bounds, group_bounds
 from drake_codesign.control.error_coordinates import MODE_VARIABLES
-from drake_codesign.control.polynomial import SparsePolynomial
-from drake_codesign.control.synthesis import SynthesisResult
+from drake_codesign.control.polynomial import MaxOfPolynomials, SparsePolynomial
+from drake_codesign.control.settings import SynthesisSettings
+from drake_codesign.control.synthesis import SynthesisResult, synthesize
 
 _NOTES_VARIABLES = {
     "paper": (
@@ -39,7 +46,24 @@ def quadratic_form_polynomial(P: np.ndarray, n_vars: int) -> SparsePolynomial:
     return SparsePolynomial(np.array(exponents), np.array(coefficients))
 
 
-def controller_polynomials(result: SynthesisResult) -> dict[str, SparsePolynomial]:
+def _steps_notes(result) -> list[dict]:
+    return [
+        {
+            "step": r.step,
+            "iteration": r.iteration,
+            "objective": r.objective if np.isfinite(r.objective) else None,
+            "status": r.status,
+            "solver": r.solver,
+            "accepted": r.accepted,
+            "wall_time_s": round(r.wall_time_s, 3),
+        }
+        for r in result.steps
+    ]
+
+
+def controller_polynomials(
+    result: SynthesisResult | AxesSynthesisResult,
+) -> dict[str, SparsePolynomial]:
     """Feed-forward plus feedback K e for thrust, u_x, u_y (see the module docs of the model)."""
     s = result.settings
     n_vars = len(MODE_VARIABLES[s.mode])
@@ -63,6 +87,26 @@ def controller_polynomials(result: SynthesisResult) -> dict[str, SparsePolynomia
             coefficients.append(inertia)
         polynomials[name] = SparsePolynomial(np.array(exponents), np.array(coefficients))
     return polynomials
+
+
+def _certificate(result, V, groups: dict[str, float], notes: dict) -> Certificate:
+    """A certificate at level 1 with the controller of ``result`` and the bounds ``groups``."""
+    s = result.settings
+    return Certificate(
+        mode=s.mode,
+        variables=MODE_VARIABLES[s.mode],
+        V=V,
+        eta=1.0,
+        controller=controller_polynomials(result),
+        delta=groups["all"],
+        delta_position=groups["position"],
+        delta_velocity=groups["velocity"],
+        delta_attitude=groups["attitude"],
+        assumptions=s.assumptions(),
+        solver=result.solver,
+        solve_time_s=round(result.wall_time_s, 3),
+        notes=notes,
+    )
 
 
 def certificate_from_result(result: SynthesisResult) -> Certificate:
@@ -89,31 +133,57 @@ def certificate_from_result(result: SynthesisResult) -> Certificate:
         "n_vertices": result.model.n_vertices,
         "objective": s.objective,
         "worst_vertex_margin": result.check.invariance,
-        "steps": [
-            {
-                "step": r.step,
-                "iteration": r.iteration,
-                "objective": r.objective if np.isfinite(r.objective) else None,
-                "status": r.status,
-                "solver": r.solver,
-                "accepted": r.accepted,
-                "wall_time_s": round(r.wall_time_s, 3),
-            }
-            for r in result.steps
-        ],
+        "steps": _steps_notes(result),
     }
-    return Certificate(
-        mode=s.mode,
-        variables=variables,
-        V=quadratic_form_polynomial(result.P, len(variables)),
-        eta=1.0,
-        controller=controller_polynomials(result),
-        delta=groups["all"],
-        delta_position=groups["position"],
-        delta_velocity=groups["velocity"],
-        delta_attitude=groups["attitude"],
-        assumptions=s.assumptions(),
-        solver=result.solver,
-        solve_time_s=round(result.wall_time_s, 3),
-        notes=notes,
-    )
+    return _certificate(result, quadratic_form_polynomial(result.P, len(variables)), groups, notes)
+
+
+def certificate_from_axes(result: AxesSynthesisResult) -> Certificate:
+    """The certificate of a per-axis synthesis: V = max(V_x, V_y, V_z), eta = 1."""
+    s = result.settings
+    variables = MODE_VARIABLES[s.mode]
+    parts = []
+    for solution in result.blocks:
+        P = np.zeros((8, 8))
+        P[np.ix_(solution.block.indices, solution.block.indices)] = solution.P
+        parts.append(quadratic_form_polynomial(P, len(variables)))
+    groups = group_bounds(result.error_bounds() * (1.0 + 1e-7))
+    notes = {
+        "variables": _NOTES_VARIABLES[s.mode],
+        "set": "{V <= eta}, V = max(V_x, V_y, V_z): the product of one ellipsoid per axis "
+        "(x: e1, e4, e8; y: e2, e5, e7; z: e3, e6)",
+        "soundness": "proof for the true trigonometric dynamics: per-axis vertex conditions "
+        "with the couplings between axes and the trigonometric remainders as proven bounds "
+        "(drake_codesign.control.axes), re-checked with numpy",
+        "angle_limit_rad": s.angle_limit,
+        "thrust_deviation_N": s.thrust_deviation,
+        "max_pole_radius": s.max_pole_radius,
+        "axes": {
+            solution.block.name: {
+                "gain_interval": list(solution.block.gains),
+                "disturbance_bound": solution.block.disturbance,
+                "feedback_limit": solution.block.feedback_limit,
+                "angle_limit": solution.block.angle_limit,
+                "multiplier": solution.multiplier,
+                "worst_margin": solution.margin,
+                "extents": solution.extents.tolist(),
+            }
+            for solution in result.blocks
+        },
+        "steps": _steps_notes(result),
+    }
+    return _certificate(result, MaxOfPolynomials(tuple(parts)), groups, notes)
+
+
+def synthesize_certificate(
+    settings: SynthesisSettings, progress=None
+) -> tuple[Certificate, SynthesisResult | AxesSynthesisResult]:
+    """Synthesizes with ``settings`` (any model) and returns the certificate and the result.
+
+    Raises the synthesis' SynthesisError / InconsistentLimitsError.
+    """
+    if settings.model == "axes":
+        result = synthesize_axes(settings, progress)
+        return certificate_from_axes(result), result
+    result = synthesize(settings, progress)
+    return certificate_from_result(result), result

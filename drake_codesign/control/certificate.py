@@ -19,7 +19,11 @@ from typing import Any
 
 import numpy as np
 
-from drake_codesign.control.polynomial import SparsePolynomial
+from drake_codesign.control.polynomial import (
+    MaxOfPolynomials,
+    SparsePolynomial,
+    lyapunov_from_json,
+)
 from drake_codesign.errors import InputError
 from drake_codesign.outputs import write_text_atomically
 
@@ -63,7 +67,9 @@ class Certificate:
         mode: ``"paper"`` (k(e) only, variables e1..e8) or ``"improved"`` (feed-forward of
             the reference; the extra variables are listed after e and documented in notes).
         variables: names of the controller's and V's variables, in column order.
-        V: the Lyapunov-like function, a polynomial in ``variables``.
+        V: the Lyapunov-like function, a polynomial in ``variables``, or the maximum of
+            several (the set is then the intersection of their sublevel sets; file form
+            ``{"max": [...]}``, an extension of DESIGN.md's format).
         eta: the level: the certified set is {V <= eta}.
         controller: ``thrust``, ``u_x``, ``u_y`` polynomials in ``variables``.
         delta: inf-norm bound over all 8 error components (m, m/s, rad mixed, as the paper).
@@ -75,7 +81,7 @@ class Certificate:
 
     mode: str
     variables: tuple[str, ...]
-    V: SparsePolynomial
+    V: SparsePolynomial | MaxOfPolynomials
     eta: float
     controller: dict[str, SparsePolynomial]
     delta: float
@@ -203,6 +209,12 @@ def certificate_from_json(data: Any, source: str) -> Certificate:
         except ValueError as error:
             raise InputError(source, key, str(error)) from None
 
+    def lyapunov(terms: Any) -> SparsePolynomial | MaxOfPolynomials:
+        try:
+            return lyapunov_from_json(terms, len(variables))
+        except ValueError as error:
+            raise InputError(source, "V", str(error)) from None
+
     def number(key: str, value: Any, minimum: float | None = None) -> float:
         if (
             isinstance(value, bool)
@@ -240,7 +252,7 @@ def certificate_from_json(data: Any, source: str) -> Certificate:
     return Certificate(
         mode=mode,
         variables=tuple(variables),
-        V=polynomial("V", data["V"]),
+        V=lyapunov(data["V"]),
         eta=eta,
         controller=controller,
         assumptions=assumptions,

@@ -147,3 +147,76 @@ class SparsePolynomial:
             monomial = Monomial({v: int(e) for v, e in zip(variables, row, strict=True) if e})
             terms[monomial] = terms.get(monomial, 0.0) + float(coefficient)
         return Polynomial(terms)
+
+
+@dataclass(frozen=True)
+class MaxOfPolynomials:
+    """V(z) = max_k parts[k](z): its sublevel set {V <= eta} is the intersection of the parts'.
+
+    The certificate file stores it as ``{"max": [part, part, ...]}`` (each part in the
+    form of :meth:`SparsePolynomial.to_json`).
+
+    Attributes:
+        parts: the polynomials, all in the same variables.
+    """
+
+    parts: tuple[SparsePolynomial, ...]
+
+    def __post_init__(self) -> None:
+        if not self.parts:
+            raise ValueError("a max needs at least one polynomial")
+        if len({p.n_vars for p in self.parts}) != 1:
+            raise ValueError("all parts must have the same variables")
+
+    @property
+    def n_vars(self) -> int:
+        """Number of variables."""
+        return self.parts[0].n_vars
+
+    @property
+    def degree(self) -> int:
+        """The largest degree of the parts."""
+        return max(p.degree for p in self.parts)
+
+    def __call__(self, z: np.ndarray) -> np.ndarray | float:
+        """max over the parts at ``z`` (..., n_vars): shape (...), a float for one point."""
+        value = np.max(np.stack([np.asarray(p(z)) for p in self.parts]), axis=0)
+        return float(value) if np.ndim(value) == 0 else value
+
+    def gradient(self, z: np.ndarray) -> np.ndarray:
+        """The gradient of the largest part at each point (where several parts tie, the
+        first of them): shape (..., n_vars)."""
+        z = np.asarray(z, dtype=float)
+        values = np.stack([np.asarray(p(z)) for p in self.parts])  # (k, ...)
+        largest = np.argmax(values, axis=0)
+        gradients = np.stack([p.gradient(z) for p in self.parts])  # (k, ..., n_vars)
+        return np.take_along_axis(gradients, largest[None, ..., None], axis=0)[0]
+
+    def to_json(self) -> dict[str, list]:
+        """``{"max": [terms, terms, ...]}``."""
+        return {"max": [p.to_json() for p in self.parts]}
+
+    @staticmethod
+    def from_json(data: dict, n_vars: int) -> MaxOfPolynomials:
+        """Inverse of :meth:`to_json`; raises ValueError naming the part on bad data."""
+        if set(data) != {"max"} or not isinstance(data["max"], list) or not data["max"]:
+            raise ValueError('expected {"max": [polynomial, ...]} with at least one polynomial')
+        parts = []
+        for k, terms in enumerate(data["max"]):
+            try:
+                parts.append(SparsePolynomial.from_json(terms, n_vars))
+            except ValueError as error:
+                raise ValueError(f"max[{k}]: {error}") from None
+        return MaxOfPolynomials(tuple(parts))
+
+
+def polynomial_parts(V: SparsePolynomial | MaxOfPolynomials) -> tuple[SparsePolynomial, ...]:
+    """The polynomials whose maximum is V (V itself for a single polynomial)."""
+    return V.parts if isinstance(V, MaxOfPolynomials) else (V,)
+
+
+def lyapunov_from_json(data, n_vars: int) -> SparsePolynomial | MaxOfPolynomials:
+    """A certificate's ``V``: a term list, or ``{"max": [...]}``."""
+    if isinstance(data, dict):
+        return MaxOfPolynomials.from_json(data, n_vars)
+    return SparsePolynomial.from_json(data, n_vars)

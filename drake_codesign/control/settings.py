@@ -30,7 +30,7 @@ from drake_codesign.control.certificate import Assumptions
 from drake_codesign.errors import InputError
 
 OBJECTIVES = ("volume", "position", "delta")
-MODELS = ("sector", "hover")
+MODELS = ("sector", "hover", "axes")
 SOLVERS = ("auto", "Clarabel", "SCS", "CSDP")
 
 
@@ -53,7 +53,9 @@ class SynthesisSettings:
         thrust_deviation: bound of |f_t - f_feedforward| on the set, N (paper:
             f_feedforward = m g; improved: the reference thrust).
         model: ``"sector"`` (the polytopic model of
-            :mod:`drake_codesign.control.uncertain_model`: a proof for the true dynamics) or
+            :mod:`drake_codesign.control.uncertain_model`: a proof for the true dynamics),
+            ``"axes"`` (improved mode: one ellipsoid per axis with the couplings as proven
+            bounds, :mod:`drake_codesign.control.axes`: a proof for the true dynamics) or
             ``"hover"`` (the hover linearization with the disturbance box widened by
             ``allowance``: the true dynamics are then checked only numerically, by
             :mod:`drake_codesign.control.verify`).
@@ -110,11 +112,16 @@ class SynthesisSettings:
         )
 
 
-# Measured choices (analysis/bench_sos.py, drake-codesign verify): the sector model is
-# infeasible at these limits (one ellipsoid for three independently disturbed axes costs
-# a factor ~sqrt(3), and its sectors are wide), so the shipped certificates use the hover
-# model with an allowance and are checked numerically. At wind 0.5 only a slow, large set
-# passes the check (map0); map1 limits pass only in calm air.
+# Measured choices (analysis/bench_sos.py, drake-codesign verify, full-plant flights of
+# the built-in missions). The calm and wind-0.25 certificates use the per-axis model
+# (`axes`): proofs for the true dynamics. angle_limit and thrust_deviation were chosen by a
+# grid search for the smallest delta_position; max_pole_radius 10-20 rad/s keeps the loops
+# well below the 100 Hz controller and the attitude loop (at 20 the calm certificates
+# flip the rotor-level UAV). The one-ellipsoid sector model is infeasible at these limits,
+# and the per-axis model is infeasible at wind >= 0.4 (the thrust feedback leaking through
+# the tilt, and the tilt's loss of vertical thrust, grow with the angle the wind needs), so
+# the wind-0.5 certificate is still the hover model with an allowance, checked
+# numerically only.
 PRESETS: dict[str, SynthesisSettings] = {
     "paper": SynthesisSettings(
         mode="paper",
@@ -136,28 +143,38 @@ PRESETS: dict[str, SynthesisSettings] = {
         allowance=0.5,
         objective="delta",
     ),
+    "improved-map0-wind025": SynthesisSettings(
+        mode="improved",
+        acceleration=1.0,
+        jerk=5.0,
+        wind=0.25,
+        angle_limit=0.12,
+        thrust_deviation=0.6,
+        model="axes",
+        objective="position",
+        max_pole_radius=20.0,
+    ),
     "improved-map0-calm": SynthesisSettings(
         mode="improved",
         acceleration=1.0,
         jerk=5.0,
         wind=0.0,
-        angle_limit=0.2,
-        thrust_deviation=1.5,
-        model="hover",
-        allowance=0.3,
+        angle_limit=0.05,
+        thrust_deviation=0.4,
+        model="axes",
         objective="position",
-        max_pole_radius=15.0,
+        max_pole_radius=10.0,
     ),
     "improved-map1": SynthesisSettings(
         mode="improved",
         acceleration=2.0,
         jerk=10.0,
         wind=0.0,
-        angle_limit=0.3,
-        thrust_deviation=2.0,
-        model="hover",
-        allowance=0.6,
+        angle_limit=0.03,
+        thrust_deviation=0.15,
+        model="axes",
         objective="position",
+        max_pole_radius=10.0,
     ),
 }
 

@@ -130,7 +130,8 @@ def objective_value(P: np.ndarray, objective: str) -> float:
     return float(bounds[list(_POSITION)].max() if objective == "position" else bounds.max())
 
 
-def _peak_memory_mib() -> float:
+def peak_memory_mib() -> float:
+    """The process's peak resident memory so far, MiB."""
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
@@ -438,7 +439,7 @@ def synthesize(
             solver,
             accepted,
             time.perf_counter() - began,
-            _peak_memory_mib(),
+            peak_memory_mib(),
         )
         steps.append(report)
         used_solvers.add(solver)

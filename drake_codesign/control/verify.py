@@ -35,6 +35,7 @@ from drake_codesign.control.error_coordinates import (
     error_to_variables,
     evaluate_controller,
 )
+from drake_codesign.control.polynomial import SparsePolynomial, polynomial_parts
 from drake_codesign.errors import InputError
 
 
@@ -110,7 +111,8 @@ class _Problem:
         expected = MODE_VARIABLES.get(certificate.mode)
         if expected is None or tuple(certificate.variables) != expected:
             raise InputError(source, "variables", f"mode {certificate.mode} expects {expected}")
-        if np.any(certificate.V.exponents[:, 8:] != 0):
+        self.parts = polynomial_parts(certificate.V)
+        if any(np.any(part.exponents[:, 8:] != 0) for part in self.parts):
             raise InputError(source, "V", "V may depend on the error e1..e8 only")
         self.c = certificate
         self.a = certificate.assumptions
@@ -123,7 +125,9 @@ class _Problem:
         jerk = self.a.jerk or 0.0
         self.jerks = _box_vertices(jerk) if certificate.mode == "improved" else np.zeros((1, 3))
         self.winds = _box_vertices(self.a.wind)
-        self.homogeneous_quadratic = bool(np.all(certificate.V.exponents.sum(axis=1) == 2))
+        self.homogeneous_quadratic = all(
+            bool(np.all(part.exponents.sum(axis=1) == 2)) for part in self.parts
+        )
         self.lower = np.asarray(self.a.input_lower)
         self.upper = np.asarray(self.a.input_upper)
 
@@ -148,7 +152,12 @@ class _Problem:
                 set (the jerk and wind vertices are still all tried).
             jerks: (n, 3) with ``accelerations``: one planned jerk per point as well.
         """
-        gradient = self.c.V.gradient(self._pad(error))[..., :8]
+        padded = self._pad(error)
+        values = np.stack([np.asarray(part(padded)).reshape(-1) for part in self.parts])
+        level = values.max(axis=0)
+        # Where V is a max, the parts at the level are the active ones (all must decrease).
+        active = values >= level - 1e-9 * np.maximum(np.abs(level), 1.0)
+        gradients = [part.gradient(padded)[..., :8] for part in self.parts]
         worst = np.full(error.shape[0], -np.inf)
         candidates = [None] if accelerations is not None else self.accelerations
         jerk_candidates = [None] if jerks is not None else self.jerks
@@ -159,9 +168,11 @@ class _Problem:
             calm = error_derivative(
                 self.c.mode, error, inputs, a_n, j_n, np.zeros_like(a_n), self.a
             )
-            base = np.einsum("ni,ni->n", gradient, calm)
-            gust = gradient[:, 3:6] @ self.winds.T  # (n, n_winds)
-            worst = np.maximum(worst, base + gust.max(axis=1))
+            for is_active, gradient in zip(active, gradients, strict=True):
+                base = np.einsum("ni,ni->n", gradient, calm)
+                gust = gradient[:, 3:6] @ self.winds.T  # (n, n_winds)
+                rate = base + gust.max(axis=1)
+                worst = np.maximum(worst, np.where(is_active, rate, -np.inf))
         return worst
 
     def input_margin(self, error: np.ndarray) -> np.ndarray:
@@ -206,16 +217,24 @@ def verify_certificate(
     problem = _Problem(certificate, options, source)
     rng = np.random.default_rng(options.seed)
     directions = [rng.standard_normal((options.n_boundary, 8)), np.eye(8), -np.eye(8)]
-    quadratic = certificate.V.degree == 2 and np.all(certificate.V.exponents.sum(axis=1) == 2)
+    quadratic = problem.homogeneous_quadratic
     if quadratic:
-        P = _quadratic_matrix(certificate)
-        eigenvalues, eigenvectors = np.linalg.eigh(P)
-        if eigenvalues[0] <= 0:  # {V <= eta} is unbounded: nothing else to check
+        blocks = [_support_block(_quadratic_matrix(part)) for part in problem.parts]
+        smallest = min(float(np.linalg.eigvalsh(block)[0]) for _, block in blocks)
+        covered = set().union(*(set(support.tolist()) for support, _ in blocks))
+        if smallest <= 0 or covered != set(range(8)):  # {V <= eta} is unbounded
             return VerificationReport(
-                (CheckResult("V positive definite", 1, float(eigenvalues[0]), "unbounded set"),)
+                (CheckResult("V positive definite", 1, smallest, "unbounded set"),)
             )
-        eigenvectors = eigenvectors.T
-        directions += [eigenvectors, -eigenvectors, np.linalg.solve(P, np.eye(8))]
+        for support, block in blocks:
+            eigenvectors = np.zeros((len(support), 8))
+            eigenvectors[:, support] = np.linalg.eigh(block)[1].T
+            directions += [eigenvectors, -eigenvectors]
+            inverse = np.zeros((len(support), 8))
+            inverse[:, support] = np.linalg.inv(block)
+            directions.append(inverse)
+        if len(blocks) > 1:
+            directions.append(_corner_directions(blocks, options.n_boundary // 2, rng))
     boundary = problem.boundary_points(np.vstack(directions))
     derivative = problem.worst_derivative(boundary)
     boundary, derivative = _climb(problem, boundary, derivative, options, rng)
@@ -255,10 +274,13 @@ def verify_certificate(
         ),
     ]
     if quadratic:
-        exact = np.sqrt(certificate.eta * np.diag(np.linalg.inv(P)))
+        exact = np.full(8, np.inf)
+        for support, block in blocks:
+            extents = np.sqrt(certificate.eta * np.diag(np.linalg.inv(block)))
+            exact[support] = np.minimum(exact[support], extents)
         checks.append(
             CheckResult(
-                "delta box contains the ellipsoid (exact extents)",
+                "delta box contains the set (exact extents of every ellipsoid)",
                 8,
                 float((bounds - exact).min()),
                 f"extents {np.round(exact, 4).tolist()}",
@@ -267,9 +289,10 @@ def verify_certificate(
     return VerificationReport(tuple(checks))
 
 
-def _quadratic_matrix(certificate: Certificate) -> np.ndarray:
+def _quadratic_matrix(part: SparsePolynomial) -> np.ndarray:
+    """The (8, 8) symmetric P of a homogeneous quadratic e' P e."""
     P = np.zeros((8, 8))
-    for row, coefficient in zip(certificate.V.exponents, certificate.V.coefficients, strict=True):
+    for row, coefficient in zip(part.exponents, part.coefficients, strict=True):
         index = np.flatnonzero(row[:8])
         if len(index) == 1:
             P[index[0], index[0]] += coefficient
@@ -277,6 +300,29 @@ def _quadratic_matrix(certificate: Certificate) -> np.ndarray:
             P[index[0], index[1]] += coefficient / 2.0
             P[index[1], index[0]] += coefficient / 2.0
     return P
+
+
+def _support_block(P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The variables a quadratic form depends on and its matrix restricted to them."""
+    support = np.flatnonzero(np.abs(P).max(axis=1) > 0)
+    return support, P[np.ix_(support, support)]
+
+
+def _corner_directions(blocks, n: int, rng) -> np.ndarray:
+    """Directions where several parts of a max reach the level together: (n, 8).
+
+    Each part contributes a random point of its own boundary (block form e_S' P_S e_S = 1)
+    scaled by 1 (on its boundary: half of the points have every part there) or by a
+    random factor in [0, 1]; where couplings between axes are worst, all parts are at
+    their extremes at once.
+    """
+    points = np.zeros((n, 8))
+    for support, block in blocks:
+        u = rng.standard_normal((n, len(support)))
+        u /= np.sqrt(np.einsum("ni,ij,nj->n", u, block, u))[:, None]
+        scale = np.where(np.arange(n) < n // 2, 1.0, rng.uniform(0, 1, n))
+        points[:, support] += scale[:, None] * u
+    return points
 
 
 def _climb(problem: _Problem, boundary, derivative, options: VerifyOptions, rng):

@@ -1,0 +1,428 @@
+"""Per-axis sound certificates: one ellipsoid per axis, the couplings as proven bounds.
+
+Improved mode only (errors against the reference attitude, exact feed-forward). The
+certified set is the product ``{V_x <= 1} x {V_y <= 1} x {V_z <= 1}`` of three
+ellipsoids, i.e. ``{max(V_x, V_y, V_z) <= 1}``, in the axis blocks
+
+* x: (e1, e4, e8) driven by k_y (de8 = k_y / Iy, exact),
+* y: (e2, e5, e7) driven by k_x (de7 = k_x / Ix, exact),
+* z: (e3, e6) driven by the thrust feedback k_t.
+
+On the product set |e7|, |e8| <= alpha (``angle_limit``) and |k_t| <= kappa
+(``thrust_deviation``); every block's synthesis enforces its share of these, so they hold
+wherever the set holds. With the reference ranges of
+:func:`drake_codesign.control.uncertain_model.reference_ranges` (gamma = f_ref/m in
+[gamma_lo, gamma_hi], |phi_ref|, |theta_ref| <= beta) the true angles Phi = phi_ref + e7,
+Theta = theta_ref + e8 stay within B = beta + alpha < pi/2, and the true trigonometric
+error dynamics (:func:`drake_codesign.control.dynamics.error_derivative`) are, exactly::
+
+    de4 = gamma cos(Phi) (sin(Theta) - sin(theta_ref))    = g_x e8,
+              g_x = gamma cos(Phi) cos(xi) in [gamma_lo cos(B)^2, gamma_hi]  (mean value)
+        + gamma sin(theta_ref) (cos(Phi) - cos(phi_ref))  |.| <= gamma_hi sin(beta) sin(B) alpha
+        + (k_t/m) cos(Phi) sin(Theta) + w_x               |.| <= kappa sin(B) / m + w
+    de5 = -gamma (sin(Phi) - sin(phi_ref))                = g_y e7,
+              g_y = -gamma cos(zeta) in [-gamma_hi, -gamma_lo cos(B)]
+        - (k_t/m) sin(Phi) + w_y                          |.| <= kappa sin(B) / m + w
+    de6 = (k_t/m) cos(Phi) cos(Theta)                     = rho k_t / m, rho in [cos(B)^2, 1]
+        + gamma (cos(Phi) cos(Theta) - cos(phi_ref) cos(theta_ref))   |.| <= gamma_hi c_z
+        + w_z                                             |.| <= w
+
+with c_z the maximum of |cos(Phi) cos(Theta) - cos(phi_ref) cos(theta_ref)| over the box,
+computed on a grid and raised by the grid's Lipschitz error (:func:`tilt_loss_bound`).
+Each block is then a linear system with one uncertain gain in an interval and one bounded
+additive disturbance, and a quadratic V_k is invariant for all of them iff its condition
+holds at the two gain vertices and the disturbance vertex (the disturbance box is
+symmetric and V_k even). At a boundary point of the product set some V_k = 1 while every
+other block is inside its ellipsoid, which is where the coupling bounds were proven: the
+product set is forward invariant for the true dynamics. That is the proof; every block
+is re-checked with numpy (own multipliers) before it is accepted.
+
+``max_pole_radius`` bounds the closed-loop poles of every block: x and y act through
+the attitude loop, and all three are sampled by a 100 Hz controller in the Diagram.
+
+Why per axis: one ellipsoid over three independently disturbed axes pays a factor of
+about sqrt(3) in every extent, and the 8-dimensional polytopic model has 2^7 vertex
+models; three 3x3 problems are small enough that the synthesis takes about a second.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.solvers import MathematicalProgram
+
+from drake_codesign.control.settings import SynthesisSettings
+from drake_codesign.control.synthesis import (
+    StepReport,
+    SynthesisError,
+    choose_solvers,
+    peak_memory_mib,
+)
+from drake_codesign.control.uncertain_model import (
+    InconsistentLimitsError,
+    reference_ranges,
+)
+
+_GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0
+_TIGHTEN = 1e-5  # relative tightening of the input/attitude limits inside the solver
+_LAMBDA_GRID = tuple(np.geomspace(0.1, 60.0, 16))
+
+
+@dataclass(frozen=True)
+class AxisBlock:
+    """One axis: de = (A + B K) e + d, gain in an interval, |d| <= disturbance.
+
+    Attributes:
+        name: ``"x"``, ``"y"`` or ``"z"``.
+        indices: the error components (indices into e1..e8, 0-based) of the block, in the
+            order [position, velocity(, attitude)].
+        output: the controller output it drives (0 thrust, 1 u_x, 2 u_y).
+        gains: (2,) the interval of the uncertain gain (velocity row of A for x/y, input
+            gain for z), 1/s^2 for x/y and 1/kg for z.
+        disturbance: bound of the additive term in the velocity row, m/s^2.
+        feedback_limit: |K e| on the block's ellipsoid must stay below this (N or N m).
+        angle_limit: |attitude error| on the ellipsoid must stay below this, rad; None: z.
+        input_gain: x/y: de_attitude = input_gain k (1/Iy, 1/Ix), 1/(kg m^2); z: unused (0).
+    """
+
+    name: str
+    indices: tuple[int, ...]
+    output: int
+    gains: tuple[float, float]
+    disturbance: float
+    feedback_limit: float
+    angle_limit: float | None
+    input_gain: float
+
+    @property
+    def size(self) -> int:
+        """Number of states of the block (3 for x/y, 2 for z)."""
+        return len(self.indices)
+
+    def vertex_matrices(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        """(A, B) of the block at each end of the gain interval: A (n, n), B (n, 1)."""
+        vertices = []
+        for gain in self.gains:
+            A = np.zeros((self.size, self.size))
+            A[0, 1] = 1.0
+            B = np.zeros((self.size, 1))
+            if self.angle_limit is None:  # z: de6 = gain k_t
+                B[1, 0] = gain
+            else:
+                A[1, 2] = gain
+                B[2, 0] = self.input_gain
+            vertices.append((A, B))
+        return vertices
+
+    def disturbance_vector(self) -> np.ndarray:
+        """(n,) the disturbance vertex (velocity row; -d gives the same condition)."""
+        d = np.zeros(self.size)
+        d[1] = self.disturbance
+        return d
+
+
+def tilt_loss_bound(beta: float, alpha: float, n: int = 401) -> float:
+    """Rigorous max of |cos(Phi) cos(Theta) - cos(p) cos(q)| over |p|, |q| <= beta and
+    |Phi - p|, |Theta - q| <= alpha (beta + alpha < pi/2).
+
+    By symmetry p, q in [0, beta]. For fixed (p, q) the inner maximum is exact: cos(Phi)
+    ranges over [cos(p + alpha), c(p)] with c(p) = 1 if p <= alpha else cos(p - alpha)
+    (cos is even and decreasing on [0, pi/2]), so cos(Phi) cos(Theta) ranges over
+    [cos(p + alpha) cos(q + alpha), c(p) c(q)] (both factors positive). The outer maximum
+    is taken on an n x n grid and raised by the grid's Lipschitz error: the inner maximum
+    has partial derivatives of size at most 2 sin(beta + alpha) in p and q.
+    """
+    p = np.linspace(0.0, beta, n)
+    low = np.cos(p + alpha)
+    high = np.where(p <= alpha, 1.0, np.cos(p - alpha))
+    reference = np.outer(np.cos(p), np.cos(p))
+    worst = np.maximum(reference - np.outer(low, low), np.outer(high, high) - reference)
+    h = beta / (n - 1)
+    lipschitz_error = 2.0 * (2.0 * math.sin(beta + alpha)) * h / 2.0
+    return float(worst.max() + lipschitz_error)
+
+
+def axis_blocks(settings: SynthesisSettings) -> tuple[AxisBlock, AxisBlock, AxisBlock]:
+    """The x, y, z blocks of the module docstring for ``settings`` (improved mode)."""
+    s = settings
+    if s.mode != "improved":
+        raise InconsistentLimitsError("the per-axis model needs mode 'improved'")
+    alpha, kappa, m, w = s.angle_limit, s.thrust_deviation, s.mass, s.wind
+    ranges = reference_ranges(s)
+    gamma_lo, gamma_hi, beta = ranges["gamma_lo"], ranges["gamma_hi"], ranges["beta"]
+    big = beta + alpha
+    if big >= math.pi / 2:
+        raise InconsistentLimitsError("reference tilt plus angle limit reaches 90 degrees")
+    if m * gamma_lo - kappa < s.input_lower[0] or m * gamma_hi + kappa > s.input_upper[0]:
+        raise InconsistentLimitsError(
+            f"reference thrust [{m * gamma_lo:.3g}, {m * gamma_hi:.3g}] N +- {kappa:g} N "
+            f"leaves the thrust bounds [{s.input_lower[0]:g}, {s.input_upper[0]:g}]"
+        )
+    c_x = min(s.input_upper[1], -s.input_lower[1]) - s.Ix * ranges["phi_rate"]
+    c_y = min(s.input_upper[2], -s.input_lower[2]) - s.Iy * ranges["theta_rate"]
+    if c_x <= 0 or c_y <= 0:
+        raise InconsistentLimitsError(
+            "the attitude feed-forward alone can exceed the u_x/u_y bounds at this jerk limit"
+        )
+    leak = kappa * math.sin(big) / m
+    cos_big = math.cos(big)
+    x = AxisBlock(
+        "x",
+        (0, 3, 7),
+        2,
+        (gamma_lo * cos_big**2, gamma_hi),
+        w + gamma_hi * math.sin(beta) * math.sin(big) * alpha + leak,
+        c_y,
+        alpha,
+        1.0 / s.Iy,
+    )
+    y = AxisBlock(
+        "y", (1, 4, 6), 1, (-gamma_hi, -gamma_lo * cos_big), w + leak, c_x, alpha, 1.0 / s.Ix
+    )
+    z = AxisBlock(
+        "z",
+        (2, 5),
+        0,
+        (cos_big**2 / m, 1.0 / m),
+        w + gamma_hi * tilt_loss_bound(beta, alpha),
+        kappa,
+        None,
+        0.0,
+    )
+    return x, y, z
+
+
+@dataclass(frozen=True)
+class AxisSolution:
+    """The ellipsoid and gain of one block.
+
+    Attributes:
+        block: what was solved.
+        P: (n, n) V_k = e_k' P e_k, the block's set is {V_k <= 1}.
+        K: (n,) feedback gain of the block's controller output.
+        multiplier: the common S-procedure multiplier of the solve.
+        margin: numpy re-check: the worst vertex min-eigenvalue with its own best multiplier.
+        status: the solver's status of the accepted solve.
+        wall_time_s: time of the block's whole search, s.
+    """
+
+    block: AxisBlock
+    P: np.ndarray
+    K: np.ndarray
+    multiplier: float
+    margin: float
+    status: str
+    wall_time_s: float
+
+    @property
+    def extents(self) -> np.ndarray:
+        """(n,) max |e_i| over the block's ellipsoid."""
+        return np.sqrt(np.diag(np.linalg.inv(self.P)))
+
+
+def vertex_gram(P: np.ndarray, K: np.ndarray, lam: float, A, B, d) -> np.ndarray:
+    """[[-(Acl'P + P Acl) - lam P, -P d], [-d'P, lam]], Acl = A + B K: (n+1, n+1)."""
+    closed = A + B @ K[None, :]
+    n = P.shape[0]
+    M = np.zeros((n + 1, n + 1))
+    M[:n, :n] = -(closed.T @ P + P @ closed) - lam * P
+    M[:n, n] = M[n, :n] = -P @ d
+    M[n, n] = lam
+    return M
+
+
+def recheck(block: AxisBlock, P: np.ndarray, K: np.ndarray) -> float:
+    """The worst margin of every condition of (P, K) with numpy alone (>= 0: all hold).
+
+    Invariance: per gain vertex the best multiplier (golden section; min-eig is concave in
+    lam). Input and attitude bounds: c - sqrt(K P^-1 K'), alpha - sqrt((P^-1)_aa).
+    """
+    d = block.disturbance_vector()
+    P_inv = np.linalg.inv(P)
+    margins = [block.feedback_limit - math.sqrt(max(K @ P_inv @ K, 0.0))]
+    if block.angle_limit is not None:
+        margins.append(block.angle_limit - math.sqrt(P_inv[2, 2]))
+    if np.linalg.eigvalsh(P)[0] <= 0:
+        return -1.0
+    for A, B in block.vertex_matrices():
+
+        def min_eig(lam, A=A, B=B):
+            return np.linalg.eigvalsh(vertex_gram(P, K, lam, A, B, d))[0]
+
+        a, b = 0.0, 1e3
+        for _ in range(100):
+            c1, c2 = b - _GOLDEN * (b - a), a + _GOLDEN * (b - a)
+            if min_eig(c1) >= min_eig(c2):
+                b = c2
+            else:
+                a = c1
+        margins.append(min_eig((a + b) / 2.0))
+    return float(min(margins))
+
+
+def _solve_block(block: AxisBlock, lam: float, settings: SynthesisSettings, solver):
+    """The convex (Q, Y) program of one block for multiplier lam: (P, K, status)."""
+    n = block.size
+    prog = MathematicalProgram()
+    # Symbolic numpy arithmetic re-reads floating-point flags a solver may leave set.
+    with np.errstate(invalid="ignore"):
+        Q = prog.NewSymmetricContinuousVariables(n, "Q")
+        Y = prog.NewContinuousVariables(1, n, "Y")
+        tau = prog.NewContinuousVariables(1, "tau")[0]
+        d = block.disturbance_vector()
+        margin = settings.lmi_margin
+        for A, B in block.vertex_matrices():
+            closed = A @ Q + B @ Y
+            top = -(closed + closed.T) - lam * Q
+            M = np.block([[top, -d[:, None]], [-d[None, :], np.array([[lam]])]])
+            prog.AddPositiveSemidefiniteConstraint(M - margin * np.eye(n + 1))
+            if settings.max_pole_radius is not None:
+                r = settings.max_pole_radius
+                prog.AddPositiveSemidefiniteConstraint(
+                    np.block([[r * Q, closed], [closed.T, r * Q]])
+                )
+        c = block.feedback_limit * (1.0 - _TIGHTEN)
+        prog.AddPositiveSemidefiniteConstraint(np.block([[np.array([[c * c]]), Y], [Y.T, Q]]))
+        if block.angle_limit is not None:
+            prog.AddLinearConstraint(Q[2, 2] <= (block.angle_limit * (1.0 - _TIGHTEN)) ** 2)
+        prog.AddLinearConstraint(Q[0, 0] <= tau)
+        prog.AddLinearCost(tau)
+    result = solver.Solve(prog)
+    status = result.get_solution_result().name
+    if not result.is_success():
+        return None, None, status
+    Q_value = result.GetSolution(Q)
+    P = np.linalg.inv((Q_value + Q_value.T) / 2.0)
+    P = (P + P.T) / 2.0
+    return P, (result.GetSolution(Y) @ P).reshape(n), status
+
+
+def solve_axis(
+    block: AxisBlock, settings: SynthesisSettings, solver, progress=None
+) -> AxisSolution | None:
+    """The smallest position extent of one block over a multiplier grid, refined.
+
+    Args:
+        progress: called as progress(lam, extent or NaN, status, accepted, seconds).
+    Returns None when no multiplier gives a candidate that passes :func:`recheck`.
+    """
+    began = time.perf_counter()
+    best: dict = {}
+
+    def attempt(lam: float) -> float:
+        start = time.perf_counter()
+        P, K, status = _solve_block(block, lam, settings, solver)
+        accepted, extent = False, math.nan
+        if P is not None and np.all(np.isfinite(P)) and np.all(np.isfinite(K)):
+            try:
+                margin = recheck(block, P, K)
+            except np.linalg.LinAlgError:
+                margin = -1.0
+            extent = float(math.sqrt(np.linalg.inv(P)[0, 0]))
+            if margin >= 0 and (not best or extent < best["extent"]):
+                best.update(P=P, K=K, lam=lam, margin=margin, status=status, extent=extent)
+                accepted = True
+        if progress is not None:
+            progress(lam, extent, status, accepted, time.perf_counter() - start)
+        return extent if accepted or (best and extent == best.get("extent")) else math.inf
+
+    values = [attempt(lam) for lam in _LAMBDA_GRID]
+    if best:
+        k = int(np.argmin(values))
+        low = math.log(_LAMBDA_GRID[max(k - 1, 0)])
+        high = math.log(_LAMBDA_GRID[min(k + 1, len(_LAMBDA_GRID) - 1)])
+        for fraction in (0.5 - 0.5 * _GOLDEN, 0.5 + 0.5 * _GOLDEN):
+            attempt(math.exp(low + fraction * (high - low)))
+    if not best:
+        return None
+    return AxisSolution(
+        block,
+        best["P"],
+        best["K"],
+        best["lam"],
+        best["margin"],
+        best["status"],
+        time.perf_counter() - began,
+    )
+
+
+@dataclass(frozen=True)
+class AxesSynthesisResult:
+    """The three block solutions of a per-axis synthesis.
+
+    Attributes:
+        settings: what was synthesized.
+        blocks: (x, y, z) solutions.
+        K: (3, 8) the assembled feedback [k_t, k_x, k_y] = K e.
+        steps: one report per solver call.
+        solver: the solver used.
+        wall_time_s: total time, s.
+    """
+
+    settings: SynthesisSettings
+    blocks: tuple[AxisSolution, AxisSolution, AxisSolution]
+    K: np.ndarray
+    steps: tuple[StepReport, ...]
+    solver: str
+    wall_time_s: float
+
+    def error_bounds(self) -> np.ndarray:
+        """(8,) max |e_i| over the product set (each component lies in exactly one block)."""
+        bounds = np.zeros(8)
+        for solution in self.blocks:
+            bounds[list(solution.block.indices)] = solution.extents
+        return bounds
+
+
+def synthesize_axes(settings: SynthesisSettings, progress=None) -> AxesSynthesisResult:
+    """Solves the x, y and z blocks of ``settings`` (``model: axes``).
+
+    Raises:
+        InconsistentLimitsError: the limits leave no room for a controller.
+        SynthesisError: a block has no valid certificate (message: block, statuses).
+    """
+    start = time.perf_counter()
+    solver = choose_solvers(settings.solver)[0]
+    solver_name = solver.solver_id().name()
+    steps: list[StepReport] = []
+    solutions = []
+    for block in axis_blocks(settings):
+        statuses: list[str] = []
+
+        def report(lam, extent, status, accepted, seconds, block=block, statuses=statuses):
+            statuses.append(status)
+            step = StepReport(
+                f"axis-{block.name}",
+                0,
+                extent,
+                f"{status} (lam={lam:.3g})",
+                solver_name,
+                accepted,
+                seconds,
+                peak_memory_mib(),
+            )
+            steps.append(step)
+            if progress is not None:
+                progress(step)
+
+        solution = solve_axis(block, settings, solver, report)
+        if solution is None:
+            raise SynthesisError(
+                f"axis {block.name}: no valid certificate (disturbance "
+                f"{block.disturbance:.3g} m/s^2; statuses {sorted(set(statuses))})"
+            )
+        solutions.append(solution)
+    K = np.zeros((3, 8))
+    for solution in solutions:
+        K[solution.block.output, list(solution.block.indices)] = solution.K
+    return AxesSynthesisResult(
+        settings,
+        tuple(solutions),
+        K,
+        tuple(steps),
+        solver_name,
+        time.perf_counter() - start,
+    )
