@@ -4,7 +4,11 @@ For each fleet size and model (``full``: rigid body + attitude loop + mixer;
 ``ideal``: the paper's 8-state model) the fleet flies rest-to-rest minimum-jerk
 tours for --duration seconds; the table gives the median wall time of --repeats
 runs, the real-time factor (simulated s per wall s, whole fleet) and the wall
-time relative to the 1-UAV full-model run measured in the same invocation.
+time relative to the 1-UAV full-model run measured in the same invocation
+(full model: the fused flight stack, :mod:`drake_codesign.systems.flight_computer`).
+With --separate, full-model rows also time the flight stack wired as three
+systems (controller, attitude loop, mixer; the same flight) instead of the
+fused FlightComputer, and give its wall time over the fused one.
 Target: 4 UAVs x 20 s at >= 20x real time.
 """
 
@@ -28,6 +32,9 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5, help="runs per row (median)")
     parser.add_argument("--sizes", type=int, nargs="+", default=[1, 4, 16], help="fleet sizes")
     parser.add_argument("--models", nargs="+", default=["full", "ideal"], help="plant models")
+    parser.add_argument(
+        "--separate", action="store_true", help="also time the separate-systems layout (full)"
+    )
     args = parser.parse_args()
 
     if args.controller:
@@ -39,7 +46,8 @@ def main() -> None:
     tour = np.array([[0, 0, 0], [0.6, 0, 0], [0.6, 0.6, -0.3], [0, 0.6, -0.3]])
     print(f"controller {name} ({certificate.mode}), {args.duration:g} s, "
           f"median of {args.repeats}")  # fmt: skip
-    print(f"{'model':<7}{'UAVs':>5}{'wall s':>9}{'x real time':>13}{'vs 1 full':>11}")
+    print(f"{'model':<7}{'UAVs':>5}{'wall s':>9}{'x real time':>13}{'vs 1 full':>11}"
+          + (f"{'separate/fused':>16}" if args.separate else ""))  # fmt: skip
     baseline = None
     for model in args.models:
         for size in args.sizes:
@@ -50,16 +58,24 @@ def main() -> None:
                 )
                 for drone in mission.drones
             }
-            walls = [
-                simulate(
-                    mission, plan, certificate, model=model, duration=args.duration
-                ).wall_time_s
-                for _ in range(args.repeats)
-            ]
-            wall = statistics.median(walls)
+
+            layouts = ("fused", "separate") if args.separate and model == "full" else ("fused",)
+            walls = {layout: [] for layout in layouts}
+            for _ in range(args.repeats):  # interleaved: both layouts see the same load
+                for layout in layouts:
+                    flown = simulate(
+                        mission, plan, certificate, model=model, duration=args.duration,
+                        layout=layout,
+                    )  # fmt: skip
+                    walls[layout].append(flown.wall_time_s)
+            wall = statistics.median(walls["fused"])
             baseline = baseline or wall
-            print(f"{model:<7}{size:>5}{wall:>9.3f}{args.duration / wall:>13.1f}"
-                  f"{wall / baseline:>11.2f}")  # fmt: skip
+            row = (f"{model:<7}{size:>5}{wall:>9.3f}{args.duration / wall:>13.1f}"
+                   f"{wall / baseline:>11.2f}")  # fmt: skip
+            if args.separate:
+                ratio = statistics.median(walls["separate"]) / wall if "separate" in walls else None
+                row += f"{ratio:>16.2f}" if ratio else f"{'-':>16}"
+            print(row)
 
 
 if __name__ == "__main__":

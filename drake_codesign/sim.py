@@ -166,6 +166,7 @@ def simulate(
     certificate_source: str = "certificate",
     integrator: str = "runge_kutta2",
     max_step: float | None = None,
+    layout: str = "fused",
 ) -> SimulationResult:
     """Flies every UAV of ``mission`` along its planned trajectory with the certificate controller.
 
@@ -185,6 +186,9 @@ def simulate(
         certificate_source: the certificate's name in error messages.
         integrator: Drake integrator scheme (``ResetIntegratorFromFlags`` name).
         max_step: its (maximum) step, s (default: the inner-loop period).
+        layout: full model: ``"fused"`` (one FlightComputer system) or ``"separate"``
+            (controller, attitude loop and mixer as three systems); the same flight
+            (:mod:`drake_codesign.systems.diagram`).
 
     Raises:
         InputError: a certificate for other UAV parameters, a missing, non-finite or
@@ -215,7 +219,9 @@ def simulate(
         check_position_trajectory(trajectories[name], duration, "plan", f"trajectories.{name}")
     wind_settings = WindSettings(bound=float(wind), seed=seed)
     winds = random_winds(names, wind_settings, duration) if wind > 0 else None
-    stack = FlightStack(certificate, model, parameters, gains or AttitudeLoopGains(), timing)
+    stack = FlightStack(
+        certificate, model, parameters, gains or AttitudeLoopGains(), timing, layout=layout
+    )
     fleet = make_fleet_diagram({n: trajectories[n] for n in names}, stack, sample_period, winds)
     simulator = Simulator(fleet.diagram)
     ResetIntegratorFromFlags(simulator, integrator, max_step or timing.attitude_period)
@@ -249,9 +255,9 @@ def _set_initial_states(fleet: Fleet, mission, context) -> None:
 
 def _check_divergence(fleet: Fleet, context) -> None:
     """Raises SimulationDiverged at the first logged sample with a non-finite or flipped state."""
-    for name, loggers in fleet.loggers.items():
-        record = loggers["state8"].FindLog(context)
-        states, times = record.data(), record.sample_times()
+    times, logs = fleet.logs(context)
+    for name, logged in logs.items():
+        states = logged["state8"]
         finite = np.all(np.isfinite(states), axis=0)
         upright = np.all(np.abs(np.nan_to_num(states[6:8], nan=np.inf)) < MAX_TILT, axis=0)
         bad = np.flatnonzero(~(finite & upright))
@@ -272,10 +278,13 @@ def _result(
     """Turns the logs into a SimulationResult (first ``n_samples`` logged samples)."""
     names = tuple(fleet.uavs)
     t = sample_period * np.arange(n_samples)
+    times, logged = fleet.logs(context)
+    if times.shape[0] < n_samples or not np.allclose(times[:n_samples], t, atol=1e-9):
+        raise RuntimeError(f"logger sampled at {times[:5]}..., expected {t[:5]}...")
     states = np.zeros((len(names), n_samples, 9))
     extra, errors, commands, saturations, clamps = {}, {}, {}, {}, {}
     for i, name in enumerate(names):
-        logs = {port: _samples(logger, context, t) for port, logger in fleet.loggers[name].items()}
+        logs = {port: values[:, :n_samples].T for port, values in logged[name].items()}
         state8, reference = logs["state8"], logs["reference"]
         states[i, :, 0:6] = state8[:, 0:6]
         states[i, :, 6:9] = logs["acceleration"]
@@ -307,12 +316,3 @@ def _result(
         model=model,
         wind=wind,
     )
-
-
-def _samples(logger, context, t: np.ndarray) -> np.ndarray:
-    """The logger's samples at the times ``t`` (n,), as (n, size); checks the times match."""
-    record = logger.FindLog(context)
-    times, data = record.sample_times(), record.data()
-    if times.shape[0] < t.shape[0] or not np.allclose(times[: t.shape[0]], t, atol=1e-9):
-        raise RuntimeError(f"logger sampled at {times[:5]}..., expected {t[:5]}...")
-    return data[:, : t.shape[0]].T

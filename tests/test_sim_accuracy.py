@@ -16,7 +16,7 @@ def test_rk2_at_the_inner_period_matches_fine_rk3():
     )  # fmt: skip
     position_gap = np.abs(coarse.trace.states[:, :, 0:3] - fine.trace.states[:, :, 0:3]).max()
     velocity_gap = np.abs(coarse.trace.states[:, :, 3:6] - fine.trace.states[:, :, 3:6]).max()
-    # measured: 0.10 mm and 0.24 mm/s at the default 50 Hz inner loop
+    # measured: 0.03 mm and 0.07 mm/s at the default 100 Hz inner loop
     assert position_gap < 5e-4 and velocity_gap < 2e-3
     for name in MISSION.drone_names:
         assert (

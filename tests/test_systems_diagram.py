@@ -12,10 +12,18 @@ from drake_codesign.systems.diagram import FlightStack, make_fleet_diagram, make
 CERTIFICATE = lqr_certificate()
 
 
-def test_uav_subdiagram_has_named_subsystems_and_ports():
-    full = make_uav_closed_loop("uav7", square_reference(), FlightStack(CERTIFICATE))
+@pytest.mark.parametrize(
+    "layout, subsystems",
+    [
+        ("separate", ("reference", "controller", "attitude_loop", "mixer", "plant", "state8")),
+        ("fused", ("reference", "flight_computer", "plant", "state8")),
+    ],
+)
+def test_uav_subdiagram_has_named_subsystems_and_ports(layout, subsystems):
+    stack = FlightStack(CERTIFICATE, layout=layout)
+    full = make_uav_closed_loop("uav7", square_reference(), stack)
     assert full.get_name() == "uav7"
-    for name in ("reference", "controller", "attitude_loop", "mixer", "plant", "state8"):
+    for name in subsystems:
         full.GetSubsystemByName(name)
     assert full.GetInputPort("wind").size() == 3
     for port, size in [("state", 12), ("state8", 8), ("rotor_speeds", 4), ("command", 3),
@@ -24,6 +32,11 @@ def test_uav_subdiagram_has_named_subsystems_and_ports():
         assert full.GetOutputPort(port).size() == size
     ideal = make_uav_closed_loop("uav7", square_reference(), FlightStack(CERTIFICATE, "ideal"))
     assert not ideal.HasOutputPort("rotor_speeds") and ideal.HasOutputPort("state8")
+
+
+def test_unknown_layout_is_refused():
+    with pytest.raises(ValueError, match="layout must be one of"):
+        make_uav_closed_loop("uav7", square_reference(), FlightStack(CERTIFICATE, layout="x"))
 
 
 def fly(trajectories, model="full", duration=8.0):
@@ -38,9 +51,8 @@ def fly(trajectories, model="full", duration=8.0):
         plant.GetMyMutableContextFromRoot(context).SetContinuousState(state)
     simulator.AdvanceTo(duration)
     errors = {}
-    for name, loggers in fleet.loggers.items():
-        flown = loggers["state8"].FindLog(context).data()
-        planned = loggers["reference"].FindLog(context).data()
+    for name, logged in fleet.logs(context)[1].items():
+        flown, planned = logged["state8"], logged["reference"]
         errors[name] = np.abs(flown[0:3] - planned[0:3]).max(axis=0)
     return fleet, errors
 

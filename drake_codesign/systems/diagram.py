@@ -1,11 +1,20 @@
 """Diagram builders: one closed-loop UAV as a named subdiagram, and a fleet of them with loggers.
 
-One UAV (``model="full"``)::
+One UAV (``model="full"``, ``layout="separate"``)::
 
     reference -> controller -> attitude_loop -> mixer -> plant
                      ^              ^                      |
                      |           plant_state <-------------+
                      +---- state8 (selector) <-------------+
+
+``layout="fused"`` (the default) replaces controller, attitude_loop and mixer
+by one :class:`~drake_codesign.systems.flight_computer.FlightComputer` that
+samples the same three laws in one update per sample (the same flight, bit for
+bit, with one Python callback per sample instead of three)::
+
+    reference -> flight_computer -> plant
+                       ^              |
+                       +--------------+   (state8 selector: exported output only)
 
 ``model="ideal"`` closes the certificate's controller directly around the
 paper's 8-state model (the model the certificate is a proof for), so the two
@@ -19,11 +28,17 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import MatrixGain, TrajectorySource, VectorLogSink
+from pydrake.systems.primitives import (
+    MatrixGain,
+    Multiplexer,
+    TrajectorySource,
+    VectorLogSink,
+)
 from pydrake.trajectories import PiecewisePolynomial
 
 from drake_codesign.control.certificate import Certificate
 from drake_codesign.systems.attitude_loop import AttitudeLoop
+from drake_codesign.systems.flight_computer import FlightComputer
 from drake_codesign.systems.mixer import Mixer
 from drake_codesign.systems.parameters import (
     AttitudeLoopGains,
@@ -35,6 +50,7 @@ from drake_codesign.systems.reference import make_reference_source
 from drake_codesign.systems.tracking_controller import TrackingController
 
 MODELS = ("full", "ideal")
+LAYOUTS = ("fused", "separate")
 LOGGED_PORTS = ("state8", "acceleration", "reference", "command", "rotor_speeds")
 """Output ports of a UAV subdiagram that :func:`make_fleet_diagram` logs (rotor_speeds: full)."""
 
@@ -49,6 +65,9 @@ class FlightStack:
         parameters: vehicle constants of the plant.
         gains: attitude-loop gains (full model only).
         timing: sample periods of the controller and the attitude loop.
+        layout: full model only: ``"fused"`` (one FlightComputer system) or ``"separate"``
+            (TrackingController, AttitudeLoop and Mixer wired as three systems); both fly
+            the same.
     """
 
     certificate: Certificate
@@ -56,6 +75,7 @@ class FlightStack:
     parameters: QuadrotorParameters = QuadrotorParameters()
     gains: AttitudeLoopGains = AttitudeLoopGains()
     timing: ControlTiming = ControlTiming()
+    layout: str = "fused"
 
 
 def _selection_matrix() -> np.ndarray:
@@ -68,45 +88,54 @@ def _selection_matrix() -> np.ndarray:
 def make_uav_closed_loop(name: str, trajectory: PiecewisePolynomial, stack: FlightStack) -> Diagram:
     """The closed loop of one UAV tracking the position ``trajectory`` (3x1), named ``name``.
 
-    Subsystems: ``reference``, ``controller``, ``plant`` (+ ``state8``, ``attitude_loop``,
-    ``mixer`` for the full model).
+    Subsystems: ``reference``, ``plant``, and ``controller`` (ideal model),
+    ``state8`` + ``flight_computer`` (full, fused) or ``state8`` + ``controller``,
+    ``attitude_loop``, ``mixer`` (full, separate).
     Exported input: ``wind`` (3,) m/s^2. Exported outputs: ``state8`` (8,),
     ``acceleration`` (3,), ``reference`` (12,), ``command`` (3,), ``saturation_events``
     (1,), and for the full model ``state`` (12,), ``rotor_speeds`` (4,), ``clamp_events`` (1,).
     """
     if stack.model not in MODELS:
         raise ValueError(f"model must be one of {MODELS}, got {stack.model!r}")
+    if stack.layout not in LAYOUTS:
+        raise ValueError(f"layout must be one of {LAYOUTS}, got {stack.layout!r}")
     builder = DiagramBuilder()
     reference = builder.AddNamedSystem("reference", make_reference_source(trajectory))
-    controller = builder.AddNamedSystem(
-        "controller", TrackingController(stack.certificate, stack.timing.tracking_period)
-    )
-    builder.Connect(reference.get_output_port(), controller.GetInputPort("reference"))
-    if stack.model == "full":
-        plant = builder.AddNamedSystem("plant", QuadrotorPlant(stack.parameters))
-        selector = builder.AddNamedSystem("state8", MatrixGain(_selection_matrix()))
-        attitude = builder.AddNamedSystem(
-            "attitude_loop",
-            AttitudeLoop(stack.parameters, stack.gains),
-        )
-        mixer = builder.AddNamedSystem(
-            "mixer", Mixer(stack.parameters, stack.timing.attitude_period)
-        )
-        builder.Connect(plant.GetOutputPort("state"), selector.get_input_port())
-        builder.Connect(selector.get_output_port(), controller.GetInputPort("state8"))
-        builder.Connect(plant.GetOutputPort("state"), attitude.GetInputPort("plant_state"))
-        builder.Connect(controller.GetOutputPort("command"), attitude.GetInputPort("command"))
-        builder.Connect(attitude.GetOutputPort("wrench"), mixer.GetInputPort("wrench"))
-        builder.Connect(mixer.GetOutputPort("rotor_speeds"), plant.GetInputPort("rotor_speeds"))
-        builder.ExportOutput(plant.GetOutputPort("state"), "state")
-        builder.ExportOutput(selector.get_output_port(), "state8")
-        builder.ExportOutput(mixer.GetOutputPort("rotor_speeds"), "rotor_speeds")
-        builder.ExportOutput(mixer.GetOutputPort("clamp_events"), "clamp_events")
-    else:
+    if stack.model == "ideal":
         plant = builder.AddNamedSystem("plant", IdealQuadrotor8(stack.parameters))
+        controller = _add_controller(builder, stack, reference)
         builder.Connect(plant.GetOutputPort("state"), controller.GetInputPort("state8"))
         builder.Connect(controller.GetOutputPort("command"), plant.GetInputPort("u"))
         builder.ExportOutput(plant.GetOutputPort("state"), "state8")
+    else:
+        plant = builder.AddNamedSystem("plant", QuadrotorPlant(stack.parameters))
+        selector = builder.AddNamedSystem("state8", MatrixGain(_selection_matrix()))
+        builder.Connect(plant.GetOutputPort("state"), selector.get_input_port())
+        builder.ExportOutput(plant.GetOutputPort("state"), "state")
+        builder.ExportOutput(selector.get_output_port(), "state8")
+        if stack.layout == "fused":
+            controller = builder.AddNamedSystem(
+                "flight_computer",
+                FlightComputer(stack.certificate, stack.parameters, stack.gains, stack.timing),
+            )
+            builder.Connect(reference.get_output_port(), controller.GetInputPort("reference"))
+            builder.Connect(plant.GetOutputPort("state"), controller.GetInputPort("plant_state"))
+            rotors = controller
+        else:
+            controller = _add_controller(builder, stack, reference)
+            attitude = builder.AddNamedSystem(
+                "attitude_loop", AttitudeLoop(stack.parameters, stack.gains)
+            )
+            rotors = builder.AddNamedSystem(
+                "mixer", Mixer(stack.parameters, stack.timing.attitude_period)
+            )
+            builder.Connect(selector.get_output_port(), controller.GetInputPort("state8"))
+            builder.Connect(plant.GetOutputPort("state"), attitude.GetInputPort("plant_state"))
+            builder.Connect(controller.GetOutputPort("command"), attitude.GetInputPort("command"))
+            builder.Connect(attitude.GetOutputPort("wrench"), rotors.GetInputPort("wrench"))
+        builder.Connect(rotors.GetOutputPort("rotor_speeds"), plant.GetInputPort("rotor_speeds"))
+        builder.ExportOutput(rotors.GetOutputPort("rotor_speeds"), "rotor_speeds")
+        builder.ExportOutput(rotors.GetOutputPort("clamp_events"), "clamp_events")
     builder.ExportInput(plant.GetInputPort("wind"), "wind")
     builder.ExportOutput(plant.GetOutputPort("acceleration"), "acceleration")
     builder.ExportOutput(reference.get_output_port(), "reference")
@@ -117,6 +146,15 @@ def make_uav_closed_loop(name: str, trajectory: PiecewisePolynomial, stack: Flig
     return diagram
 
 
+def _add_controller(builder: DiagramBuilder, stack: FlightStack, reference) -> TrackingController:
+    """Adds the ``controller`` (TrackingController) fed by ``reference``; state8 left open."""
+    controller = builder.AddNamedSystem(
+        "controller", TrackingController(stack.certificate, stack.timing.tracking_period)
+    )
+    builder.Connect(reference.get_output_port(), controller.GetInputPort("reference"))
+    return controller
+
+
 @dataclass(frozen=True)
 class Fleet:
     """A built fleet diagram and the handles a simulation needs.
@@ -124,12 +162,30 @@ class Fleet:
     Attributes:
         diagram: the whole Diagram; its subsystems are named after the UAVs.
         uavs: UAV name -> its closed-loop subdiagram.
-        loggers: UAV name -> logged port name -> VectorLogSink.
+        logger: one VectorLogSink for the whole fleet: every UAV's logged ports, stacked
+            by a Multiplexer (each leaf system costs the simulator a little at every
+            step, so one logger is cheaper than one per UAV and port).
+        rows: UAV name -> logged port name -> the logger's rows holding that port.
     """
 
     diagram: Diagram
     uavs: dict[str, Diagram]
-    loggers: dict[str, dict[str, VectorLogSink]]
+    logger: VectorLogSink
+    rows: dict[str, dict[str, slice]]
+
+    def logs(self, context) -> tuple[np.ndarray, dict[str, dict[str, np.ndarray]]]:
+        """The samples logged so far in the root ``context``.
+
+        Returns:
+            sample times (n,) s, and UAV name -> port name -> values (port size, n).
+        """
+        record = self.logger.FindLog(context)
+        data = record.data()
+        values = {
+            name: {port: data[rows] for port, rows in ports.items()}
+            for name, ports in self.rows.items()
+        }
+        return record.sample_times(), values
 
 
 def make_fleet_diagram(
@@ -138,7 +194,7 @@ def make_fleet_diagram(
     sample_period: float,
     winds: Mapping[str, PiecewisePolynomial] | None = None,
 ) -> Fleet:
-    """One closed loop per UAV, each logged every ``sample_period`` s.
+    """One closed loop per UAV, their :data:`LOGGED_PORTS` logged every ``sample_period`` s.
 
     Args:
         trajectories: UAV name -> planned position (3x1 PiecewisePolynomial), in order.
@@ -147,21 +203,25 @@ def make_fleet_diagram(
         winds: UAV name -> wind acceleration (3x1, m/s^2) over time; missing: no wind.
     """
     builder = DiagramBuilder()
-    uavs, loggers = {}, {}
+    uavs, rows, logged = {}, {}, []
     for name, trajectory in trajectories.items():
         uav = builder.AddNamedSystem(name, make_uav_closed_loop(name, trajectory, stack))
         uavs[name] = uav
         if winds is not None and name in winds:
             wind = builder.AddNamedSystem(f"{name}_wind", TrajectorySource(winds[name]))
             builder.Connect(wind.get_output_port(), uav.GetInputPort("wind"))
-        ports = [p for p in LOGGED_PORTS if uav.HasOutputPort(p)]
-        loggers[name] = {}
-        for port in ports:
-            logger = builder.AddNamedSystem(
-                f"{name}_{port}_log", VectorLogSink(uav.GetOutputPort(port).size(), sample_period)
-            )
-            builder.Connect(uav.GetOutputPort(port), logger.get_input_port())
-            loggers[name][port] = logger
+        rows[name] = {}
+        for port in (p for p in LOGGED_PORTS if uav.HasOutputPort(p)):
+            start = sum(output.size() for output in logged)
+            logged.append(uav.GetOutputPort(port))
+            rows[name][port] = slice(start, start + logged[-1].size())
+    stack_ports = builder.AddNamedSystem("log_stack", Multiplexer([p.size() for p in logged]))
+    for i, output in enumerate(logged):
+        builder.Connect(output, stack_ports.get_input_port(i))
+    logger = builder.AddNamedSystem(
+        "log", VectorLogSink(stack_ports.get_output_port().size(), sample_period)
+    )
+    builder.Connect(stack_ports.get_output_port(), logger.get_input_port())
     diagram = builder.Build()
     diagram.set_name("fleet")
-    return Fleet(diagram=diagram, uavs=uavs, loggers=loggers)
+    return Fleet(diagram=diagram, uavs=uavs, logger=logger, rows=rows)

@@ -53,20 +53,30 @@ def mix(wrench, parameters: QuadrotorParameters) -> tuple[list[float], bool]:
     limit = parameters.max_rotor_speed**2
     thrust, *torques = wrench
     max_thrust = 4.0 * parameters.thrust_coefficient * limit
-    realizable_thrust = min(max(thrust, 0.0), max_thrust)
+    # Clips and minima written as comparisons: the min/max builtins cost more than the rest.
+    realizable_thrust = 0.0 if thrust < 0.0 else max_thrust if thrust > max_thrust else thrust
     base = 0.25 * (realizable_thrust / parameters.thrust_coefficient)  # each rotor's share
     differential = squared_rotor_speeds((0.0, *torques), parameters)
     scale = 1.0
     for delta in differential:
         # base + scale * delta must stay in [0, limit]; base is inside by construction.
         if delta > 0.0:
-            scale = min(scale, (limit - base) / delta)
+            bound = (limit - base) / delta
         elif delta < 0.0:
-            scale = min(scale, -base / delta)
-    scale = max(scale, 0.0)
-    squared = [min(max(base + scale * delta, 0.0), limit) for delta in differential]
+            bound = -base / delta
+        else:
+            continue
+        if bound < scale:
+            scale = bound
+    if scale < 0.0:
+        scale = 0.0
+    speeds = []
+    for delta in differential:
+        squared = base + scale * delta
+        squared = 0.0 if squared < 0.0 else limit if squared > limit else squared
+        speeds.append(math.sqrt(squared))
     clamped = realizable_thrust != thrust or scale < 1.0 - CLAMP_TOLERANCE
-    return [math.sqrt(s) for s in squared], clamped
+    return speeds, clamped
 
 
 class Mixer(LeafSystem):
@@ -96,7 +106,7 @@ class Mixer(LeafSystem):
     def _update(self, context, discrete_state) -> EventStatus:
         """Periodic sample; ``discrete_state`` starts as a copy of the current state."""
         speeds, clamped = mix(self._wrench_port.Eval(context).tolist(), self._parameters)
-        discrete_state.set_value(self._rotor_speeds, speeds)
+        discrete_state.set_value(self._rotor_speeds, np.array(speeds))
         if clamped:
             counter = discrete_state.get_mutable_vector(self._clamp_events)
             counter.SetAtIndex(0, counter.GetAtIndex(0) + 1.0)

@@ -67,7 +67,8 @@ def rotor_wrench(rotor_speeds, parameters: QuadrotorParameters):
     T_x = b l (w3^2 - w1^2), T_y = b l (w4^2 - w2^2), T_z = d (w4^2 + w2^2 - w3^2 - w1^2).
     """
     b, l, d = parameters.thrust_coefficient, parameters.arm_length, parameters.drag_coefficient
-    w1, w2, w3, w4 = (w * w for w in rotor_speeds)
+    w1, w2, w3, w4 = rotor_speeds
+    w1, w2, w3, w4 = w1 * w1, w2 * w2, w3 * w3, w4 * w4
     return (
         b * (w1 + w2 + w3 + w4),
         b * l * (w3 - w1),
@@ -172,17 +173,16 @@ def ideal_derivatives(
 def _scalar_math(T):
     """(sin, cos, to_scalars) for scalar type T: Python floats and ``math`` for float."""
     if T is float:
-        return math.sin, math.cos, lambda vector: vector.tolist()
+        return math.sin, math.cos, np.ndarray.tolist
     return pydrake_sin, pydrake_cos, lambda vector: vector
 
 
-_NO_WIND = np.zeros(3)
-_NO_WIND.flags.writeable = False
+_NO_WIND = (0.0, 0.0, 0.0)
 
 
-def _wind_or_zero(port, context):
-    """The wind port's value, or zeros (read-only) when the port is not connected."""
-    return port.Eval(context) if port.HasValue(context) else _NO_WIND
+def _wind_or_zero(port, context, to_scalars):
+    """The wind port's value (3,) as ``to_scalars`` gives it, or zeros when not connected."""
+    return to_scalars(port.Eval(context)) if port.HasValue(context) else _NO_WIND
 
 
 @TemplateSystem.define("QuadrotorPlant_")
@@ -216,7 +216,7 @@ def QuadrotorPlant_(T):
             state = self._scalars(context.get_continuous_state_vector().CopyToVector())
             rotor_speeds = self._scalars(self._rotor_port.Eval(context))
             thrust, *torques = rotor_wrench(rotor_speeds, self.parameters)
-            wind = self._scalars(_wind_or_zero(self._wind_port, context))
+            wind = _wind_or_zero(self._wind_port, context, self._scalars)
             return rigid_body_derivatives(
                 state, thrust, torques, wind, self.parameters, sin=self._sin, cos=self._cos
             )
@@ -263,7 +263,7 @@ def IdealQuadrotor8_(T):
             return ideal_derivatives(
                 self._scalars(context.get_continuous_state_vector().CopyToVector()),
                 self._scalars(self._u_port.Eval(context)),
-                self._scalars(_wind_or_zero(self._wind_port, context)),
+                _wind_or_zero(self._wind_port, context, self._scalars),
                 self.parameters,
                 sin=self._sin,
                 cos=self._cos,

@@ -1,11 +1,11 @@
 """The certificate's polynomial tracking controller as a digital (sample-and-hold) Drake system.
 
-The three polynomials (thrust, u_x, u_y) are compiled once into one table of
-monomials: each monomial is stored as the tuple of variable indices it
-multiplies (x0^2 x3 -> (0, 0, 3)) with its coefficient in each polynomial, so a
-control step is a few dozen float multiplications in plain Python instead of a
-symbolic Expression evaluation (numpy's per-call overhead dominates at these
-sizes: the certificates have about a dozen monomials in 8 or 11 variables).
+The three polynomials (thrust, u_x, u_y) are compiled once into one
+straight-line Python function over their merged monomials
+(:class:`CompiledPolynomials`), so a control step is a few dozen float
+multiplications in plain Python instead of a symbolic Expression evaluation
+(numpy's per-call overhead dominates at these sizes: the certificates have
+about a dozen monomials in 8 or 11 variables).
 The controller variables are computed from the state and reference with
 ``math`` on floats (:func:`scalar_controller_variables`, checked against
 :func:`drake_codesign.control.error_coordinates.controller_variables` by the
@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from operator import mul
 
 import numpy as np
 from pydrake.systems.framework import EventStatus, LeafSystem
@@ -29,9 +28,18 @@ from drake_codesign.control.certificate import CONTROLLER_OUTPUTS, Certificate
 class CompiledPolynomials:
     """Several polynomials in the same variables, evaluated together at one point.
 
-    The monomials of all polynomials are merged into one table (variable-index
-    tuple, one coefficient per polynomial); evaluation multiplies each monomial
-    out once and takes one dot product per polynomial, on Python floats.
+    The monomials of all polynomials are merged into one table (one coefficient per
+    polynomial), and the table is compiled once into a straight-line Python function,
+    e.g. for x0^2 x3 + 2 x1 and x1::
+
+        def evaluate(z):
+            m0 = z[0] * z[0] * z[3]
+            m1 = z[1]
+            return [0.0 + c0_0 * m0 + c0_1 * m1, 0.0 + c1_0 * m0 + c1_1 * m1]
+
+    with the coefficients c<polynomial>_<monomial> bound as constants: each monomial
+    is multiplied out once, then one sum of products per polynomial, on Python floats
+    (a loop over the table costs several times more: it runs at every control sample).
 
     Args:
         polynomials: SparsePolynomial s with the same ``n_vars``.
@@ -45,22 +53,24 @@ class CompiledPolynomials:
             ):
                 key = tuple(int(e) for e in exponents)
                 rows.setdefault(key, [0.0] * len(polynomials))[column] += float(coefficient)
-        # x0^2 x3 -> (0, 0, 3): the variables each monomial multiplies, with repetition.
-        self._factors = tuple(
-            tuple(j for j, e in enumerate(exponents) for _ in range(e)) for exponents in rows
-        )
-        # One coefficient per monomial (in _factors order) for each polynomial.
-        self._columns = tuple(zip(*rows.values(), strict=True)) or tuple(() for _ in polynomials)
+        lines = ["def evaluate(z):"]
+        for i, exponents in enumerate(rows):
+            factors = [f"z[{j}]" for j, e in enumerate(exponents) for _ in range(e)]
+            lines.append(f"    m{i} = {' * '.join(factors) or '1.0'}")
+        constants, sums = {}, []
+        for k in range(len(polynomials)):
+            terms = ["0.0"]
+            for i, coefficients in enumerate(rows.values()):
+                constants[f"c{k}_{i}"] = coefficients[k]
+                terms.append(f"c{k}_{i} * m{i}")
+            sums.append(" + ".join(terms))
+        lines.append(f"    return [{', '.join(sums)}]")
+        exec("\n".join(lines), constants)  # the source holds only indices and names
+        self._evaluate = constants["evaluate"]
 
     def __call__(self, z: Sequence[float]) -> list[float]:
         """Values (n_polynomials,) at the point ``z`` (n_vars,), as floats."""
-        monomials = []
-        for factors in self._factors:
-            value = 1.0
-            for j in factors:
-                value *= z[j]
-            monomials.append(value)
-        return [sum(map(mul, column, monomials)) for column in self._columns]
+        return self._evaluate(z)
 
 
 def scalar_controller_variables(
@@ -92,6 +102,43 @@ def scalar_controller_variables(
     return error + [f_ref, phi_rate, theta_rate]
 
 
+class ClippedController:
+    """The certificate's controller on floats: k(z), clipped to the certificate's input bounds.
+
+    The law both :class:`TrackingController` and
+    :class:`~drake_codesign.systems.flight_computer.FlightComputer` sample.
+
+    Args:
+        certificate: the controller polynomials, their mode and their input bounds.
+
+    Attributes:
+        hover_command: (3,) [f_t (N), u_x, u_y] that holds the assumed UAV at hover; the
+            held command before the first sample.
+    """
+
+    def __init__(self, certificate: Certificate):
+        self._certificate = certificate
+        self._polynomials = CompiledPolynomials(
+            [certificate.controller[name] for name in CONTROLLER_OUTPUTS]
+        )
+        assumed = certificate.assumptions
+        self._bounds = tuple(zip(assumed.input_lower, assumed.input_upper, strict=True))
+        self.hover_command = (assumed.mass * assumed.g, 0.0, 0.0)
+
+    def __call__(
+        self, state8: Sequence[float], reference: Sequence[float]
+    ) -> tuple[list[float], bool]:
+        """The clipped command [f_t (N), u_x, u_y] (3,) and whether any input was clipped.
+
+        For the UAV ``state8`` (8,) [p, v, phi, theta] and the reference [p, v, a, j] (12,).
+        """
+        raw = self._polynomials(scalar_controller_variables(self._certificate, state8, reference))
+        # min(max(u, low), high), without the builtins' call cost (most of a clip); NaN passes.
+        command = [low if u < low else high if u > high else u
+                   for u, (low, high) in zip(raw, self._bounds, strict=True)]  # fmt: skip
+        return command, command != raw
+
+
 class TrackingController(LeafSystem):
     """Certificate controller k(z), clipped to its input bounds, sampled every ``period`` s.
 
@@ -105,33 +152,23 @@ class TrackingController(LeafSystem):
 
     def __init__(self, certificate: Certificate, period: float):
         super().__init__()
-        self._certificate = certificate
-        self._polynomials = CompiledPolynomials(
-            [certificate.controller[name] for name in CONTROLLER_OUTPUTS]
-        )
-        assumed = certificate.assumptions
-        self._bounds = tuple(zip(assumed.input_lower, assumed.input_upper, strict=True))
+        self._law = ClippedController(certificate)
         self._state_port = self.DeclareVectorInputPort("state8", 8)
         self._reference_port = self.DeclareVectorInputPort("reference", 12)
-        self._command = self.DeclareDiscreteState(np.array([assumed.mass * assumed.g, 0.0, 0.0]))
+        self._command = self.DeclareDiscreteState(np.array(self._law.hover_command))
         self._saturations = self.DeclareDiscreteState(1)
         self.DeclareStateOutputPort("command", self._command)
         self.DeclareStateOutputPort("saturation_events", self._saturations)
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
         self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
 
-    def unclipped_command(self, state8: Sequence[float], reference: Sequence[float]) -> list[float]:
-        """k(z) (3,) for the UAV state8 (8,) and reference [p, v, a, j] (12,), not clipped."""
-        return self._polynomials(scalar_controller_variables(self._certificate, state8, reference))
-
     def _hold_command(self, context, discrete_state) -> bool:
         """Samples the inputs into the held, clipped command; returns whether it was clipped."""
-        raw = self.unclipped_command(
+        command, clipped = self._law(
             self._state_port.Eval(context).tolist(), self._reference_port.Eval(context).tolist()
         )
-        command = [min(max(u, low), high) for u, (low, high) in zip(raw, self._bounds, strict=True)]
-        discrete_state.set_value(self._command, command)
-        return command != raw
+        discrete_state.set_value(self._command, np.array(command))
+        return clipped
 
     def _initialize(self, context, discrete_state) -> EventStatus:
         self._hold_command(context, discrete_state)
