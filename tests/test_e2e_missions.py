@@ -34,10 +34,6 @@ from drake_codesign.stl import robustness
 MISSIONS = sorted(builtin_missions())
 WIND = 0.5
 CLAIM_PERIOD = 0.002  # s: the certified wind controller's poles reach 200 rad/s
-# Known failures, kept visible (README, "Limitations"): on these missions the rotor-level
-# plant's rate loop does not realize the tightest certificate (a 1 cm set, poles up to
-# 20 rad/s); the UAV leaves the set and flips.
-FULL_PLANT_FAILS = {"fbl-multi-mission"}
 
 
 @pytest.fixture(scope="module", params=MISSIONS)
@@ -72,11 +68,8 @@ def test_plan_holds_on_an_independent_dense_resampling(planned):
     assert dense >= margin - 1e-9
 
 
-def test_flight_satisfies_the_spec_within_the_bounds(planned, request):
+def test_flight_satisfies_the_spec_within_the_bounds(planned):
     mission, name, certificate, margin, plan = planned
-    if mission.name in FULL_PLANT_FAILS:
-        reason = "rotor-level plant does not realize the map1 certificate (README, Limitations)"
-        request.applymarker(pytest.mark.xfail(strict=True, reason=reason))
     result = fly_and_check(mission, certificate, name, margin, plan)
     for drone, outcome in result.drones.items():
         assert outcome.position_error <= certificate.delta_position, drone

@@ -168,7 +168,7 @@ PRESETS: dict[str, SynthesisSettings] = {
     "improved-map1": SynthesisSettings(
         mode="improved",
         acceleration=2.0,
-        jerk=10.0,
+        jerk=5.0,
         wind=0.0,
         angle_limit=0.03,
         thrust_deviation=0.15,
