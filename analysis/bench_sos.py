@@ -8,6 +8,11 @@ model; "none" when no level passes). The paper's figures (delta 1.75, 1,750 s wi
 MOSEK, SOSOPT) are printed alongside; MOSEK has no license here.
 
     .venv/bin/python analysis/bench_sos.py --runs 3
+    .venv/bin/python analysis/bench_sos.py --wind-sweep   # sound per-axis bound vs wind
+
+``--wind-sweep`` prints, per wind bound and for map0 (a 1, j 5) and map1 (a 2, j 5)
+limits, the smallest delta_position of a sound per-axis certificate over a grid of
+angle limits and thrust deviations (pole radius 20 rad/s), or "infeasible".
 """
 
 from __future__ import annotations
@@ -22,6 +27,7 @@ from multiprocessing import get_context
 import numpy as np
 
 from drake_codesign.control.assemble import synthesize_certificate
+from drake_codesign.control.axes import search_axes
 from drake_codesign.control.delta import error_bounds
 from drake_codesign.control.lqr import lqr_baseline
 from drake_codesign.control.settings import PRESETS
@@ -81,11 +87,46 @@ def _one_run(name: str) -> dict:
     }
 
 
+WIND_SWEEP = (0.0, 0.1, 0.2, 0.25, 0.3, 0.35, 0.4, 0.5)
+SWEEP_ANGLES = (0.03, 0.05, 0.08, 0.12, 0.16, 0.2)
+SWEEP_THRUST = (0.15, 0.25, 0.4, 0.6, 0.8, 1.0)
+
+
+def wind_sweep() -> None:
+    """The table of ``--wind-sweep`` (see the module docstring)."""
+    limits = {"map0": (1.0, 5.0), "map1": (2.0, 5.0)}
+    print(f"{'wind':>5s} " + " ".join(f"{name + ' d_pos (alpha, kappa)':>30s}" for name in limits))
+    for wind in WIND_SWEEP:
+        cells = []
+        for acceleration, jerk in limits.values():
+            settings = replace(
+                PRESETS["improved-map0-wind025"],
+                acceleration=acceleration,
+                jerk=jerk,
+                wind=wind,
+                max_pole_radius=20.0,
+            )
+            found = search_axes(settings, SWEEP_ANGLES, SWEEP_THRUST)
+            if found is None:
+                cells.append(f"{'infeasible':>30s}")
+                continue
+            best, result = found
+            bound = result.error_bounds()[:3].max()
+            cells.append(
+                f"{bound:>13.4f} ({best.angle_limit:.2f}, {best.thrust_deviation:.2f})".rjust(30)
+            )
+        print(f"{wind:5.2f} " + " ".join(cells), flush=True)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--runs", type=int, default=3, help="runs per configuration")
     parser.add_argument("--only", nargs="*", default=None, help="configuration names")
+    parser.add_argument("--wind-sweep", action="store_true", help="per-axis bound vs wind")
     args = parser.parse_args()
+    if args.wind_sweep:
+        wind_sweep()
+        return
     names = args.only or list(CONFIGURATIONS)
     rows = []
     context = get_context("spawn")

@@ -10,7 +10,13 @@ import numpy as np
 import pytest
 
 from drake_codesign.control.assemble import synthesize_certificate
-from drake_codesign.control.axes import axis_blocks, recheck, synthesize_axes, tilt_loss_bound
+from drake_codesign.control.axes import (
+    axis_blocks,
+    recheck,
+    search_axes,
+    synthesize_axes,
+    tilt_loss_bound,
+)
 from drake_codesign.control.certificate import Certificate, certificate_from_json
 from drake_codesign.control.dynamics import (
     error_derivative,
@@ -122,3 +128,20 @@ def test_bad_max_form_is_one_input_error(V):
     data["V"] = V
     with pytest.raises(InputError, match="V"):
         certificate_from_json(data, "c.json")
+
+
+def test_search_picks_the_smallest_position_bound_and_reports_infeasible_grids():
+    grid = ((0.08, 0.12), (0.4, 0.6))
+    best, result = search_axes(SETTINGS, *grid)
+    bound = result.error_bounds()[:3].max()
+    for alpha in grid[0]:
+        for kappa in grid[1]:
+            try:
+                other = synthesize_axes(
+                    replace(SETTINGS, angle_limit=alpha, thrust_deviation=kappa)
+                )
+            except SynthesisError:
+                continue
+            assert bound <= other.error_bounds()[:3].max() + 1e-12
+    assert (best.angle_limit, best.thrust_deviation) in [(a, k) for a in grid[0] for k in grid[1]]
+    assert search_axes(replace(SETTINGS, wind=0.6), (0.1,), (0.5,)) is None

@@ -49,7 +49,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from pydrake.solvers import MathematicalProgram
@@ -426,3 +426,30 @@ def synthesize_axes(settings: SynthesisSettings, progress=None) -> AxesSynthesis
         solver_name,
         time.perf_counter() - start,
     )
+
+
+def search_axes(
+    settings: SynthesisSettings,
+    angle_limits: tuple[float, ...],
+    thrust_deviations: tuple[float, ...],
+) -> tuple[SynthesisSettings, AxesSynthesisResult] | None:
+    """The (angle_limit, thrust_deviation) of a grid with the smallest position bound.
+
+    Both are design choices of the per-axis model (the bounds the set must keep, which
+    in turn size the coupling terms), so a small grid search picks them.
+
+    Returns:
+        (the best settings, its result), or None when no grid point is feasible.
+    """
+    best = None
+    for alpha in angle_limits:
+        for kappa in thrust_deviations:
+            candidate = replace(settings, angle_limit=alpha, thrust_deviation=kappa)
+            try:
+                result = synthesize_axes(candidate)
+            except (SynthesisError, InconsistentLimitsError):
+                continue
+            bound = float(result.error_bounds()[:3].max())
+            if best is None or bound < best[0]:
+                best = (bound, candidate, result)
+    return None if best is None else (best[1], best[2])
