@@ -11,9 +11,10 @@ the flown trajectories and checks every link of the guarantee chain:
     => the flown trajectories satisfy the specification.
 
 Each link is checked independently on the simulated flight (tracking error
-against the bound at the logged samples, inputs against their limits, rotor
-speeds against the mixer's limits, robustness of the flown trace), so a broken
-link is reported, not assumed.
+against the bound in continuous time, from the log at the control period and a
+between-samples allowance, inputs against their limits, rotor speeds against
+the mixer's limits, robustness of the flown trace at the control period), so a
+broken link is reported, not assumed.
 """
 
 from __future__ import annotations
@@ -61,7 +62,12 @@ class DroneOutcome:
     """One UAV's flight against its bounds (errors in inf-norm).
 
     Attributes:
-        position_error: max |p - p_ref|_inf over the logged samples of the flight, m.
+        position_error: max |p - p_ref|_inf over the dense log of the flight (every control
+            period, :func:`drake_codesign.sim.log_period`), m.
+        position_error_bound: bound on max |p - p_ref|_inf over continuous time (the dense
+            maximum plus the between-samples allowance,
+            :meth:`drake_codesign.sim.SimulationResult.position_error_bound`), m; the
+            chain checks this one against delta_position.
         velocity_error: max |v - v_ref|_inf, m/s.
         attitude_error: max |(phi, theta)|_inf (paper mode) or against the reference attitude
             (improved mode), rad: the error coordinates the certificate's delta_attitude bounds.
@@ -70,6 +76,7 @@ class DroneOutcome:
     """
 
     position_error: float
+    position_error_bound: float
     velocity_error: float
     attitude_error: float
     saturation_events: int
@@ -86,7 +93,10 @@ class CodesignResult:
         margin: robustness margin the plan needed (from the certificate's deltas), m.
         plan: the :class:`drake_codesign.planning.PlanResult`.
         simulation: the :class:`drake_codesign.sim.SimulationResult`.
-        simulated_robustness: exact robustness of the spec on the flown trace, m.
+        simulated_robustness: exact robustness of the spec on the flown trace at the dense
+            log's period (the control period), m.
+        simulated_robustness_sampled: the same on the trace at the mission's sample period
+            (sim.csv), m.
         drones: per-UAV outcome.
         wind_within_assumption: the flight's wind bound is inside the certificate's.
         times_s: wall time per stage, s.
@@ -99,6 +109,7 @@ class CodesignResult:
     plan: Any
     simulation: Any
     simulated_robustness: float
+    simulated_robustness_sampled: float
     drones: dict[str, DroneOutcome]
     wind: float
     wind_within_assumption: bool
@@ -111,9 +122,10 @@ class CodesignResult:
 
     @property
     def tracking_within_bound(self) -> bool:
-        """Every UAV stayed within delta_position of its plan at every logged sample."""
+        """Every UAV stayed within delta_position of its plan at all times: the continuous-time
+        bound (dense maximum plus between-samples allowance) is within delta_position."""
         bound = self.certificate.delta_position
-        return all(d.position_error <= bound for d in self.drones.values())
+        return all(d.position_error_bound <= bound for d in self.drones.values())
 
     @property
     def inputs_within_bounds(self) -> bool:
@@ -258,15 +270,16 @@ def fly_and_check(
         progress=_log_simulation_progress,
     )
     simulation_s = time.perf_counter() - started
-    trace = flown.trace
-    simulated = robustness(
-        mission.spec, trace.states, trace.drone_names, mission.regions, trace.sample_period
+    simulated, sampled = (
+        robustness(mission.spec, t.states, t.drone_names, mission.regions, t.sample_period)
+        for t in (flown.dense_trace, flown.trace)
     )
     log.info("simulated in %.2f s: robustness %.3f", simulation_s, simulated)
-    errors = flown.max_tracking_error()
+    errors, bounds = flown.max_tracking_error(), flown.position_error_bound()
     drones = {
         name: DroneOutcome(
             position_error=errors[name]["position"],
+            position_error_bound=bounds[name],
             velocity_error=errors[name]["velocity"],
             attitude_error=errors[name]["attitude"],
             saturation_events=int(flown.saturation_events[name]),
@@ -282,6 +295,7 @@ def fly_and_check(
         plan=planned,
         simulation=flown,
         simulated_robustness=float(simulated),
+        simulated_robustness_sampled=float(sampled),
         drones=drones,
         wind=options.wind,
         wind_within_assumption=options.wind <= certificate.assumptions.wind + 1e-12,

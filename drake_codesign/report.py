@@ -54,6 +54,9 @@ def build_report(result: CodesignResult) -> dict[str, Any]:
             "assumptions": certificate.to_json()["assumptions"],
         },
         "required_margin": result.margin,
+        "simulated_robustness_sampled": result.simulated_robustness_sampled,
+        "dense_sample_period": result.simulation.dense_trace.sample_period,
+        "tracking_error_bound": {n: o.position_error_bound for n, o in result.drones.items()},
         "wind": {
             "max": result.wind,
             "assumed": certificate.assumptions.wind,

@@ -6,6 +6,21 @@ states, and turns the logs into a :class:`~drake_codesign.trace.Trace`
 (positions, velocities, accelerations; extra columns ``<drone>.phi``,
 ``<drone>.theta`` and, for the full model, rotor speeds ``<drone>.w1..w4``).
 
+Dense log: besides the sampled log (every mission sample period, all ports;
+:attr:`SimulationResult.trace`, sim.csv), the fleet is logged at the control
+period (the largest period that divides the mission's sample period and is at
+most the digital loops' periods, :func:`log_period`; 0.01 s by default, where
+every loop updates): positions, velocities, attitude, rotor speeds and the
+reference, not the accelerations (:attr:`SimulationResult.dense_trace`). The
+tracking errors and the flown robustness are measured on the dense log.
+Between two dense samples the position error is bounded in continuous time by
+:meth:`SimulationResult.position_error_bound`: the position error's derivative
+is the velocity error (for a C^1 reference; the planner's min-jerk splines are
+C^2) and the velocity error's derivative is a - a_ref, bounded by the thrust
+limit, g, the wind bound and the plan's largest acceleration
+(:func:`error_acceleration_bound`). The bound is about the simulated plant's
+ODE, as integrated.
+
 Integration: the flight stack is digital (sample-and-hold), so between two
 inner-loop samples the plant is a smooth ODE with constant rotor speeds; it is
 integrated with fixed-step second-order Runge-Kutta, one step per inner-loop
@@ -29,7 +44,7 @@ from pydrake.trajectories import PiecewisePolynomial
 from drake_codesign.control.certificate import Certificate
 from drake_codesign.control.error_coordinates import controller_variables
 from drake_codesign.errors import InputError
-from drake_codesign.systems.diagram import Fleet, FlightStack, make_fleet_diagram
+from drake_codesign.systems.diagram import Fleet, FleetLog, FlightStack, make_fleet_diagram
 from drake_codesign.systems.parameters import (
     AttitudeLoopGains,
     ControlTiming,
@@ -45,6 +60,7 @@ MAX_TILT = 1.5
 """|roll| or |pitch| above this (rad) counts as a lost UAV (the ZYX angles are singular at pi/2)."""
 
 _PARAMETER_TOLERANCE = 1e-9
+_STRIDE_TOLERANCE = 1e-6
 
 
 class SimulationDiverged(InputError):
@@ -98,7 +114,8 @@ class SimulationResult:
     """A flown fleet.
 
     Attributes:
-        trace: flown states at the sample times (see the module docstring for columns).
+        trace: flown states at the mission's sample times (see the module docstring for
+            columns; sim.csv): ``dense_trace`` subsampled.
         tracking_error: drone -> (n, 8) tracking error e at trace.t, in the certificate's
             error coordinates (the ones its deltas bound): [p - p_ref, v - v_ref, phi, theta]
             in paper mode; the attitude relative to the reference attitude in improved mode
@@ -108,6 +125,13 @@ class SimulationResult:
         mixer_clamps: drone -> inner-loop samples with a rotor speed clamped (0: ideal model).
         wall_time_s: wall time of the integration, s.
         model: ``"full"`` or ``"ideal"``.
+        dense_trace: the same flight at the log period (:func:`log_period`), the same columns
+            but the accelerations (NaN: absent; logging them costs a Python evaluation of the
+            plant's dynamics per sample, and no spec the chain can certify reads them, see
+            :func:`drake_codesign.stl.required_margin`).
+        dense_tracking_error: drone -> (m, 8) tracking error at dense_trace.t.
+        error_acceleration_bound: (3,) per-axis bound on |a - a_ref| over the whole flight,
+            m/s^2 (:func:`error_acceleration_bound`).
         wind: the wind settings flown.
     """
 
@@ -118,18 +142,97 @@ class SimulationResult:
     mixer_clamps: dict[str, int]
     wall_time_s: float
     model: str
+    dense_trace: Trace
+    dense_tracking_error: dict[str, np.ndarray]
+    error_acceleration_bound: np.ndarray
     wind: WindSettings = field(default_factory=WindSettings)
 
     def max_tracking_error(self) -> dict[str, dict[str, float]]:
         """drone -> max inf-norm of the position, velocity and attitude errors (m, m/s, rad).
 
-        Over the logged samples (``trace.t``), not between them.
+        Over the dense log (``dense_trace.t``); :meth:`position_error_bound` covers the
+        position error between its samples as well.
         """
         groups = {"position": slice(0, 3), "velocity": slice(3, 6), "attitude": slice(6, 8)}
         return {
             name: {group: float(np.max(np.abs(error[:, s]))) for group, s in groups.items()}
-            for name, error in self.tracking_error.items()
+            for name, error in self.dense_tracking_error.items()
         }
+
+    def position_error_bound(self) -> dict[str, float]:
+        """drone -> bound on max |p - p_ref|_inf over continuous time [0, duration], m.
+
+        Per axis, on each interval [t_k, t_k + h] of the dense log (h its period), with
+        e = p - p_ref, e' = v - v_ref (the plant's p' = v, the reference's p_ref' = v_ref)
+        and |e''| = |a - a_ref| <= A (``error_acceleration_bound``), Taylor's theorem from
+        the nearer end of the interval gives, for every t in it,
+        ``|e(t)| <= max(|e(t_k)|, |e(t_k+h)|) + max(|e'(t_k)|, |e'(t_k+h)|) h/2 + A h^2/8``;
+        the bound is the largest such value over intervals and axes.
+        """
+        h = self.dense_trace.sample_period
+        curvature = np.asarray(self.error_acceleration_bound) * h**2 / 8.0
+        bounds = {}
+        for name, error in self.dense_tracking_error.items():
+            position, velocity = np.abs(error[:, 0:3]), np.abs(error[:, 3:6])
+            ends = np.maximum(position[:-1], position[1:])
+            slopes = np.maximum(velocity[:-1], velocity[1:])
+            bounds[name] = float(np.max(ends + slopes * h / 2.0 + curvature))
+        return bounds
+
+
+def log_period(sample_period: float, timing: ControlTiming) -> float:
+    """The dense log period, s: sample_period / m for the smallest integer m >= 1 that makes
+    it at most both loops' periods (0.05 s / 5 = 0.01 s at the defaults)."""
+    control = min(timing.tracking_period, timing.attitude_period)
+    stride = max(1, math.ceil(sample_period / control - _STRIDE_TOLERANCE))
+    return sample_period / stride
+
+
+def max_abs_acceleration(trajectory: PiecewisePolynomial, duration: float) -> np.ndarray:
+    """(3,) per-axis max of |d^2 p / dt^2| of a position ``trajectory`` over [0, duration], m/s^2.
+
+    Exact up to rounding: each segment's second derivative is a polynomial, whose
+    extremes lie at the segment's ends or at real roots of its derivative.
+    """
+    acceleration = trajectory.derivative(2)
+    breaks = np.asarray(acceleration.get_segment_times())
+    peak = np.zeros(3)
+    for segment in range(acceleration.get_number_of_segments()):
+        start = breaks[segment]
+        if start >= duration:
+            break
+        length = min(breaks[segment + 1], duration) - start
+        for axis in range(3):
+            coefficients = acceleration.getPolynomial(segment, axis, 0).GetCoefficients()
+            coefficients = np.atleast_1d(coefficients)[::-1]  # highest power first
+            roots = np.roots(np.polyder(coefficients)) if coefficients.size > 2 else []
+            probes = [0.0, length] + [
+                r.real for r in roots if abs(r.imag) < 1e-12 and 0.0 < r.real < length
+            ]
+            peak[axis] = max(peak[axis], np.max(np.abs(np.polyval(coefficients, probes))))
+    return peak
+
+
+def error_acceleration_bound(
+    trajectories: Mapping[str, PiecewisePolynomial], duration: float, model: str,
+    parameters: QuadrotorParameters, certificate: Certificate, wind: float,
+) -> np.ndarray:  # fmt: skip
+    """(3,) per-axis bound on |a - a_ref| over [0, duration] for every UAV, m/s^2.
+
+    Plant: a = (f_t / m) R e_z - g e_z + w with |R e_z| components <= 1 at any attitude,
+    so |a_x|, |a_y| <= f_max / m + w and |a_z| <= f_max / m + g + w, where f_max is the
+    rotors' total thrust 4 b w_max^2 (full model) or the certificate's thrust bound (ideal
+    model, whose controller clips to it), and w the wind bound. Reference: the largest
+    |a_ref| per axis over all UAVs (:func:`max_abs_acceleration`).
+    """
+    if model == "full":
+        f_max = 4.0 * parameters.thrust_coefficient * parameters.max_rotor_speed**2
+    else:
+        bounds = certificate.assumptions
+        f_max = max(abs(bounds.input_lower[0]), abs(bounds.input_upper[0]))
+    plant = f_max / parameters.mass + np.array([0.0, 0.0, parameters.g]) + wind
+    reference = np.max([max_abs_acceleration(p, duration) for p in trajectories.values()], axis=0)
+    return plant + reference
 
 
 def check_parameters(certificate: Certificate, parameters: QuadrotorParameters, source: str):
@@ -222,7 +325,11 @@ def simulate(
     stack = FlightStack(
         certificate, model, parameters, gains or AttitudeLoopGains(), timing, layout=layout
     )
-    fleet = make_fleet_diagram({n: trajectories[n] for n in names}, stack, sample_period, winds)
+    period = log_period(sample_period, timing)
+    stride = int(round(sample_period / period))
+    fleet = make_fleet_diagram(
+        {n: trajectories[n] for n in names}, stack, sample_period, winds, dense_period=period
+    )
     simulator = Simulator(fleet.diagram)
     ResetIntegratorFromFlags(simulator, integrator, max_step or timing.attitude_period)
     _set_initial_states(fleet, mission, simulator.get_mutable_context())
@@ -238,8 +345,11 @@ def simulate(
             progress(t, duration)
     wall_time = time.perf_counter() - started
     log.info("simulated %d UAVs for %.1f s in %.2f s", len(names), duration, wall_time)
-    return _result(fleet, simulator.get_context(), certificate, n_samples, sample_period, model,
-                   wall_time, wind_settings)  # fmt: skip
+    return _result(
+        fleet, simulator.get_context(), certificate, n_samples, sample_period, stride, model,
+        wall_time, wind_settings,
+        error_acceleration_bound(trajectories, duration, model, parameters, certificate, wind),
+    )  # fmt: skip
 
 
 def _set_initial_states(fleet: Fleet, mission, context) -> None:
@@ -254,8 +364,8 @@ def _set_initial_states(fleet: Fleet, mission, context) -> None:
 
 
 def _check_divergence(fleet: Fleet, context) -> None:
-    """Raises SimulationDiverged at the first logged sample with a non-finite or flipped state."""
-    times, logs = fleet.logs(context)
+    """Raises SimulationDiverged at the first dense sample with a non-finite or flipped state."""
+    times, logs = fleet.dense.read(context)
     for name, logged in logs.items():
         states = logged["state8"]
         finite = np.all(np.isfinite(states), axis=0)
@@ -273,46 +383,70 @@ def _check_divergence(fleet: Fleet, context) -> None:
 
 def _result(
     fleet: Fleet, context, certificate: Certificate, n_samples: int, sample_period: float,
-    model: str, wall_time: float, wind: WindSettings,
+    stride: int, model: str, wall_time: float, wind: WindSettings, acceleration_bound: np.ndarray,
 ) -> SimulationResult:  # fmt: skip
-    """Turns the logs into a SimulationResult (first ``n_samples`` logged samples)."""
+    """Turns the logs into a SimulationResult: the sampled log's first ``n_samples`` samples
+    as the trace, the dense log's (``stride`` per sample period) up to the same time as the
+    dense trace."""
     names = tuple(fleet.uavs)
-    t = sample_period * np.arange(n_samples)
-    times, logged = fleet.logs(context)
-    if times.shape[0] < n_samples or not np.allclose(times[:n_samples], t, atol=1e-9):
-        raise RuntimeError(f"logger sampled at {times[:5]}..., expected {t[:5]}...")
-    states = np.zeros((len(names), n_samples, 9))
-    extra, errors, commands, saturations, clamps = {}, {}, {}, {}, {}
-    for i, name in enumerate(names):
-        logs = {port: values[:, :n_samples].T for port, values in logged[name].items()}
-        state8, reference = logs["state8"], logs["reference"]
-        states[i, :, 0:6] = state8[:, 0:6]
-        states[i, :, 6:9] = logs["acceleration"]
-        extra[f"{name}.phi"], extra[f"{name}.theta"] = state8[:, 6], state8[:, 7]
-        if "rotor_speeds" in logs:
-            for r in range(4):
-                extra[f"{name}.w{r + 1}"] = logs["rotor_speeds"][:, r]
-        error = controller_variables(
-            certificate, state8, reference[:, 0:3], reference[:, 3:6], reference[:, 6:9],
-            reference[:, 9:12],
-        )[:, 0:8]  # fmt: skip
-        errors[name], commands[name] = error, logs["command"]
-        uav_context = fleet.uavs[name].GetMyContextFromRoot(context)
-        saturations[name] = int(
-            fleet.uavs[name].GetOutputPort("saturation_events").Eval(uav_context)[0]
-        )
+    sampled, errors, commands = _log_trace(
+        fleet.sampled, context, certificate, n_samples, sample_period
+    )
+    n_dense = (n_samples - 1) * stride + 1
+    dense, dense_errors, _ = _log_trace(
+        fleet.dense, context, certificate, n_dense, sample_period / stride
+    )
+    saturations, clamps = {}, {}
+    for name in names:
+        uav, uav_context = fleet.uavs[name], fleet.uavs[name].GetMyContextFromRoot(context)
+        saturations[name] = int(uav.GetOutputPort("saturation_events").Eval(uav_context)[0])
         clamps[name] = (
-            int(fleet.uavs[name].GetOutputPort("clamp_events").Eval(uav_context)[0])
-            if fleet.uavs[name].HasOutputPort("clamp_events")
+            int(uav.GetOutputPort("clamp_events").Eval(uav_context)[0])
+            if uav.HasOutputPort("clamp_events")
             else 0
         )
     return SimulationResult(
-        trace=Trace(t=t, drone_names=names, states=states, extra=extra),
+        trace=sampled,
         tracking_error=errors,
         commands=commands,
         saturation_events=saturations,
         mixer_clamps=clamps,
         wall_time_s=wall_time,
         model=model,
+        dense_trace=dense,
+        dense_tracking_error=dense_errors,
+        error_acceleration_bound=acceleration_bound,
         wind=wind,
     )
+
+
+def _log_trace(
+    log: FleetLog, context, certificate: Certificate, n: int, period: float
+) -> tuple[Trace, dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """The first ``n`` samples (every ``period`` s) of a fleet log as a Trace (accelerations
+    NaN, i.e. absent, when the log has none), tracking errors (n, 8) and, when logged,
+    commands (n, 3)."""
+    t = period * np.arange(n)
+    times, logged = log.read(context)
+    if times.shape[0] < n or not np.allclose(times[:n], t, atol=1e-9):
+        raise RuntimeError(f"logger sampled at {times[:5]}..., expected {t[:5]}...")
+    names = tuple(logged)
+    states = np.full((len(names), n, 9), np.nan)
+    extra, errors, commands = {}, {}, {}
+    for i, name in enumerate(names):
+        logs = {port: values[:, :n].T for port, values in logged[name].items()}
+        state8, reference = logs["state8"], logs["reference"]
+        states[i, :, 0:6] = state8[:, 0:6]
+        if "acceleration" in logs:
+            states[i, :, 6:9] = logs["acceleration"]
+        extra[f"{name}.phi"], extra[f"{name}.theta"] = state8[:, 6], state8[:, 7]
+        if "rotor_speeds" in logs:
+            for r in range(4):
+                extra[f"{name}.w{r + 1}"] = logs["rotor_speeds"][:, r]
+        errors[name] = controller_variables(
+            certificate, state8, reference[:, 0:3], reference[:, 3:6], reference[:, 6:9],
+            reference[:, 9:12],
+        )[:, 0:8]  # fmt: skip
+        if "command" in logs:
+            commands[name] = logs["command"]
+    return Trace(t=t, drone_names=names, states=states, extra=extra), errors, commands

@@ -5,11 +5,15 @@ from __future__ import annotations
 import json
 import os
 import stat
+import subprocess
+import sys
 
+import numpy as np
 import pytest
 
 from drake_codesign.cli.main import main
 from drake_codesign.control.certificate import Certificate, shipped_certificates
+from drake_codesign.trace import read_trace
 
 REPORT_FIELDS = {
     "mission", "delta", "delta_position", "epsilon", "planned_robustness",
@@ -27,7 +31,7 @@ def run_folder(tmp_path_factory):
 
 def test_run_writes_every_output(run_folder, capsys):
     names = {p.name for p in run_folder.iterdir()}
-    assert {"plan.csv", "sim.csv", "report.json", "replay.html"} <= names
+    assert {"plan.csv", "sim.csv", "sim_dense.csv", "report.json", "replay.html"} <= names
     assert any(n.endswith(".png") for n in names)
     umask = os.umask(0o022)
     os.umask(umask)
@@ -48,14 +52,31 @@ def test_report_has_the_design_fields(run_folder):
     assert report["chain"]["holds"] is True
 
 
-def test_run_output_checks_with_the_check_command(run_folder, capsys):
+@pytest.mark.parametrize(
+    "trace, field", [("sim_dense.csv", "simulated_robustness"),
+                     ("sim.csv", "simulated_robustness_sampled")],
+)  # fmt: skip
+def test_run_output_checks_with_the_check_command(run_folder, capsys, trace, field):
     capsys.readouterr()
-    code = main(["check", "--mission", "fbl-reach-avoid", "--trace", str(run_folder / "sim.csv"),
+    code = main(["check", "--mission", "fbl-reach-avoid", "--trace", str(run_folder / trace),
                  "--json"])  # fmt: skip
     assert code == 0
     result = json.loads(capsys.readouterr().out)
     report = json.loads((run_folder / "report.json").read_text())
-    assert result["robustness"] == pytest.approx(report["simulated_robustness"], abs=1e-9)
+    assert result["robustness"] == pytest.approx(report[field], abs=1e-9)
+
+
+def test_sim_csv_is_the_dense_log_at_the_mission_sample_period(run_folder):
+    sampled = read_trace(run_folder / "sim.csv")
+    dense = read_trace(run_folder / "sim_dense.csv")
+    report = json.loads((run_folder / "report.json").read_text())
+    assert sampled.sample_period == pytest.approx(0.05)
+    assert (
+        dense.sample_period == pytest.approx(report["dense_sample_period"]) == pytest.approx(0.01)
+    )
+    np.testing.assert_allclose(dense.states[:, ::5, 0:6], sampled.states[:, :, 0:6], atol=1e-9)
+    for name, bound in report["tracking_error_bound"].items():
+        assert report["max_tracking_error"][name]["position"] <= bound <= report["delta_position"]
 
 
 def _one_line_exit_2(capsys, argv, needle):
@@ -105,3 +126,16 @@ def test_negative_seed(tmp_path, capsys):
     argv = ["run", "fbl-reach-avoid", "--wind", "0.1", "--seed", "-1", "--out", str(out)]
     _one_line_exit_2(capsys, argv, "--seed: expected a non-negative integer, got -1")
     assert not out.exists()
+
+
+def test_quiet_run_prints_nothing_on_stderr(tmp_path):
+    """With -q not even Drake's own messages (Meshcat's "listening for connections") appear."""
+    result = subprocess.run(
+        [sys.executable, "-m", "drake_codesign.cli.main", "-q", "run", "fbl-reach-avoid",
+         "--out", str(tmp_path / "out")],
+        capture_output=True, text=True, check=False, timeout=300,
+    )  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    assert (tmp_path / "out" / "replay.html").is_file()
+    assert result.stderr == ""
+    assert result.stdout.startswith("mission fbl-reach-avoid")

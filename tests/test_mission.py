@@ -93,6 +93,21 @@ def test_fbl_reach_avoid_scales_to_16_drones(n):
             assert np.abs(starts[i] - starts[j]).max() > 0.2
 
 
+def test_fbl_reach_avoid_extra_starts_are_near_the_goal_and_apart():
+    """Starts 13-16 (ours): in the workspace, outside Unsafe, >= 0.5 m from every other start
+    (the 0.2 m separation plus room for any certified margin) and at most 1.25 m from Goal."""
+    mission = fbl_reach_avoid(16)
+    starts = np.array([d.start for d in mission.drones])
+    goal = mission.regions["goal"]
+    for i in range(12, 16):
+        assert mission.workspace.contains(starts[i])
+        assert not mission.regions["unsafe"].contains(starts[i])
+        others = np.delete(starts, i, axis=0)
+        assert np.abs(others - starts[i]).max(axis=1).min() >= 0.5
+        outside = np.maximum(goal.lower - starts[i], starts[i] - goal.upper)
+        assert outside.max() <= 1.25
+
+
 def test_fbl_multi_mission_roles_follow_fly_by_logic():
     mission = fbl_multi_mission(3)
     assert mission.drone_names == ("uav1", "uav2", "uav3")

@@ -135,13 +135,14 @@ def test_non_finite_trajectory_is_refused():
 
 
 def test_non_finite_state_stops_the_simulation():
-    """A NaN in the controller makes uav2's state NaN: stopped at the first bad sample."""
+    """A NaN in the controller makes uav2's state NaN: stopped at the first bad sample of
+    the dense log (every 0.01 s, the control period), one control period in."""
     controller = dict(CERTIFICATE.controller)
     thrust = controller["thrust"]
     controller["thrust"] = SparsePolynomial(thrust.exponents, thrust.coefficients * np.nan)
     bad = dataclasses.replace(CERTIFICATE, controller=controller)
     mission = dataclasses.replace(MISSION, drones=MISSION.drones[::-1])  # uav2 first
-    with pytest.raises(SimulationDiverged, match=r"simulation:uav2 at t=0.050 s: .*not finite"):
+    with pytest.raises(SimulationDiverged, match=r"simulation:uav2 at t=0.010 s: .*not finite"):
         simulate(mission, reach_plan(), bad)
 
 

@@ -82,15 +82,26 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def configure_logging(quiet: bool) -> None:
+    """Progress messages (INFO) to stderr, or with ``quiet`` warnings and errors only.
+
+    The level sits on the stderr handler as well as on the root logger: pydrake sets its
+    own ``drake`` logger to INFO when it is imported (after this call), and a logger with
+    its own level hands its records to the root's handlers whatever the root's level, so
+    only the handler's level keeps Drake's messages (e.g. "Meshcat listening for
+    connections at ...") off stderr under ``-q``.
+    """
+    level = logging.WARNING if quiet else logging.INFO
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setLevel(level)
+    logging.basicConfig(level=level, format="%(message)s", handlers=[handler])
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the console script; returns the exit code."""
     try:
         args = build_parser().parse_args(argv)
-        logging.basicConfig(
-            level=logging.WARNING if args.quiet else logging.INFO,
-            format="%(message)s",
-            stream=sys.stderr,
-        )
+        configure_logging(quiet=args.quiet)
         command = importlib.import_module(f"drake_codesign.cli.{args.command}")
         code = command.run(args)
     except InputError as error:

@@ -20,7 +20,8 @@ log = logging.getLogger(__name__)
 
 
 def run(args: argparse.Namespace) -> int:
-    """Loads, plans, simulates, checks; writes plan.csv, sim.csv, report.json, replay, figures."""
+    """Loads, plans, simulates, checks; writes plan.csv, sim.csv, sim_dense.csv, report.json,
+    replay, figures."""
     if not (math.isfinite(args.wind) and args.wind >= 0):
         raise InputError("--wind", "", f"expected a non-negative number, got {args.wind}")
     if args.seed < 0:
@@ -80,6 +81,7 @@ def _write_outputs(folder: Path, result: CodesignResult, html: bool) -> None:
 
     write_trace(folder / "plan.csv", result.plan.to_trace())
     write_trace(folder / "sim.csv", result.simulation.trace)
+    write_trace(folder / "sim_dense.csv", result.simulation.dense_trace)
     started = time.perf_counter()
     if html:
         from drake_codesign.viz.replay import save_replay_html
@@ -108,15 +110,20 @@ def summary_table(result: CodesignResult) -> str:
         f"  required margin {result.margin:.3f}   planned robustness "
         f"{result.plan.robustness:.3f} (continuous >= {result.plan.robustness_continuous:.3f})"
         f"   simulated robustness {result.simulated_robustness:.3f}",
-        f"  {'UAV':<10}{'pos err':>9}{'bound':>8}{'vel err':>9}{'att err':>9}"
+        f"  {'UAV':<10}{'pos err':>9}{'cont err':>9}{'bound':>8}{'vel err':>9}{'att err':>9}"
         f"{'saturated':>11}{'clamped':>9}",
     ]
     for name, outcome in result.drones.items():
         lines.append(
-            f"  {name:<10}{outcome.position_error:>9.4f}{certificate.delta_position:>8.3f}"
+            f"  {name:<10}{outcome.position_error:>9.4f}{outcome.position_error_bound:>9.4f}"
+            f"{certificate.delta_position:>8.3f}"
             f"{outcome.velocity_error:>9.4f}{outcome.attitude_error:>9.4f}"
             f"{outcome.saturation_events:>11d}{outcome.mixer_clamps:>9d}"
         )
+    lines.append(
+        f"  (pos err: max over the {result.simulation.dense_trace.sample_period:g} s log; "
+        "cont err: bound between its samples, checked)"
+    )
     lines.append(
         f"  chain: wind {ok[result.wind_within_assumption]}, margin {ok[result.planned_margin_met]}"
         f", tracking {ok[result.tracking_within_bound]}, inputs {ok[result.inputs_within_bounds]}"

@@ -52,7 +52,12 @@ from drake_codesign.systems.tracking_controller import TrackingController
 MODELS = ("full", "ideal")
 LAYOUTS = ("fused", "separate")
 LOGGED_PORTS = ("state8", "acceleration", "reference", "command", "rotor_speeds")
-"""Output ports of a UAV subdiagram that :func:`make_fleet_diagram` logs (rotor_speeds: full)."""
+"""Output ports of a UAV subdiagram that :func:`make_fleet_diagram` logs at the sample period
+(rotor_speeds: full)."""
+DENSE_PORTS = ("state8", "reference", "rotor_speeds")
+"""Output ports it also logs at the dense period: what the tracking errors need, and the rotor
+speeds; not the acceleration, which the plant computes in Python from its full dynamics
+(logging it every 0.01 s made a 4-UAV flight 20 % slower, measured)."""
 
 
 @dataclass(frozen=True)
@@ -156,24 +161,20 @@ def _add_controller(builder: DiagramBuilder, stack: FlightStack, reference) -> T
 
 
 @dataclass(frozen=True)
-class Fleet:
-    """A built fleet diagram and the handles a simulation needs.
+class FleetLog:
+    """One VectorLogSink for the whole fleet: every UAV's logged ports, stacked by a
+    Multiplexer (each leaf system costs the simulator a little at every step, so one
+    logger is cheaper than one per UAV and port).
 
     Attributes:
-        diagram: the whole Diagram; its subsystems are named after the UAVs.
-        uavs: UAV name -> its closed-loop subdiagram.
-        logger: one VectorLogSink for the whole fleet: every UAV's logged ports, stacked
-            by a Multiplexer (each leaf system costs the simulator a little at every
-            step, so one logger is cheaper than one per UAV and port).
+        logger: the VectorLogSink.
         rows: UAV name -> logged port name -> the logger's rows holding that port.
     """
 
-    diagram: Diagram
-    uavs: dict[str, Diagram]
     logger: VectorLogSink
     rows: dict[str, dict[str, slice]]
 
-    def logs(self, context) -> tuple[np.ndarray, dict[str, dict[str, np.ndarray]]]:
+    def read(self, context) -> tuple[np.ndarray, dict[str, dict[str, np.ndarray]]]:
         """The samples logged so far in the root ``context``.
 
         Returns:
@@ -188,40 +189,75 @@ class Fleet:
         return record.sample_times(), values
 
 
+@dataclass(frozen=True)
+class Fleet:
+    """A built fleet diagram and the handles a simulation needs.
+
+    Attributes:
+        diagram: the whole Diagram; its subsystems are named after the UAVs.
+        uavs: UAV name -> its closed-loop subdiagram.
+        sampled: the log of :data:`LOGGED_PORTS` at the sample period.
+        dense: the log of :data:`DENSE_PORTS` at the dense period.
+    """
+
+    diagram: Diagram
+    uavs: dict[str, Diagram]
+    sampled: FleetLog
+    dense: FleetLog
+
+    def logs(self, context) -> tuple[np.ndarray, dict[str, dict[str, np.ndarray]]]:
+        """The sampled log so far (:meth:`FleetLog.read`)."""
+        return self.sampled.read(context)
+
+
+def _add_log(builder: DiagramBuilder, name: str, uavs: Mapping[str, Diagram], ports, period):
+    """A :class:`FleetLog` named ``name`` of the ``ports`` each UAV has, every ``period`` s."""
+    rows, logged = {}, []
+    for uav_name, uav in uavs.items():
+        rows[uav_name] = {}
+        for port in (p for p in ports if uav.HasOutputPort(p)):
+            start = sum(output.size() for output in logged)
+            logged.append(uav.GetOutputPort(port))
+            rows[uav_name][port] = slice(start, start + logged[-1].size())
+    stack_ports = builder.AddNamedSystem(f"{name}_stack", Multiplexer([p.size() for p in logged]))
+    for i, output in enumerate(logged):
+        builder.Connect(output, stack_ports.get_input_port(i))
+    logger = builder.AddNamedSystem(
+        name, VectorLogSink(stack_ports.get_output_port().size(), period)
+    )
+    builder.Connect(stack_ports.get_output_port(), logger.get_input_port())
+    return FleetLog(logger=logger, rows=rows)
+
+
 def make_fleet_diagram(
     trajectories: Mapping[str, PiecewisePolynomial],
     stack: FlightStack,
     sample_period: float,
     winds: Mapping[str, PiecewisePolynomial] | None = None,
+    dense_period: float | None = None,
 ) -> Fleet:
-    """One closed loop per UAV, their :data:`LOGGED_PORTS` logged every ``sample_period`` s.
+    """One closed loop per UAV, their :data:`LOGGED_PORTS` logged every ``sample_period`` s and
+    their :data:`DENSE_PORTS` every ``dense_period`` s.
 
     Args:
         trajectories: UAV name -> planned position (3x1 PiecewisePolynomial), in order.
         stack: the flight stack every UAV uses.
-        sample_period: logging period, s (the trace's sample period).
+        sample_period: period of the sampled log, s (the trace's sample period).
         winds: UAV name -> wind acceleration (3x1, m/s^2) over time; missing: no wind.
+        dense_period: period of the dense log, s (:func:`drake_codesign.sim.log_period`: the
+            control period, so that the errors are checked wherever the digital loops
+            update); None: ``sample_period``.
     """
     builder = DiagramBuilder()
-    uavs, rows, logged = {}, {}, []
+    uavs = {}
     for name, trajectory in trajectories.items():
         uav = builder.AddNamedSystem(name, make_uav_closed_loop(name, trajectory, stack))
         uavs[name] = uav
         if winds is not None and name in winds:
             wind = builder.AddNamedSystem(f"{name}_wind", TrajectorySource(winds[name]))
             builder.Connect(wind.get_output_port(), uav.GetInputPort("wind"))
-        rows[name] = {}
-        for port in (p for p in LOGGED_PORTS if uav.HasOutputPort(p)):
-            start = sum(output.size() for output in logged)
-            logged.append(uav.GetOutputPort(port))
-            rows[name][port] = slice(start, start + logged[-1].size())
-    stack_ports = builder.AddNamedSystem("log_stack", Multiplexer([p.size() for p in logged]))
-    for i, output in enumerate(logged):
-        builder.Connect(output, stack_ports.get_input_port(i))
-    logger = builder.AddNamedSystem(
-        "log", VectorLogSink(stack_ports.get_output_port().size(), sample_period)
-    )
-    builder.Connect(stack_ports.get_output_port(), logger.get_input_port())
+    sampled = _add_log(builder, "log", uavs, LOGGED_PORTS, sample_period)
+    dense = _add_log(builder, "dense_log", uavs, DENSE_PORTS, dense_period or sample_period)
     diagram = builder.Build()
     diagram.set_name("fleet")
-    return Fleet(diagram=diagram, uavs=uavs, logger=logger, rows=rows)
+    return Fleet(diagram=diagram, uavs=uavs, sampled=sampled, dense=dense)

@@ -4,7 +4,8 @@
   flown paths blue (paper Fig. 3);
 - ``positions.png``: planned vs flown x, y, z over time per UAV (Fig. 4);
 - ``tracking_errors.png``: position, velocity and attitude errors (inf-norm per
-  group) over time with the certificate's delta bounds (Fig. 5);
+  group) over time, on the dense log (every control period), with the
+  certificate's delta bounds (Fig. 5);
 - ``robustness.png``: the specification's robustness rho(phi, t) over time on the
   planned and the flown traces.
 """
@@ -102,7 +103,7 @@ def tracking_error_figure(sim, bounds) -> Figure:
     """Fig. 5: inf-norm error of every UAV per group, with the group's delta bound.
 
     Args:
-        sim: SimulationResult.
+        sim: SimulationResult (its dense log: the samples the chain checks).
         bounds: a Certificate (per-group delta_position/velocity/attitude) or one float
             delta for every group.
     """
@@ -113,9 +114,9 @@ def tracking_error_figure(sim, bounds) -> Figure:
     groups = (("position (m)", slice(0, 3)), ("velocity (m/s)", slice(3, 6)),
               ("roll, pitch (rad)", slice(6, 8)))  # fmt: skip
     figure, axes = plt.subplots(3, 1, figsize=(9, 7.5), sharex=True)
-    t = sim.trace.t
+    t = sim.dense_trace.t
     for (label, columns), delta, ax in zip(groups, deltas, axes, strict=True):
-        for name, error in sim.tracking_error.items():
+        for name, error in sim.dense_tracking_error.items():
             worst = np.abs(error[:, columns]).max(axis=1)
             ax.plot(t, worst, linewidth=1.0, label=name)
         ax.axhline(delta, color="k", linestyle="--", linewidth=1.0, label=f"delta = {delta:.3g}")
