@@ -27,13 +27,12 @@ def time_once(mission_name: str, synthesize: bool, html: bool) -> dict[str, floa
     mission = load_mission(mission_name)
     synthesis_s = 0.0
     if synthesize:
-        from drake_codesign.control.assemble import certificate_from_result
+        from drake_codesign.control.assemble import synthesize_certificate
         from drake_codesign.control.settings import PRESETS
-        from drake_codesign.control.synthesis import synthesize as run_sos
 
         preset, _ = mission_certificate(mission)
         started = time.perf_counter()
-        certificate = certificate_from_result(run_sos(PRESETS[preset]))
+        certificate, _ = synthesize_certificate(PRESETS[preset])
         synthesis_s = time.perf_counter() - started
         name = f"synthesized ({preset})"
     else:

@@ -4,8 +4,8 @@ Each configuration is synthesized --runs times, every run in a fresh process (so
 resident memory is that run's own); the table gives medians, the solver, the resulting
 delta values, and the ratio of delta_position to the LQR baseline measured in the same
 run (Drake's LQR on the hover linearization at its smallest certified level under the same
-model; "none" when no level passes). The paper's figures (delta 1.75, 1,750 s with
-MOSEK, SOSOPT) are printed alongside; MOSEK has no license here.
+model -- per block for the axes model; "none" when no level passes). The paper's figures
+(delta 1.75, 1,750 s with MOSEK, SOSOPT) are printed alongside; MOSEK has no license here.
 
     .venv/bin/python analysis/bench_sos.py --runs 3
     .venv/bin/python analysis/bench_sos.py --wind-sweep   # sound per-axis bound vs wind
@@ -29,7 +29,7 @@ import numpy as np
 from drake_codesign.control.assemble import synthesize_certificate
 from drake_codesign.control.axes import search_axes
 from drake_codesign.control.delta import error_bounds
-from drake_codesign.control.lqr import lqr_baseline
+from drake_codesign.control.lqr import lqr_axes_baseline, lqr_baseline
 from drake_codesign.control.settings import PRESETS
 
 CONFIGURATIONS = {
@@ -66,11 +66,14 @@ def _one_run(name: str) -> dict:
         key = "initial" if step.step.startswith("axis-") else step.step
         steps.setdefault(key, []).append(step.wall_time_s)
     lqr_began = time.perf_counter()
-    baseline = lqr_baseline(settings)
+    if settings.model == "axes":
+        lqr_position = lqr_axes_baseline(settings)
+    else:
+        baseline = lqr_baseline(settings)
+        lqr_position = (
+            float(error_bounds(baseline.P, 1.0)[:3].max()) if np.isfinite(baseline.eta) else None
+        )
     lqr_time = time.perf_counter() - lqr_began
-    lqr_position = (
-        float(error_bounds(baseline.P, 1.0)[:3].max()) if np.isfinite(baseline.eta) else None
-    )
     return {
         "name": name,
         "total_s": total,

@@ -23,6 +23,7 @@ from drake_codesign.control.dynamics import (
     reference_attitude_rates,
     reference_thrust_attitude,
 )
+from drake_codesign.control.lqr import lqr_axes_baseline
 from drake_codesign.control.polynomial import MaxOfPolynomials
 from drake_codesign.control.settings import PRESETS
 from drake_codesign.control.synthesis import SynthesisError
@@ -145,3 +146,10 @@ def test_search_picks_the_smallest_position_bound_and_reports_infeasible_grids()
             assert bound <= other.error_bounds()[:3].max() + 1e-12
     assert (best.angle_limit, best.thrust_deviation) in [(a, k) for a in grid[0] for k in grid[1]]
     assert search_axes(replace(SETTINGS, wind=0.6), (0.1,), (0.5,)) is None
+
+
+@pytest.mark.parametrize("preset", ["improved-map0-wind025", "improved-map0-calm", "improved-map1"])
+def test_synthesis_beats_the_per_axis_lqr_baseline(preset):
+    ours = synthesize_axes(PRESETS[preset]).error_bounds()[:3].max()
+    baseline = lqr_axes_baseline(PRESETS[preset])
+    assert baseline is None or ours < baseline

@@ -59,14 +59,14 @@ def _certificate(args: argparse.Namespace, mission) -> tuple[str, Certificate, f
         return args.controller, certificate, 0.0
     if args.synthesize:
         # Re-synthesize with the settings the shipped default certificate was made with.
-        from drake_codesign.control.assemble import certificate_from_result
+        from drake_codesign.control.assemble import synthesize_certificate
         from drake_codesign.control.settings import PRESETS
-        from drake_codesign.control.synthesis import SynthesisError, synthesize
+        from drake_codesign.control.synthesis import SynthesisError
 
         name, _ = mission_certificate(mission, wind=args.wind)
         started = time.perf_counter()
         try:
-            certificate = certificate_from_result(synthesize(PRESETS[name]))
+            certificate, _ = synthesize_certificate(PRESETS[name])
         except SynthesisError as error:
             raise NoSolutionError(f"synthesis with the {name} settings failed: {error}") from None
         return f"synthesized ({name} settings)", certificate, time.perf_counter() - started

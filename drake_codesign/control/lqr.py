@@ -70,3 +70,34 @@ def lqr_baseline(
         if best is None or check.invariance > best[1].invariance:
             best = (eta, check)
     return LqrBaseline(S / best[0], K, math.nan, best[1])
+
+
+def lqr_axes_baseline(
+    settings: SynthesisSettings,
+    state_weights: tuple[float, ...] = (10, 10, 10, 1, 1, 1, 1, 1),
+    input_weights: tuple[float, float, float] = (1.0, 1.0, 1.0),
+) -> float | None:
+    """The LQR baseline under the per-axis model (``model: axes``): the position bound, m.
+
+    Drake's LQR on the hover linearization is decoupled by axis (thrust: z; u_x: y, phi;
+    u_y: x, theta); per block, its cost-to-go is scaled to the smallest level that passes
+    :func:`drake_codesign.control.axes.recheck` (the same proof conditions the synthesis
+    meets). Returns the largest position extent over the blocks, or None when some block
+    has no passing level.
+    """
+    from drake_codesign.control.axes import axis_blocks, recheck
+
+    A, B = hover_linearization(settings)
+    K_lqr, S = LinearQuadraticRegulator(A, B, np.diag(state_weights), np.diag(input_weights))
+    K = -np.asarray(K_lqr)
+    bound = 0.0
+    for block in axis_blocks(settings):
+        index = list(block.indices)
+        S_block, K_block = S[np.ix_(index, index)], K[block.output, index]
+        levels = np.geomspace(1e-6, 1e3, 91) * float(np.trace(S_block))
+        passing = [eta for eta in levels if recheck(block, S_block / eta, K_block) >= 0]
+        if not passing:
+            return None
+        eta = passing[0]
+        bound = max(bound, math.sqrt(eta * np.linalg.inv(S_block)[0, 0]))
+    return bound

@@ -110,6 +110,11 @@ def build_model(settings: SynthesisSettings) -> UncertainLinearModel:
     model: mu = nu = gamma = g, rho = 1, no cross terms) and the disturbance box grows by
     ``settings.allowance`` per axis; that model is not a proof for the true dynamics.
     """
+    if settings.model not in ("sector", "hover"):
+        raise ValueError(
+            f"model {settings.model!r} has no one-ellipsoid form "
+            "(use drake_codesign.control.assemble.synthesize_certificate)"
+        )
     if settings.mode == "paper":
         model = _paper_model(settings)
     elif settings.mode == "improved":
