@@ -139,3 +139,16 @@ def test_quiet_run_prints_nothing_on_stderr(tmp_path):
     assert (tmp_path / "out" / "replay.html").is_file()
     assert result.stderr == ""
     assert result.stdout.startswith("mission fbl-reach-avoid")
+
+
+def test_run_synthesize_resynthesizes_the_default_certificate(tmp_path):
+    """--synthesize re-runs the default certificate's preset (per-axis here) end to end."""
+    out = tmp_path / "out"
+    assert (
+        main(["-q", "run", "fbl-reach-avoid", "--synthesize", "--no-html", "--out", str(out)]) == 0
+    )
+    report = json.loads((out / "report.json").read_text())
+    shipped = Certificate.load(shipped_certificates()["improved-map0-calm"])
+    assert report["delta_position"] == pytest.approx(shipped.delta_position, rel=0.02)
+    assert 0 < report["times_s"]["synthesis"] < 60
+    assert report["satisfied"]
