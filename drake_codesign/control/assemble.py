@@ -152,9 +152,11 @@ def certificate_from_axes(result: AxesSynthesisResult) -> Certificate:
         "variables": _NOTES_VARIABLES[s.mode],
         "set": "{V <= eta}, V = max(V_x, V_y, V_z): the product of one ellipsoid per axis "
         "(x: e1, e4, e8; y: e2, e5, e7; z: e3, e6)",
-        "soundness": "proof for the true trigonometric dynamics: per-axis vertex conditions "
+        "soundness": "proof for the true trigonometric dynamics of the 8-state model "
+        "(continuous time, attitude-rate inputs, DESIGN.md): per-axis vertex conditions "
         "with the couplings between axes and the trigonometric remainders as proven bounds "
-        "(drake_codesign.control.axes), re-checked with numpy",
+        "(drake_codesign.control.axes), re-checked with numpy; the sampled rotor-level "
+        "flight stack is checked by simulation only",
         "angle_limit_rad": s.angle_limit,
         "thrust_deviation_N": s.thrust_deviation,
         "max_pole_radius": s.max_pole_radius,

@@ -30,7 +30,7 @@ error dynamics (:func:`drake_codesign.control.dynamics.error_derivative`) are, e
 with c_z the maximum of |cos(Phi) cos(Theta) - cos(phi_ref) cos(theta_ref)| over the box,
 computed on a grid and raised by the grid's Lipschitz error (:func:`tilt_loss_bound`).
 Each block is then a linear system with one uncertain gain in an interval and one bounded
-additive disturbance, and a quadratic V_k is invariant for all of them iff its condition
+additive disturbance, and a quadratic V_k is invariant for all of them if its condition
 holds at the two gain vertices and the disturbance vertex (the disturbance box is
 symmetric and V_k even). At a boundary point of the product set some V_k = 1 while every
 other block is inside its ellipsoid, which is where the coupling bounds were proven: the

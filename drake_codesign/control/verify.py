@@ -234,7 +234,13 @@ def verify_certificate(
             inverse[:, support] = np.linalg.inv(block)
             directions.append(inverse)
         if len(blocks) > 1:
-            directions.append(_corner_directions(blocks, options.n_boundary // 2, rng))
+            gains = np.stack(
+                [
+                    certificate.controller[name].gradient(np.zeros(len(certificate.variables)))
+                    for name in ("thrust", "u_x", "u_y")
+                ]
+            )[:, :8]
+            directions.append(_corner_directions(blocks, options.n_boundary, rng, gains))
     boundary = problem.boundary_points(np.vstack(directions))
     derivative = problem.worst_derivative(boundary)
     boundary, derivative = _climb(problem, boundary, derivative, options, rng)
@@ -308,18 +314,29 @@ def _support_block(P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return support, P[np.ix_(support, support)]
 
 
-def _corner_directions(blocks, n: int, rng) -> np.ndarray:
+def _corner_directions(blocks, n: int, rng, gains: np.ndarray) -> np.ndarray:
     """Directions where several parts of a max reach the level together: (n, 8).
 
-    Each part contributes a random point of its own boundary (block form e_S' P_S e_S = 1)
-    scaled by 1 (on its boundary: half of the points have every part there) or by a
-    random factor in [0, 1]; where couplings between axes are worst, all parts are at
-    their extremes at once.
+    The couplings between axes are worst where the other parts sit at the points that
+    maximize what couples (an attitude error, a controller output), so each part
+    contributes, at random, either a random point of its own boundary or one of its
+    extremal points +-P_S^-1 c / sqrt(c' P_S^-1 c) for c a coordinate axis or a row of
+    ``gains`` (the controller's linear part, (3, 8)) restricted to its variables; scaled
+    by 1 (half of the points: every part on its boundary) or by a random factor in [0, 1].
     """
     points = np.zeros((n, 8))
     for support, block in blocks:
+        inverse = np.linalg.inv(block)
+        rows = np.vstack([np.eye(len(support)), gains[:, support]])
+        rows = rows[np.abs(rows).max(axis=1) > 0]
+        extremal = (rows @ inverse) / np.sqrt(np.einsum("ki,ij,kj->k", rows, inverse, rows))[
+            :, None
+        ]
+        extremal = np.vstack([extremal, -extremal])
         u = rng.standard_normal((n, len(support)))
         u /= np.sqrt(np.einsum("ni,ij,nj->n", u, block, u))[:, None]
+        use_extremal = rng.uniform(0, 1, n) < 0.5
+        u[use_extremal] = extremal[rng.integers(0, len(extremal), use_extremal.sum())]
         scale = np.where(np.arange(n) < n // 2, 1.0, rng.uniform(0, 1, n))
         points[:, support] += scale[:, None] * u
     return points
