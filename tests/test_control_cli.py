@@ -58,6 +58,19 @@ def test_bad_settings_are_one_line_errors(tmp_path, capsys, text, where):
         load_settings(config)
 
 
+@pytest.mark.parametrize("model", ["axes", "sector"])
+def test_inconsistent_limits_are_one_line_errors(tmp_path, capsys, model):
+    """A jerk limit whose feed-forward alone exceeds the rate inputs: exit 2, nothing written."""
+    config = tmp_path / "settings.yaml"
+    config.write_text(f"preset: improved-map0-calm\nmodel: {model}\njerk: 50\n")
+    out = tmp_path / "cert.json"
+    assert main(["synthesize", "--config", str(config), "--out", str(out)]) == 2
+    message = capsys.readouterr().err.strip()
+    assert message.startswith(f"error: {config}") and "feed-forward" in message
+    assert "\n" not in message
+    assert not out.exists()
+
+
 def test_infeasible_synthesis_writes_nothing(tmp_path, capsys):
     config = tmp_path / "settings.yaml"
     config.write_text("preset: paper\nmodel: sector\nangle_limit: 0.2\nthrust_deviation: 1.0\n")

@@ -54,6 +54,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from pydrake.solvers import MathematicalProgram
 
+from drake_codesign.control.lmi import golden_section_argmax, refined_multipliers
 from drake_codesign.control.settings import SynthesisSettings
 from drake_codesign.control.synthesis import (
     StepReport,
@@ -63,10 +64,9 @@ from drake_codesign.control.synthesis import (
 )
 from drake_codesign.control.uncertain_model import (
     InconsistentLimitsError,
-    reference_ranges,
+    improved_feedback_limits,
 )
 
-_GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0
 _TIGHTEN = 1e-5  # relative tightening of the input/attitude limits inside the solver
 _LAMBDA_GRID = tuple(np.geomspace(0.1, 60.0, 16))
 
@@ -151,22 +151,9 @@ def axis_blocks(settings: SynthesisSettings) -> tuple[AxisBlock, AxisBlock, Axis
     if s.mode != "improved":
         raise InconsistentLimitsError("the per-axis model needs mode 'improved'")
     alpha, kappa, m, w = s.angle_limit, s.thrust_deviation, s.mass, s.wind
-    ranges = reference_ranges(s)
+    ranges, (_, c_x, c_y) = improved_feedback_limits(s)
     gamma_lo, gamma_hi, beta = ranges["gamma_lo"], ranges["gamma_hi"], ranges["beta"]
     big = beta + alpha
-    if big >= math.pi / 2:
-        raise InconsistentLimitsError("reference tilt plus angle limit reaches 90 degrees")
-    if m * gamma_lo - kappa < s.input_lower[0] or m * gamma_hi + kappa > s.input_upper[0]:
-        raise InconsistentLimitsError(
-            f"reference thrust [{m * gamma_lo:.3g}, {m * gamma_hi:.3g}] N +- {kappa:g} N "
-            f"leaves the thrust bounds [{s.input_lower[0]:g}, {s.input_upper[0]:g}]"
-        )
-    c_x = min(s.input_upper[1], -s.input_lower[1]) - s.Ix * ranges["phi_rate"]
-    c_y = min(s.input_upper[2], -s.input_lower[2]) - s.Iy * ranges["theta_rate"]
-    if c_x <= 0 or c_y <= 0:
-        raise InconsistentLimitsError(
-            "the attitude feed-forward alone can exceed the u_x/u_y bounds at this jerk limit"
-        )
     leak = kappa * math.sin(big) / m
     cos_big = math.cos(big)
     x = AxisBlock(
@@ -252,14 +239,7 @@ def recheck(block: AxisBlock, P: np.ndarray, K: np.ndarray) -> float:
         def min_eig(lam, A=A, B=B):
             return np.linalg.eigvalsh(vertex_gram(P, K, lam, A, B, d))[0]
 
-        a, b = 0.0, 1e3
-        for _ in range(100):
-            c1, c2 = b - _GOLDEN * (b - a), a + _GOLDEN * (b - a)
-            if min_eig(c1) >= min_eig(c2):
-                b = c2
-            else:
-                a = c1
-        margins.append(min_eig((a + b) / 2.0))
+        margins.append(min_eig(golden_section_argmax(min_eig, 0.0, 1e3, 100)))
     return float(min(margins))
 
 
@@ -315,27 +295,24 @@ def solve_axis(
     def attempt(lam: float) -> float:
         start = time.perf_counter()
         P, K, status = _solve_block(block, lam, settings, solver)
-        accepted, extent = False, math.nan
+        accepted, margin_ok, extent = False, False, math.nan
         if P is not None and np.all(np.isfinite(P)) and np.all(np.isfinite(K)):
             try:
                 margin = recheck(block, P, K)
             except np.linalg.LinAlgError:
                 margin = -1.0
             extent = float(math.sqrt(np.linalg.inv(P)[0, 0]))
-            if margin >= 0 and (not best or extent < best["extent"]):
+            margin_ok = margin >= 0
+            if margin_ok and (not best or extent < best["extent"]):
                 best.update(P=P, K=K, lam=lam, margin=margin, status=status, extent=extent)
                 accepted = True
         if progress is not None:
             progress(lam, extent, status, accepted, time.perf_counter() - start)
-        return extent if accepted or (best and extent == best.get("extent")) else math.inf
+        return extent if margin_ok else math.inf
 
     values = [attempt(lam) for lam in _LAMBDA_GRID]
-    if best:
-        k = int(np.argmin(values))
-        low = math.log(_LAMBDA_GRID[max(k - 1, 0)])
-        high = math.log(_LAMBDA_GRID[min(k + 1, len(_LAMBDA_GRID) - 1)])
-        for fraction in (0.5 - 0.5 * _GOLDEN, 0.5 + 0.5 * _GOLDEN):
-            attempt(math.exp(low + fraction * (high - low)))
+    for lam in refined_multipliers(_LAMBDA_GRID, values):
+        attempt(lam)
     if not best:
         return None
     return AxisSolution(

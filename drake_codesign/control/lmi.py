@@ -18,6 +18,7 @@ multipliers are never trusted.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -90,13 +91,43 @@ def best_multipliers(
     def min_eig(lam):
         return np.linalg.eigvalsh(vertex_matrices(P, K, lam, model))[:, 0]
 
+    lam = golden_section_argmax(min_eig, lower, upper, iterations)
+    return lam, min_eig(lam)
+
+
+def refined_multipliers(grid, values) -> tuple[float, ...]:
+    """Two more multipliers to try around the best of a grid search over the multiplier.
+
+    Args:
+        grid: the multipliers tried, increasing.  values: their objective values (smaller
+            is better; inf or NaN where a multiplier gave nothing).
+    Returns:
+        The golden-section points of log(lam) between the best point's grid neighbours;
+        () when no grid point gave a finite value.
+    """
+    best = int(np.argmin(values))
+    if not np.isfinite(values[best]):
+        return ()
+    low = math.log(grid[max(best - 1, 0)])
+    high = math.log(grid[min(best + 1, len(grid) - 1)])
+    return tuple(
+        math.exp(low + fraction * (high - low))
+        for fraction in (0.5 - 0.5 * _GOLDEN, 0.5 + 0.5 * _GOLDEN)
+    )
+
+
+def golden_section_argmax(f, lower, upper, iterations: int):
+    """The maximizer of a concave f on [lower, upper], by golden-section search.
+
+    Elementwise: ``lower``, ``upper`` (arrays or floats) bracket independent problems and
+    ``f`` maps an array of points to their values. Returns the final brackets' midpoints.
+    """
     a, b = lower, upper
     for _ in range(iterations):
         c, d = b - _GOLDEN * (b - a), a + _GOLDEN * (b - a)
-        keep_left = min_eig(c) >= min_eig(d)
+        keep_left = f(c) >= f(d)
         a, b = np.where(keep_left, a, c), np.where(keep_left, d, b)
-    lam = (a + b) / 2.0
-    return lam, min_eig(lam)
+    return (a + b) / 2.0
 
 
 def check_conditions(P: np.ndarray, K: np.ndarray, model: UncertainLinearModel) -> ConditionCheck:

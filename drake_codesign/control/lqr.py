@@ -51,15 +51,22 @@ def hover_linearization(settings: SynthesisSettings) -> tuple[np.ndarray, np.nda
     return evaluate(Jacobian(derivative, x)), evaluate(Jacobian(derivative, u))
 
 
+def hover_lqr(
+    settings: SynthesisSettings, state_weights, input_weights
+) -> tuple[np.ndarray, np.ndarray]:
+    """Drake's LQR on :func:`hover_linearization`: (K (3, 8) with u_fb = K e, S (8, 8))."""
+    A, B = hover_linearization(settings)
+    K_lqr, S = LinearQuadraticRegulator(A, B, np.diag(state_weights), np.diag(input_weights))
+    return -np.asarray(K_lqr), S
+
+
 def lqr_baseline(
     settings: SynthesisSettings,
     state_weights: tuple[float, ...] = (10, 10, 10, 1, 1, 1, 1, 1),
     input_weights: tuple[float, float, float] = (1.0, 1.0, 1.0),
 ) -> LqrBaseline:
     """LQR gain and cost-to-go, at the smallest level that passes the vertex conditions."""
-    A, B = hover_linearization(settings)
-    K_lqr, S = LinearQuadraticRegulator(A, B, np.diag(state_weights), np.diag(input_weights))
-    K = -np.asarray(K_lqr)
+    K, S = hover_lqr(settings, state_weights, input_weights)
     model = build_model(settings)
     levels = np.geomspace(1e-4, 1e3, 57) * float(np.trace(S))
     best = None
@@ -87,9 +94,7 @@ def lqr_axes_baseline(
     """
     from drake_codesign.control.axes import axis_blocks, recheck
 
-    A, B = hover_linearization(settings)
-    K_lqr, S = LinearQuadraticRegulator(A, B, np.diag(state_weights), np.diag(input_weights))
-    K = -np.asarray(K_lqr)
+    K, S = hover_lqr(settings, state_weights, input_weights)
     bound = 0.0
     for block in axis_blocks(settings):
         index = list(block.indices)

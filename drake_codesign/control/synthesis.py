@@ -43,7 +43,12 @@ from pydrake.solvers import (
     SolverOptions,
 )
 
-from drake_codesign.control.lmi import ConditionCheck, check_conditions, vertex_matrices
+from drake_codesign.control.lmi import (
+    ConditionCheck,
+    check_conditions,
+    refined_multipliers,
+    vertex_matrices,
+)
 from drake_codesign.control.settings import SynthesisSettings
 from drake_codesign.control.uncertain_model import UncertainLinearModel, build_model
 
@@ -470,12 +475,8 @@ def synthesize(
         return value if math.isfinite(value) else math.inf
 
     values = [initial(lam) for lam in lambda_grid]
-    best_index = int(np.argmin(values))
-    if math.isfinite(values[best_index]):
-        low = math.log(lambda_grid[max(best_index - 1, 0)])
-        high = math.log(lambda_grid[min(best_index + 1, len(lambda_grid) - 1)])
-        for fraction in (0.5 - 0.5 * (np.sqrt(5) - 1) / 2, 0.5 + 0.5 * (np.sqrt(5) - 1) / 2):
-            initial(math.exp(low + fraction * (high - low)))
+    for lam in refined_multipliers(lambda_grid, values):
+        initial(lam)
     if not best:
         raise SynthesisError(
             "initial step: no valid certificate (" + "; ".join(f"{s.status}" for s in steps) + ")"

@@ -244,19 +244,45 @@ def reference_ranges(s: SynthesisSettings) -> dict[str, float]:
     }
 
 
-def _improved_model(s: SynthesisSettings) -> UncertainLinearModel:
-    alpha, kappa, m = s.angle_limit, s.thrust_deviation, s.mass
+def improved_feedback_limits(s: SynthesisSettings) -> tuple[dict[str, float], np.ndarray]:
+    """Improved mode: the reference ranges and the limits (3,) of |k_t|, |k_x|, |k_y| (N, N m,
+    N m) that keep the inputs, feed-forward included, within their bounds.
+
+    Raises:
+        InconsistentLimitsError: the reference tilt plus the angle limit reaches 90 degrees,
+            the reference thrust +- thrust_deviation leaves the thrust bounds, or the
+            attitude feed-forward alone can exceed the u_x/u_y bounds.
+    """
+    kappa, m = s.thrust_deviation, s.mass
     ranges = reference_ranges(s)
     gamma_lo, gamma_hi = ranges["gamma_lo"], ranges["gamma_hi"]
-    big = ranges["beta"] + alpha  # Phi = Theta
-    if big >= math.pi / 2:
+    if ranges["beta"] + s.angle_limit >= math.pi / 2:
         raise InconsistentLimitsError("reference tilt plus angle limit reaches 90 degrees")
-    sin_big, cos_big = math.sin(big), math.cos(big)
     if m * gamma_lo - kappa < s.input_lower[0] or m * gamma_hi + kappa > s.input_upper[0]:
         raise InconsistentLimitsError(
             f"reference thrust [{m * gamma_lo:.3g}, {m * gamma_hi:.3g}] N +- {kappa:g} N "
             f"leaves the thrust bounds [{s.input_lower[0]:g}, {s.input_upper[0]:g}]"
         )
+    limits = np.array(
+        [
+            kappa,
+            _feedback_limit(s.input_lower[1], s.input_upper[1], s.Ix * ranges["phi_rate"]),
+            _feedback_limit(s.input_lower[2], s.input_upper[2], s.Iy * ranges["theta_rate"]),
+        ]
+    )
+    if np.any(limits <= 0):
+        raise InconsistentLimitsError(
+            "the attitude feed-forward alone can exceed the u_x/u_y bounds at this jerk limit"
+        )
+    return ranges, limits
+
+
+def _improved_model(s: SynthesisSettings) -> UncertainLinearModel:
+    alpha, m = s.angle_limit, s.mass
+    ranges, limits = improved_feedback_limits(s)
+    gamma_lo, gamma_hi = ranges["gamma_lo"], ranges["gamma_hi"]
+    big = ranges["beta"] + alpha  # Phi = Theta
+    sin_big, cos_big = math.sin(big), math.cos(big)
     intervals = {
         "a48": (gamma_lo * cos_big**2, gamma_hi),
         "tau_x": (-sin_big, sin_big),
@@ -282,17 +308,6 @@ def _improved_model(s: SynthesisSettings) -> UncertainLinearModel:
     cross = gamma_hi * sin_big**2 * alpha  # |a47 e7|
     upper = np.array([s.wind + cross, s.wind, s.wind])
     rates = np.array([ranges["phi_rate"], ranges["theta_rate"]])
-    limits = np.array(
-        [
-            kappa,
-            _feedback_limit(s.input_lower[1], s.input_upper[1], s.Ix * rates[0]),
-            _feedback_limit(s.input_lower[2], s.input_upper[2], s.Iy * rates[1]),
-        ]
-    )
-    if np.any(limits <= 0):
-        raise InconsistentLimitsError(
-            "the attitude feed-forward alone can exceed the u_x/u_y bounds at this jerk limit"
-        )
     notes = {
         "reference_ranges": ranges,
         "sector_intervals": {name: list(bounds) for name, bounds in intervals.items()},

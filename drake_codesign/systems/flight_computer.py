@@ -28,6 +28,7 @@ from pydrake.systems.framework import EventStatus, LeafSystem
 
 from drake_codesign.control.certificate import Certificate
 from drake_codesign.systems.attitude_loop import attitude_wrench
+from drake_codesign.systems.counters import count_event
 from drake_codesign.systems.mixer import mix
 from drake_codesign.systems.parameters import (
     AttitudeLoopGains,
@@ -39,12 +40,6 @@ from drake_codesign.systems.tracking_controller import ClippedController
 
 _select_state8 = itemgetter(*FULL_TO_IDEAL)
 """Plant state (12,) -> the 8-state [p, v, phi, theta] (a tuple)."""
-
-
-def _count(discrete_state, index: int) -> None:
-    """Adds one to the (1,) counter in discrete-state group ``index``."""
-    counter = discrete_state.get_mutable_vector(index)
-    counter.SetAtIndex(0, counter.GetAtIndex(0) + 1.0)
 
 
 class FlightComputer(LeafSystem):
@@ -121,14 +116,14 @@ class FlightComputer(LeafSystem):
         state = self._state_port.Eval(context).tolist()
         held_command = discrete_state.value(self._command).tolist()  # read before it is replaced
         if self._hold_rotor_speeds(state, held_command, discrete_state):
-            _count(discrete_state, self._clamps)
+            count_event(discrete_state, self._clamps)
         if self._hold_command(state, context, discrete_state):
-            _count(discrete_state, self._saturations)
+            count_event(discrete_state, self._saturations)
         return EventStatus.Succeeded()
 
     def _sample_controller(self, context, discrete_state) -> EventStatus:
         if self._hold_command(self._state_port.Eval(context).tolist(), context, discrete_state):
-            _count(discrete_state, self._saturations)
+            count_event(discrete_state, self._saturations)
         return EventStatus.Succeeded()
 
     def _sample_mixer(self, context, discrete_state) -> EventStatus:
@@ -137,5 +132,5 @@ class FlightComputer(LeafSystem):
         held_command = context.get_discrete_state(self._command).value().tolist()
         state = self._state_port.Eval(context).tolist()
         if self._hold_rotor_speeds(state, held_command, discrete_state):
-            _count(discrete_state, self._clamps)
+            count_event(discrete_state, self._clamps)
         return EventStatus.Succeeded()

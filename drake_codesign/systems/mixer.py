@@ -20,6 +20,7 @@ import math
 import numpy as np
 from pydrake.systems.framework import EventStatus, LeafSystem
 
+from drake_codesign.systems.counters import count_event
 from drake_codesign.systems.parameters import QuadrotorParameters
 
 CLAMP_TOLERANCE = 1e-9
@@ -108,6 +109,5 @@ class Mixer(LeafSystem):
         speeds, clamped = mix(self._wrench_port.Eval(context).tolist(), self._parameters)
         discrete_state.set_value(self._rotor_speeds, np.array(speeds))
         if clamped:
-            counter = discrete_state.get_mutable_vector(self._clamp_events)
-            counter.SetAtIndex(0, counter.GetAtIndex(0) + 1.0)
+            count_event(discrete_state, self._clamp_events)
         return EventStatus.Succeeded()

@@ -23,6 +23,7 @@ import numpy as np
 from pydrake.systems.framework import EventStatus, LeafSystem
 
 from drake_codesign.control.certificate import CONTROLLER_OUTPUTS, Certificate
+from drake_codesign.systems.counters import count_event
 
 
 class CompiledPolynomials:
@@ -177,6 +178,5 @@ class TrackingController(LeafSystem):
     def _update(self, context, discrete_state) -> EventStatus:
         """Periodic sample; ``discrete_state`` starts as a copy of the current state."""
         if self._hold_command(context, discrete_state):
-            counter = discrete_state.get_mutable_vector(self._saturations)
-            counter.SetAtIndex(0, counter.GetAtIndex(0) + 1.0)
+            count_event(discrete_state, self._saturations)
         return EventStatus.Succeeded()
