@@ -10,9 +10,10 @@ model -- per block for the axes model; "none" when no level passes). The paper's
     .venv/bin/python analysis/bench_sos.py --runs 3
     .venv/bin/python analysis/bench_sos.py --wind-sweep   # sound per-axis bound vs wind
 
-``--wind-sweep`` prints, per wind bound and for map0 (a 1, j 5) and map1 (a 2, j 5)
-limits, the smallest delta_position of a sound per-axis certificate over a grid of
-angle limits and thrust deviations (pole radius 20 rad/s), or "infeasible".
+``--wind-sweep`` prints, per wind bound, for improved and flat mode and for map0 (a 1, j 5)
+and map1 (a 2, j 5) limits, the smallest delta_position of a sound per-axis certificate
+over a grid of angle limits and thrust deviations (pole radius 20 rad/s), or
+"infeasible".
 """
 
 from __future__ import annotations
@@ -42,13 +43,24 @@ CONFIGURATIONS = {
         thrust_deviation=1.5,
         allowance=0.0,
     ),
-    "improved-map0 (wind 0.5, hover)": PRESETS["improved-map0"],
-    "improved-map0, axes, wind 0.5": replace(
+    "improved-map0 (flat, wind 0.5)": PRESETS["improved-map0"],
+    "improved-map1 (flat, wind 0.5)": PRESETS["improved-map1"],
+    "improved, axes, map0, wind 0.5": replace(
         PRESETS["improved-map0-wind025"], wind=0.5, angle_limit=0.16, thrust_deviation=1.0
+    ),
+    "improved, hover, map0, wind 0.5": replace(  # the session-2 certificate, numeric only
+        PRESETS["improved-map0-wind025"],
+        angle_limit=0.22,
+        thrust_deviation=2.0,
+        wind=0.5,
+        model="hover",
+        allowance=0.5,
+        objective="delta",
+        max_pole_radius=None,
     ),
     "improved-map0-wind025 (axes)": PRESETS["improved-map0-wind025"],
     "improved-map0-calm (axes)": PRESETS["improved-map0-calm"],
-    "improved-map1 (calm, axes)": PRESETS["improved-map1"],
+    "improved-map1-calm (axes)": PRESETS["improved-map1-calm"],
 }
 
 
@@ -93,30 +105,37 @@ def _one_run(name: str) -> dict:
 WIND_SWEEP = (0.0, 0.1, 0.2, 0.25, 0.3, 0.35, 0.4, 0.5)
 SWEEP_ANGLES = (0.03, 0.05, 0.08, 0.12, 0.16, 0.2)
 SWEEP_THRUST = (0.15, 0.25, 0.4, 0.6, 0.8, 1.0)
+FLAT_SWEEP_ANGLES = (0.03, 0.05, 0.08, 0.12, 0.16, 0.2, 0.25, 0.3)
 
 
 def wind_sweep() -> None:
     """The table of ``--wind-sweep`` (see the module docstring)."""
-    limits = {"map0": (1.0, 5.0), "map1": (2.0, 5.0)}
-    print(f"{'wind':>5s} " + " ".join(f"{name + ' d_pos (alpha, kappa)':>30s}" for name in limits))
+    columns = {
+        f"{mode} {name}": (mode, acceleration)
+        for mode in ("improved", "flat")
+        for name, acceleration in (("map0", 1.0), ("map1", 2.0))
+    }
+    print(f"{'wind':>5s} " + " ".join(f"{name + ' d_pos (alpha, kappa)':>32s}" for name in columns))
     for wind in WIND_SWEEP:
         cells = []
-        for acceleration, jerk in limits.values():
+        for mode, acceleration in columns.values():
             settings = replace(
                 PRESETS["improved-map0-wind025"],
+                mode=mode,
                 acceleration=acceleration,
-                jerk=jerk,
+                jerk=5.0,
                 wind=wind,
                 max_pole_radius=20.0,
             )
-            found = search_axes(settings, SWEEP_ANGLES, SWEEP_THRUST)
+            angles = SWEEP_ANGLES if mode == "improved" else FLAT_SWEEP_ANGLES
+            found = search_axes(settings, angles, SWEEP_THRUST)
             if found is None:
-                cells.append(f"{'infeasible':>30s}")
+                cells.append(f"{'infeasible':>32s}")
                 continue
             best, result = found
             bound = result.error_bounds()[:3].max()
             cells.append(
-                f"{bound:>13.4f} ({best.angle_limit:.2f}, {best.thrust_deviation:.2f})".rjust(30)
+                f"{bound:>13.4f} ({best.angle_limit:.2f}, {best.thrust_deviation:.2f})".rjust(32)
             )
         print(f"{wind:5.2f} " + " ".join(cells), flush=True)
 

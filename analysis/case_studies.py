@@ -8,7 +8,8 @@ Drake Diagram, check the specification on the flight) for:
   (the paper's controller structure) and once with the improved one;
 - Fly-by-Logic's original map0 reach-avoid and map1 multi-mission
   (``fbl-reach-avoid``, ``fbl-multi-mission``) with the improved certificate --
-  with the paper's delta these cannot be certified at all, and the table says so.
+  with the paper's delta these cannot be certified at all, and the table says so --
+  and with the flat-mode certificates in random wind 0.5 m/s^2.
 
 It prints one table with the paper's numbers beside ours and writes each run's
 outputs (plan.csv, sim.csv, report.json, figures, replay.html) under --out.
@@ -25,7 +26,7 @@ from pathlib import Path
 from drake_codesign.control.certificate import Certificate, select_certificate
 from drake_codesign.errors import InputError
 from drake_codesign.mission import load_mission
-from drake_codesign.pipeline import run_codesign
+from drake_codesign.pipeline import RunOptions, run_codesign
 from drake_codesign.report import build_report
 from drake_codesign.stl import required_margin
 
@@ -33,22 +34,26 @@ PAPER = {
     "reach-avoid": {"planned_robustness": 1.88, "delta": 1.75},
     "multi-mission": {"planned_robustness": 1.85, "delta": 1.75},
 }
-RUNS = [
-    ("reach-avoid", "paper"),
-    ("reach-avoid", "improved"),
-    ("multi-mission", "paper"),
-    ("multi-mission", "improved"),
-    ("fbl-reach-avoid", "paper"),
-    ("fbl-reach-avoid", "improved"),
-    ("fbl-multi-mission", "paper"),
-    ("fbl-multi-mission", "improved"),
+RUNS = [  # (mission, certificate mode, random wind bound m/s^2 on the rotor-level plant)
+    ("reach-avoid", "paper", 0.0),
+    ("reach-avoid", "improved", 0.0),
+    ("multi-mission", "paper", 0.0),
+    ("multi-mission", "improved", 0.0),
+    ("fbl-reach-avoid", "paper", 0.0),
+    ("fbl-reach-avoid", "improved", 0.0),
+    ("fbl-multi-mission", "paper", 0.0),
+    ("fbl-multi-mission", "improved", 0.0),
+    ("fbl-reach-avoid", "flat", 0.5),
+    ("fbl-multi-mission", "flat", 0.5),
 ]
+WIND_SEED = 1
 
 
-def certificate_for(mission, mode: str) -> tuple[str, Certificate] | None:
-    """The tightest shipped certificate of ``mode`` covering the mission's limits, or None."""
+def certificate_for(mission, mode: str, wind: float) -> tuple[str, Certificate] | None:
+    """The tightest shipped certificate of ``mode`` covering the mission's limits and the
+    wind, or None."""
     try:
-        return select_certificate(mission.limits, mode=mode)
+        return select_certificate(mission.limits, wind=wind, mode=mode)
     except InputError:
         return None
 
@@ -64,15 +69,15 @@ def main() -> None:
     from drake_codesign.viz.figures import save_figures
 
     header = (
-        f"{'mission':<18}{'controller':<20}{'delta':>7}{'d_pos':>7}{'margin':>8}"
+        f"{'mission':<18}{'controller':<20}{'wind':>5}{'delta':>7}{'d_pos':>7}{'margin':>8}"
         f"{'planned':>9}{'paper':>7}{'flown':>8}{'max err':>9}{'chain':>9}"
     )
     rows = [header, "-" * len(header)]
-    for mission_name, mode in RUNS:
+    for mission_name, mode, wind in RUNS:
         if args.only and mission_name not in args.only:
             continue
         mission = load_mission(mission_name)
-        chosen = certificate_for(mission, mode)
+        chosen = certificate_for(mission, mode, wind)
         paper = PAPER.get(mission_name, {}).get("planned_robustness")
         paper_text = f"{paper:>7.2f}" if paper else f"{'-':>7}"
         if chosen is None:
@@ -83,11 +88,13 @@ def main() -> None:
             mission.spec, certificate.delta_position, certificate.delta_velocity
         )
         try:
-            result = run_codesign(mission, certificate, name)
+            options = RunOptions(wind=wind, seed=WIND_SEED)
+            result = run_codesign(mission, certificate, name, options)
         except InputError as error:
             rows.append(f"{mission_name:<18}{name:<20}  failed: {error}")
             continue
-        out = args.out / f"{mission_name}-{mode}"
+        suffix = f"-wind{wind:g}" if wind else ""
+        out = args.out / f"{mission_name}-{mode}{suffix}"
         out.mkdir(parents=True, exist_ok=True)
         write_trace(out / "plan.csv", result.plan.to_trace())
         write_trace(out / "sim.csv", result.simulation.trace)
@@ -108,14 +115,15 @@ def main() -> None:
         if result.plan.robustness < margin:
             verdict = "no plan"
         rows.append(
-            f"{mission_name:<18}{name:<20}{certificate.delta:>7.3f}"
+            f"{mission_name:<18}{name:<20}{wind:>5.2f}{certificate.delta:>7.3f}"
             f"{certificate.delta_position:>7.3f}{margin:>8.3f}{result.plan.robustness:>9.3f}"
             f"{paper_text}{result.simulated_robustness:>8.3f}{worst:>9.4f}{verdict:>9}"
         )
     print("\n".join(rows))
     print(
         "\npaper: delta 1.75 (inf-norm, all components) with MOSEK in 1,750 s; planned "
-        "robustness 1.88 (reach-avoid), 1.85 (multi-mission)."
+        "robustness 1.88 (reach-avoid), 1.85 (multi-mission). wind: random, bounded per "
+        f"axis, seed {WIND_SEED}, on the rotor-level plant."
     )
 
 

@@ -45,7 +45,9 @@ def test_tilt_loss_bound_covers_dense_sampling_and_is_tight(beta, alpha):
     assert sampled.max() <= bound <= sampled.max() + 1e-3
 
 
-@pytest.mark.parametrize("preset", ["improved-map0-wind025", "improved-map0-calm", "improved-map1"])
+@pytest.mark.parametrize(
+    "preset", ["improved-map0-wind025", "improved-map0-calm", "improved-map1-calm"]
+)
 def test_block_bounds_contain_the_true_error_dynamics(preset):
     """Random points of the box the blocks assume, random references: every velocity-row
     derivative is gain x state + a term within the disturbance bound, the attitude rows
@@ -148,7 +150,9 @@ def test_search_picks_the_smallest_position_bound_and_reports_infeasible_grids()
     assert search_axes(replace(SETTINGS, wind=0.6), (0.1,), (0.5,)) is None
 
 
-@pytest.mark.parametrize("preset", ["improved-map0-wind025", "improved-map0-calm", "improved-map1"])
+@pytest.mark.parametrize(
+    "preset", ["improved-map0-wind025", "improved-map0-calm", "improved-map1-calm"]
+)
 def test_synthesis_beats_the_per_axis_lqr_baseline(preset):
     ours = synthesize_axes(PRESETS[preset]).error_bounds()[:3].max()
     baseline = lqr_axes_baseline(PRESETS[preset])

@@ -45,10 +45,14 @@ def _load(name: str) -> Certificate:
 
 def test_the_team_certificates_are_shipped():
     expected = {"paper", "improved-map0", "improved-map0-wind025", "improved-map0-calm"}
-    assert expected | {"improved-map1"} <= set(SHIPPED)
+    assert expected | {"improved-map1", "improved-map1-calm"} <= set(SHIPPED)
 
 
-@pytest.mark.parametrize("name", ["improved-map0-wind025", "improved-map0-calm", "improved-map1"])
+@pytest.mark.parametrize(
+    "name",
+    ["improved-map0", "improved-map1", "improved-map0-wind025", "improved-map0-calm",
+     "improved-map1-calm"],
+)  # fmt: skip
 def test_per_axis_certificates_claim_a_proof(name):
     c = _load(name)
     assert isinstance(c.V, MaxOfPolynomials) and len(c.V.parts) == 3

@@ -20,7 +20,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from drake_codesign.control.certificate import select_certificate
+from drake_codesign.control.certificate import (
+    Certificate,
+    select_certificate,
+    shipped_certificates,
+)
 from drake_codesign.errors import InputError
 from drake_codesign.mission import builtin_missions, load_mission
 from drake_codesign.pipeline import (
@@ -33,7 +37,7 @@ from drake_codesign.stl import robustness
 
 MISSIONS = sorted(builtin_missions())
 WIND = 0.5
-CLAIM_PERIOD = 0.002  # s: the certified wind controller's poles reach 200 rad/s
+CLAIM_PERIOD = 0.002  # s: the claim is in continuous time; 500 Hz stays close to it
 
 
 @pytest.fixture(scope="module", params=MISSIONS)
@@ -126,29 +130,35 @@ def test_wind_beyond_the_assumption_is_flagged(planned):
     assert not result.chain_holds
 
 
-SOUND_WIND = 0.25  # m/s^2: the per-axis certificate's assumption (a proof, not a sample)
+ROTOR_LEVEL_WIND = [  # (mission, wind m/s^2, certificate, seeds): per-axis proofs
+    ("fbl-reach-avoid", 0.25, "improved-map0-wind025", (1, 2)),  # improved mode
+    ("fbl-reach-avoid", 0.5, "improved-map0", (1, 2)),  # flat mode, map0 limits
+    ("fbl-multi-mission", 0.5, "improved-map1", (1,)),  # flat mode, map1 (a 2, jerk 5)
+]
 
 
-@pytest.fixture(scope="module")
-def planned_for_sound_wind():
-    """fbl-reach-avoid with the tightest certificate that covers wind 0.25."""
-    mission = load_mission("fbl-reach-avoid")
-    name, certificate = select_certificate(mission.limits, wind=SOUND_WIND)
+@pytest.fixture(scope="module", params=ROTOR_LEVEL_WIND, ids=lambda c: f"{c[0]}-{c[2]}")
+def planned_for_sound_wind(request):
+    """A mission planned for a shipped certificate that covers its wind, and the seeds."""
+    mission_name, wind, name, seeds = request.param
+    mission = load_mission(mission_name)
+    certificate = Certificate.load(shipped_certificates()[name])
     margin, plan, _ = plan_for_certificate(mission, certificate, name)
-    return mission, name, certificate, margin, plan
+    return mission, name, certificate, margin, plan, wind, seeds
 
 
-@pytest.mark.parametrize("seed", [1, 2])
-def test_sound_certificate_holds_under_wind_on_the_rotor_level_plant(planned_for_sound_wind, seed):
+def test_sound_certificate_holds_under_wind_on_the_rotor_level_plant(planned_for_sound_wind):
     """The per-axis certificate (a proof for the 8-state model) also carries the rotor-level
     plant through bounded random wind: every link of the chain, no input beyond its bound."""
-    mission, name, certificate, margin, plan = planned_for_sound_wind
+    mission, name, certificate, margin, plan, wind, seeds = planned_for_sound_wind
     assert certificate.notes["soundness"].startswith("proof")
-    options = RunOptions(wind=SOUND_WIND, seed=seed, model="full")
-    result = fly_and_check(mission, certificate, name, margin, plan, options)
-    assert result.wind_within_assumption
-    for drone, outcome in result.drones.items():
-        assert outcome.position_error <= certificate.delta_position, drone
-        assert outcome.saturation_events == 0, drone
-    assert result.simulated_robustness > 0
-    assert result.chain_holds
+    assert certificate.assumptions.wind >= wind
+    for seed in seeds:
+        options = RunOptions(wind=wind, seed=seed, model="full")
+        result = fly_and_check(mission, certificate, name, margin, plan, options)
+        assert result.wind_within_assumption
+        for drone, outcome in result.drones.items():
+            assert outcome.position_error <= certificate.delta_position, (seed, drone)
+            assert outcome.saturation_events == 0, (seed, drone)
+        assert result.simulated_robustness > 0
+        assert result.chain_holds, seed

@@ -46,8 +46,9 @@ def test_mixer_clamps_to_zero_and_to_max_speed():
     assert clamped and speeds[0] == 0.0 and max(speeds) <= PARAMETERS.max_rotor_speed
 
 
-def test_clamping_keeps_the_thrust_and_the_torque_direction():
-    """Priority to thrust: an unrealizable torque is scaled down, never turned into lift."""
+def test_clamping_keeps_the_thrust_then_the_roll_pitch_direction_then_yaw():
+    """Priorities: the thrust, then roll and pitch scaled together, then yaw in what is
+    left; an unrealizable torque is scaled down, never turned into lift."""
     rng = np.random.default_rng(1)
     hover = PARAMETERS.mass * PARAMETERS.g
     for _ in range(50):
@@ -57,10 +58,26 @@ def test_clamping_keeps_the_thrust_and_the_torque_direction():
         speeds = np.asarray(speeds)
         realized = np.asarray(rotor_wrench(speeds, PARAMETERS))
         assert realized[0] == pytest.approx(hover, rel=1e-9)
-        scale = realized[1:] / torque
+        scale = realized[1:3] / torque[:2]
         np.testing.assert_allclose(scale, scale[0], rtol=1e-6)
-        assert 0.0 <= scale[0] < 1.0
+        assert 0.0 <= scale[0] <= 1.0 + 1e-9
+        # A yaw demand never takes roll and pitch torque away (it may leave more room).
+        tilt_only = np.asarray(rotor_wrench(mix([hover, *torque[:2], 0.0], PARAMETERS)[0],
+                                            PARAMETERS))  # fmt: skip
+        assert np.all(np.abs(realized[1:3]) >= np.abs(tilt_only[1:3]) * (1 - 1e-6))
+        yaw_scale = realized[3] / torque[2]
+        assert -1e-9 <= yaw_scale <= 1.0 + 1e-9
         assert np.all(speeds >= 0) and np.all(speeds <= PARAMETERS.max_rotor_speed * (1 + 1e-12))
+
+
+def test_a_yaw_demand_beyond_the_rotors_leaves_roll_and_pitch_intact():
+    """The case that flipped the UAV when all torques were scaled together."""
+    hover = PARAMETERS.mass * PARAMETERS.g
+    speeds, clamped = mix([hover, 1.0, -0.5, 50.0], PARAMETERS)
+    realized = rotor_wrench(speeds, PARAMETERS)
+    assert clamped
+    np.testing.assert_allclose(realized[:3], [hover, 1.0, -0.5], rtol=1e-9)
+    assert 0.0 < realized[3] < 50.0
 
 
 def test_mixer_system_holds_speeds_and_counts_clamped_samples():

@@ -9,10 +9,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from drake_codesign.control.axes import AxesSynthesisResult, synthesize_axes
+from drake_codesign.control.axes import AxesSynthesisResult, flat_limits, synthesize_axes
 from drake_codesign.control.certificate import Certificate
 from drake_codesign.control.delta import error_bounds, group_bounds
 from drake_codesign.control.error_coordinates import MODE_VARIABLES
+from drake_codesign.control.flat import attitude_angle_bound
 from drake_codesign.control.polynomial import MaxOfPolynomials, SparsePolynomial
 from drake_codesign.control.settings import SynthesisSettings
 from drake_codesign.control.synthesis import SynthesisResult, synthesize
@@ -30,6 +31,30 @@ _NOTES_VARIABLES = {
         "time derivatives along the plan (from a_ref and the planned jerk). Inputs [f_t (N), "
         "u_x, u_y (N m)] = the controller polynomials at these 11 variables."
     ),
+    "flat": (
+        "e1..e6 = [p - p_ref, v - v_ref]; e7 = tan(phi)/cos(theta) + a_y/gamma_v, "
+        "e8 = tan(theta) - a_x/gamma_v (thrust-direction ratio errors, dimensionless; "
+        "gamma_v = a_z + g); f_ref_z = m gamma_v; rate_x, rate_y = d/dt (a_x, a_y)/gamma_v; "
+        "tilt_gain = 1/(cos(phi) cos(theta)), cos2_theta = cos(theta)^2, roll_gain = "
+        "cos(phi)^2 cos(theta), coupling = sin(phi) cos(phi) tan(theta) of the true angles "
+        "(drake_codesign.control.flat). Inputs [f_t (N), u_x, u_y (N m)] = the controller "
+        "polynomials at these 15 variables."
+    ),
+}
+
+
+_AXES_SOUNDNESS = {
+    "improved": "proof for the true trigonometric dynamics of the 8-state model "
+    "(continuous time, attitude-rate inputs, DESIGN.md): per-axis vertex conditions "
+    "with the couplings between axes and the trigonometric remainders as proven bounds "
+    "(drake_codesign.control.axes), re-checked with numpy; the sampled rotor-level "
+    "flight stack is checked by simulation only",
+    "flat": "proof for the true trigonometric dynamics of the 8-state model "
+    "(continuous time, attitude-rate inputs, DESIGN.md): the linearizing controller makes "
+    "every axis an exact linear chain with one gain interval and a proven bound on the "
+    "thrust feedback leaking through the tilt (drake_codesign.control.flat); per-axis "
+    "vertex conditions re-checked with numpy; the sampled rotor-level flight stack is "
+    "checked by simulation only",
 }
 
 
@@ -61,11 +86,49 @@ def _steps_notes(result) -> list[dict]:
     ]
 
 
+def flat_controller_polynomials(
+    K: np.ndarray, settings: SynthesisSettings
+) -> dict[str, SparsePolynomial]:
+    """The linearizing controller of :mod:`drake_codesign.control.flat` as polynomials.
+
+    Args:
+        K: (3, 8) feedback [k_t (N), v_x, v_y (1/s)] = K e.
+    """
+    variables = MODE_VARIABLES["flat"]
+    index = {name: i for i, name in enumerate(variables)}
+
+    def polynomial(terms: dict[tuple[str, ...], float]) -> SparsePolynomial:
+        exponents, coefficients = [], []
+        for names, coefficient in terms.items():
+            row = np.zeros(len(variables), dtype=np.int64)
+            for name in names:
+                row[index[name]] += 1
+            exponents.append(row)
+            coefficients.append(coefficient)
+        return SparsePolynomial(np.array(exponents), np.array(coefficients))
+
+    def times(factors: tuple[str, ...], gains: np.ndarray, scale: float) -> dict:
+        return {(*factors, f"e{i + 1}"): scale * gains[i] for i in range(8) if gains[i] != 0}
+
+    Ix, Iy = settings.Ix, settings.Iy
+    thrust = {("tilt_gain", "f_ref_z"): 1.0, **times(("tilt_gain",), K[0], 1.0)}
+    u_y = {("cos2_theta", "rate_x"): Iy, **times(("cos2_theta",), K[2], Iy)}
+    u_x = {
+        ("roll_gain", "rate_y"): -Ix,
+        **times(("roll_gain",), K[1], Ix),
+        ("coupling", "cos2_theta", "rate_x"): -Ix,
+        **times(("coupling", "cos2_theta"), K[2], -Ix),
+    }
+    return {"thrust": polynomial(thrust), "u_x": polynomial(u_x), "u_y": polynomial(u_y)}
+
+
 def controller_polynomials(
     result: SynthesisResult | AxesSynthesisResult,
 ) -> dict[str, SparsePolynomial]:
     """Feed-forward plus feedback K e for thrust, u_x, u_y (see the module docs of the model)."""
     s = result.settings
+    if s.mode == "flat":
+        return flat_controller_polynomials(result.K, s)
     n_vars = len(MODE_VARIABLES[s.mode])
     names = ("thrust", "u_x", "u_y")
     polynomials = {}
@@ -152,11 +215,7 @@ def certificate_from_axes(result: AxesSynthesisResult) -> Certificate:
         "variables": _NOTES_VARIABLES[s.mode],
         "set": "{V <= eta}, V = max(V_x, V_y, V_z): the product of one ellipsoid per axis "
         "(x: e1, e4, e8; y: e2, e5, e7; z: e3, e6)",
-        "soundness": "proof for the true trigonometric dynamics of the 8-state model "
-        "(continuous time, attitude-rate inputs, DESIGN.md): per-axis vertex conditions "
-        "with the couplings between axes and the trigonometric remainders as proven bounds "
-        "(drake_codesign.control.axes), re-checked with numpy; the sampled rotor-level "
-        "flight stack is checked by simulation only",
+        "soundness": _AXES_SOUNDNESS[s.mode],
         "angle_limit_rad": s.angle_limit,
         "thrust_deviation_N": s.thrust_deviation,
         "max_pole_radius": s.max_pole_radius,
@@ -174,6 +233,9 @@ def certificate_from_axes(result: AxesSynthesisResult) -> Certificate:
         },
         "steps": _steps_notes(result),
     }
+    if s.mode == "flat":
+        notes["attitude_angle_bound_rad"] = attitude_angle_bound(s.acceleration, s.g, s.angle_limit)
+        notes["flat_limits"] = flat_limits(s)
     return _certificate(result, MaxOfPolynomials(tuple(parts)), groups, notes)
 
 

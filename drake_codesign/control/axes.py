@@ -54,6 +54,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from pydrake.solvers import MathematicalProgram
 
+from drake_codesign.control import flat
 from drake_codesign.control.lmi import golden_section_argmax, refined_multipliers
 from drake_codesign.control.settings import SynthesisSettings
 from drake_codesign.control.synthesis import (
@@ -85,7 +86,8 @@ class AxisBlock:
         disturbance: bound of the additive term in the velocity row, m/s^2.
         feedback_limit: |K e| on the block's ellipsoid must stay below this (N or N m).
         angle_limit: |attitude error| on the ellipsoid must stay below this, rad; None: z.
-        input_gain: x/y: de_attitude = input_gain k (1/Iy, 1/Ix), 1/(kg m^2); z: unused (0).
+        input_gain: x/y: de_attitude = input_gain k (1/Iy, 1/Ix, 1/(kg m^2); flat mode: 1, k
+            is then the ratio rate v, 1/s); z: unused (0).
     """
 
     name: str
@@ -146,10 +148,13 @@ def tilt_loss_bound(beta: float, alpha: float, n: int = 401) -> float:
 
 
 def axis_blocks(settings: SynthesisSettings) -> tuple[AxisBlock, AxisBlock, AxisBlock]:
-    """The x, y, z blocks of the module docstring for ``settings`` (improved mode)."""
+    """The x, y, z blocks for ``settings``: improved mode as in the module docstring, flat
+    mode as in :mod:`drake_codesign.control.flat` (:func:`flat_blocks`)."""
     s = settings
+    if s.mode == "flat":
+        return flat_blocks(s)
     if s.mode != "improved":
-        raise InconsistentLimitsError("the per-axis model needs mode 'improved'")
+        raise InconsistentLimitsError("the per-axis model needs mode 'improved' or 'flat'")
     alpha, kappa, m, w = s.angle_limit, s.thrust_deviation, s.mass, s.wind
     ranges, (_, c_x, c_y) = improved_feedback_limits(s)
     gamma_lo, gamma_hi, beta = ranges["gamma_lo"], ranges["gamma_hi"], ranges["beta"]
@@ -179,6 +184,58 @@ def axis_blocks(settings: SynthesisSettings) -> tuple[AxisBlock, AxisBlock, Axis
         None,
         0.0,
     )
+    return x, y, z
+
+
+def flat_limits(s: SynthesisSettings) -> dict[str, float]:
+    """Flat mode: the tilt bound T, the feedback limits and the thrust range on the set.
+
+    Returns a dict with ``tilt`` (T), ``limit_x``, ``limit_y`` (|v_x|, |v_y| limits, 1/s),
+    ``thrust_low``, ``thrust_high`` (N) and ``rate`` (the reference ratio-rate bound, 1/s).
+
+    Raises:
+        InconsistentLimitsError: the thrust range leaves the thrust bounds, or the
+            feed-forward alone can exceed the u_x/u_y bounds.
+    """
+    tilt = flat.tilt_ratio_bound(s.acceleration, s.g, s.angle_limit)
+    low, high = flat.thrust_range(s.mass, s.acceleration, s.g, s.thrust_deviation, tilt)
+    if low < max(s.input_lower[0], 0.0) or high > s.input_upper[0]:
+        raise InconsistentLimitsError(
+            f"thrust on the set [{low:.3g}, {high:.3g}] N leaves the thrust bounds "
+            f"[{s.input_lower[0]:g}, {s.input_upper[0]:g}]"
+        )
+    limit_x, limit_y = flat.feedback_limits(
+        s.acceleration, s.jerk or 0.0, s.g, tilt, s.input_lower, s.input_upper, s.Ix, s.Iy
+    )
+    if limit_x <= 0 or limit_y <= 0:
+        raise InconsistentLimitsError(
+            "the attitude feed-forward alone can exceed the u_x/u_y bounds at this jerk limit"
+        )
+    return {
+        "tilt": tilt,
+        "limit_x": limit_x,
+        "limit_y": limit_y,
+        "thrust_low": low,
+        "thrust_high": high,
+        "rate": flat.ratio_rate_bound(s.acceleration, s.jerk or 0.0, s.g),
+    }
+
+
+def flat_blocks(s: SynthesisSettings) -> tuple[AxisBlock, AxisBlock, AxisBlock]:
+    """The exact per-axis chains of flat mode (:mod:`drake_codesign.control.flat`).
+
+    x: de4 = gamma_v e8 + leak + w_x, de8 = v_y; y: de5 = -gamma_v e7 + leak + w_y,
+    de7 = v_x; z: de6 = k_t/m + w_z; gamma_v in [g - a, g + a], |leak| <= kappa T / m.
+    """
+    limits = flat_limits(s)
+    low, high = s.g - s.acceleration, s.g + s.acceleration
+    leak = s.thrust_deviation * limits["tilt"] / s.mass
+    x = AxisBlock("x", (0, 3, 7), 2, (low, high), s.wind + leak, limits["limit_y"],
+                  s.angle_limit, 1.0)  # fmt: skip
+    y = AxisBlock("y", (1, 4, 6), 1, (-high, -low), s.wind + leak, limits["limit_x"],
+                  s.angle_limit, 1.0)  # fmt: skip
+    z = AxisBlock("z", (2, 5), 0, (1.0 / s.mass, 1.0 / s.mass), s.wind, s.thrust_deviation,
+                  None, 0.0)  # fmt: skip
     return x, y, z
 
 

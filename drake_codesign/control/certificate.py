@@ -28,7 +28,7 @@ from drake_codesign.errors import InputError
 from drake_codesign.outputs import write_text_atomically
 
 FORMAT = "drake-codesign/certificate@1"
-MODES = ("paper", "improved")
+MODES = ("paper", "improved", "flat")
 CONTROLLER_OUTPUTS = ("thrust", "u_x", "u_y")
 _LIMIT_TOLERANCE = 1e-9
 
@@ -64,8 +64,11 @@ class Certificate:
     """A tracking controller with its forward-invariant error set and error bounds.
 
     Attributes:
-        mode: ``"paper"`` (k(e) only, variables e1..e8) or ``"improved"`` (feed-forward of
-            the reference; the extra variables are listed after e and documented in notes).
+        mode: ``"paper"`` (k(e) only, variables e1..e8), ``"improved"`` (feed-forward of
+            the reference; the extra variables are listed after e and documented in notes)
+            or ``"flat"`` (an extension of DESIGN.md: e7, e8 are thrust-direction ratio
+            errors and the controller linearizes the dynamics, see
+            :mod:`drake_codesign.control.flat`).
         variables: names of the controller's and V's variables, in column order.
         V: the Lyapunov-like function, a polynomial in ``variables``, or the maximum of
             several (the set is then the intersection of their sublevel sets; file form

@@ -21,6 +21,8 @@ Two error coordinates are used (see :mod:`drake_codesign.control.error_coordinat
   acceleration exactly (:func:`reference_thrust_attitude`); the attitude error then obeys
   ``de7 = u_x/Ix - dphi_ref``, ``de8 = u_y/Iy - dtheta_ref`` with the reference attitude
   rates of :func:`reference_attitude_rates` (which need the planned jerk).
+* flat: e7, e8 are the thrust-direction ratio errors of :mod:`drake_codesign.control.flat`;
+  their rates follow from the true angle rates by the chain rule.
 
 The same model is also written once with Drake symbolic expressions
 (:func:`symbolic_state_derivative`), used for the hover linearization and checked against
@@ -33,6 +35,7 @@ import numpy as np
 from pydrake.symbolic import Expression, cos, sin
 
 from drake_codesign.control.certificate import Assumptions
+from drake_codesign.control.flat import attitude_from_error, flat_attitude_rates
 
 
 def thrust_direction(phi: np.ndarray, theta: np.ndarray) -> np.ndarray:
@@ -119,7 +122,8 @@ def error_derivative(
     """The true (trigonometric) tracking-error dynamics de/dt, shape (..., 8).
 
     Args:
-        mode: ``"paper"`` or ``"improved"`` (the error coordinates of the module docstring).
+        mode: ``"paper"``, ``"improved"`` or ``"flat"`` (the error coordinates of the module
+            docstring).
         error: (..., 8) tracking error e.
         inputs: (..., 3) [f_t, u_x, u_y] applied to the UAV.
         a_ref, j_ref: (..., 3) planned acceleration and jerk.
@@ -134,11 +138,26 @@ def error_derivative(
         _, phi_ref, theta_ref = reference_thrust_attitude(a_ref, assumptions)
         phi, theta = phi_ref + error[..., 6], theta_ref + error[..., 7]
         phi_rate, theta_rate = reference_attitude_rates(a_ref, j_ref, assumptions)
+    elif mode == "flat":
+        phi, theta = attitude_from_error(error[..., 6], error[..., 7], a_ref, assumptions.g)
     else:
         raise ValueError(f"unknown mode {mode!r}")
     inputs = np.asarray(inputs, float)
     acceleration = (inputs[..., :1] / assumptions.mass) * thrust_direction(phi, theta)
     acceleration[..., 2] -= assumptions.g
+    if mode == "flat":
+        de7, de8 = flat_attitude_rates(
+            phi,
+            theta,
+            inputs[..., 1] / assumptions.Ix,
+            inputs[..., 2] / assumptions.Iy,
+            a_ref,
+            np.asarray(j_ref, float),
+            assumptions.g,
+        )
+        attitude = np.stack(np.broadcast_arrays(de7, de8), axis=-1)
+        velocity = np.broadcast_to(error[..., 3:6], attitude.shape[:-1] + (3,))
+        return np.concatenate([velocity, acceleration + wind - a_ref, attitude], axis=-1)
     return np.concatenate(
         [
             error[..., 3:6],

@@ -14,6 +14,10 @@ jerk, each (3,).
   :func:`~drake_codesign.control.dynamics.reference_attitude_rates` for the formulas.
   The certificate's controller is polynomial in these 11 variables (thrust = f_ref + ...,
   u_x = Ix phi_ref_rate + ..., u_y = Iy theta_ref_rate + ...).
+* flat mode, variables ``e1..e8`` and :data:`~drake_codesign.control.flat.FLAT_EXTRA_VARIABLES`:
+  e7, e8 are the thrust-direction ratio errors of :mod:`drake_codesign.control.flat`, the
+  extra variables the reference thrust, the reference ratio rates and the trigonometric
+  factors of the linearizing controller.
 """
 
 from __future__ import annotations
@@ -22,10 +26,17 @@ import numpy as np
 
 from drake_codesign.control.certificate import CONTROLLER_OUTPUTS, Certificate
 from drake_codesign.control.dynamics import reference_attitude_rates, reference_thrust_attitude
+from drake_codesign.control.flat import (
+    FLAT_EXTRA_VARIABLES,
+    attitude_from_error,
+    error_from_attitude,
+    extra_variables,
+)
 
 PAPER_VARIABLES = ("e1", "e2", "e3", "e4", "e5", "e6", "e7", "e8")
 IMPROVED_VARIABLES = PAPER_VARIABLES + ("f_ref", "phi_ref_rate", "theta_ref_rate")
-MODE_VARIABLES = {"paper": PAPER_VARIABLES, "improved": IMPROVED_VARIABLES}
+FLAT_VARIABLES = PAPER_VARIABLES + FLAT_EXTRA_VARIABLES
+MODE_VARIABLES = {"paper": PAPER_VARIABLES, "improved": IMPROVED_VARIABLES, "flat": FLAT_VARIABLES}
 
 
 def controller_variables(
@@ -51,6 +62,12 @@ def controller_variables(
         error[..., 6] -= phi_ref
         error[..., 7] -= theta_ref
         return error_to_variables(certificate, error, ref_a, ref_j)
+    if certificate.mode == "flat":
+        g = certificate.assumptions.g
+        phi, theta = state8[..., 6], state8[..., 7]
+        error[..., 6], error[..., 7] = error_from_attitude(phi, theta, ref_a, g)
+        extra = extra_variables(phi, theta, ref_a, ref_j, certificate.assumptions.mass, g)
+        return np.concatenate([error, extra], axis=-1)
     raise ValueError(f"unsupported certificate mode {certificate.mode!r}")
 
 
@@ -61,6 +78,11 @@ def error_to_variables(
     error = np.asarray(error, dtype=float)
     if certificate.mode == "paper":
         return error
+    if certificate.mode == "flat":
+        a = certificate.assumptions
+        phi, theta = attitude_from_error(error[..., 6], error[..., 7], ref_a, a.g)
+        extra = extra_variables(phi, theta, ref_a, ref_j, a.mass, a.g)
+        return np.concatenate([error, extra], axis=-1)
     f_ref, _, _ = reference_thrust_attitude(ref_a, certificate.assumptions)
     phi_rate, theta_rate = reference_attitude_rates(ref_a, ref_j, certificate.assumptions)
     shape = error.shape[:-1]

@@ -90,11 +90,14 @@ def lqr_axes_baseline(
     u_y: x, theta); per block, its cost-to-go is scaled to the smallest level that passes
     :func:`drake_codesign.control.axes.recheck` (the same proof conditions the synthesis
     meets). Returns the largest position extent over the blocks, or None when some block
-    has no passing level.
+    has no passing level. In flat mode the blocks' inputs are the ratio rates, which at
+    hover are the angle rates u_x/Ix, u_y/Iy: the LQR gains are scaled to them.
     """
     from drake_codesign.control.axes import axis_blocks, recheck
 
     K, S = hover_lqr(settings, state_weights, input_weights)
+    if settings.mode == "flat":
+        K = K / np.array([1.0, settings.Ix, settings.Iy])[:, None]
     bound = 0.0
     for block in axis_blocks(settings):
         index = list(block.indices)

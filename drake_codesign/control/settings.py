@@ -30,6 +30,7 @@ from drake_codesign.control.certificate import Assumptions
 from drake_codesign.errors import InputError
 
 OBJECTIVES = ("volume", "position", "delta")
+MODES = ("paper", "improved", "flat")
 MODELS = ("sector", "hover", "axes")
 SOLVERS = ("auto", "Clarabel", "SCS", "CSDP")
 
@@ -39,22 +40,25 @@ class SynthesisSettings:
     """Everything the synthesis depends on.
 
     Attributes:
-        mode: ``"paper"`` (k(e), planned acceleration as disturbance) or ``"improved"``
-            (exact reference feed-forward, attitude error against the reference attitude).
+        mode: ``"paper"`` (k(e), planned acceleration as disturbance), ``"improved"``
+            (exact reference feed-forward, attitude error against the reference attitude)
+            or ``"flat"`` (improved, with the attitude error as thrust-direction ratios and
+            a linearizing controller, :mod:`drake_codesign.control.flat`; model ``axes``).
         velocity: per-axis |v_ref| bound the certificate claims, m/s (the error dynamics do
             not depend on it; recorded so that the planner's limits are checked).
         acceleration: per-axis |a_ref| bound, m/s^2.
-        jerk: per-axis |j_ref| bound, m/s^3 (improved mode: bounds the feed-forward rates).
+        jerk: per-axis |j_ref| bound, m/s^3 (improved/flat: bounds the feed-forward rates).
         wind: per-axis bound of the wind acceleration, m/s^2.
         input_lower, input_upper: (3,) bounds of [f_t (N), u_x, u_y (N m)].
         mass (kg), Ix, Iy (kg m^2), g (m/s^2): the paper's model parameters.
         angle_limit: bound of |e7|, |e8| on the set, rad (paper: |phi|, |theta|; improved:
-            the attitude error against the reference).
+            the attitude error against the reference; flat: the ratio errors, no unit).
         thrust_deviation: bound of |f_t - f_feedforward| on the set, N (paper:
-            f_feedforward = m g; improved: the reference thrust).
+            f_feedforward = m g; improved: the reference thrust; flat: |k_t|, the vertical
+            thrust feedback).
         model: ``"sector"`` (the polytopic model of
             :mod:`drake_codesign.control.uncertain_model`: a proof for the true dynamics),
-            ``"axes"`` (improved mode: one ellipsoid per axis with the couplings as proven
+            ``"axes"`` (improved and flat modes: one ellipsoid per axis with the couplings as proven
             bounds, :mod:`drake_codesign.control.axes`: a proof for the true dynamics) or
             ``"hover"`` (the hover linearization with the disturbance box widened by
             ``allowance``: the true dynamics are then checked only numerically, by
@@ -113,15 +117,17 @@ class SynthesisSettings:
 
 
 # Measured choices (analysis/bench_sos.py, drake-codesign verify, full-plant flights of
-# the built-in missions). The calm and wind-0.25 certificates use the per-axis model
-# (`axes`): proofs for the true dynamics. angle_limit and thrust_deviation were chosen by a
-# grid search for the smallest delta_position; max_pole_radius 10-20 rad/s keeps the loops
-# well below the 100 Hz controller and the attitude loop (at 20 the calm certificates
-# flip the rotor-level UAV). The one-ellipsoid sector model is infeasible at these limits,
-# and the per-axis model is infeasible at wind >= 0.4 (the thrust feedback leaking through
-# the tilt, and the tilt's loss of vertical thrust, grow with the angle the wind needs), so
-# the wind-0.5 certificate is still the hover model with an allowance, checked
-# numerically only.
+# the built-in missions). Every improved certificate uses the per-axis model (`axes`):
+# proofs for the true dynamics. angle_limit and thrust_deviation were chosen by a grid
+# search for the smallest delta_position; max_pole_radius 10-20 rad/s keeps the loops
+# well below the 100 Hz controller and the attitude loop. At wind 0.5 only flat mode is
+# feasible (improved mode's thrust feedback leaking through the tilt and the tilt's loss
+# of vertical thrust grow with the angle the wind needs; flat mode cancels the loss and
+# bounds the leak by the tilt ratio). Pole radius 20 is the largest at which the
+# rotor-level UAV flies fbl-reach-avoid (map0) and fbl-multi-mission (map1) in random
+# wind 0.5 (seeds 1-3; 30 flips it at map0). The calm certificates keep radius 10:
+# tighter ones (flat mode at 20: 0.5 mm) would be below what the rotor-level plant flies
+# (about 1 mm, from the jerk steps of the min-jerk plans).
 PRESETS: dict[str, SynthesisSettings] = {
     "paper": SynthesisSettings(
         mode="paper",
@@ -133,15 +139,26 @@ PRESETS: dict[str, SynthesisSettings] = {
         objective="volume",
     ),
     "improved-map0": SynthesisSettings(
-        mode="improved",
+        mode="flat",
         acceleration=1.0,
         jerk=5.0,
         wind=0.5,
         angle_limit=0.22,
-        thrust_deviation=2.0,
-        model="hover",
-        allowance=0.5,
-        objective="delta",
+        thrust_deviation=0.4,
+        model="axes",
+        objective="position",
+        max_pole_radius=20.0,
+    ),
+    "improved-map1": SynthesisSettings(
+        mode="flat",
+        acceleration=2.0,
+        jerk=5.0,
+        wind=0.5,
+        angle_limit=0.25,
+        thrust_deviation=0.36,
+        model="axes",
+        objective="position",
+        max_pole_radius=20.0,
     ),
     "improved-map0-wind025": SynthesisSettings(
         mode="improved",
@@ -165,7 +182,7 @@ PRESETS: dict[str, SynthesisSettings] = {
         objective="position",
         max_pole_radius=10.0,
     ),
-    "improved-map1": SynthesisSettings(
+    "improved-map1-calm": SynthesisSettings(
         mode="improved",
         acceleration=2.0,
         jerk=5.0,
@@ -221,8 +238,8 @@ def settings_from_mapping(data: dict[str, Any], source: str) -> SynthesisSetting
 
 def _validated(key: str, value: Any, source: str) -> Any:
     if key == "mode":
-        if value not in ("paper", "improved"):
-            raise InputError(source, key, f"expected 'paper' or 'improved', got {value!r}")
+        if value not in MODES:
+            raise InputError(source, key, f"expected one of {MODES}, got {value!r}")
         return value
     if key == "model":
         if value not in MODELS:
@@ -265,5 +282,9 @@ def _check_consistency(settings: SynthesisSettings, source: str) -> None:
         raise InputError(source, "acceleration", "must be below g (the reference thrust > 0)")
     if settings.angle_limit >= 1.0:
         raise InputError(source, "angle_limit", "must be below 1 rad")
-    if settings.mode == "improved" and settings.jerk is None:
-        raise InputError(source, "jerk", "improved mode needs a jerk bound (feed-forward rates)")
+    if settings.mode != "paper" and settings.jerk is None:
+        raise InputError(
+            source, "jerk", f"{settings.mode} mode needs a jerk bound (feed-forward rates)"
+        )
+    if settings.mode == "flat" and settings.model != "axes":
+        raise InputError(source, "model", "flat mode has the per-axis model only ('axes')")

@@ -7,7 +7,7 @@ What is checked, with the true trigonometric error dynamics of
   eigenvectors of V's Hessian, then an adversarial hill-climb from the worst points and
   a local optimizer over direction, planned acceleration and jerk from the worst of those),
   dV/dt <= 0 for every vertex of the planned-acceleration box, of the jerk box (improved
-  mode: the feed-forward uses it) and of the wind box; improved mode also samples the
+  and flat modes: the feed-forward uses it) and of the wind box; these modes also sample the
   acceleration box inside (the dynamics are not affine in the reference there);
 * input bounds: the unclipped controller stays inside [input_lower, input_upper] on the
   boundary and on random interior points, for the same reference samples;
@@ -46,7 +46,7 @@ class VerifyOptions:
     Attributes:
         n_boundary: random boundary directions.
         n_interior: random interior points.
-        n_reference_samples: improved mode: random accelerations inside the box (besides
+        n_reference_samples: improved and flat modes: random accelerations inside the box (besides
             its 8 vertices).
         n_adversarial: worst boundary points refined by hill-climbing.
         climb_steps: hill-climbing iterations per refined point.
@@ -118,12 +118,12 @@ class _Problem:
         self.a = certificate.assumptions
         rng = np.random.default_rng(options.seed)
         accelerations = _box_vertices(self.a.acceleration)
-        if certificate.mode == "improved":
+        if certificate.mode != "paper":
             inside = rng.uniform(-1, 1, (options.n_reference_samples, 3)) * self.a.acceleration
             accelerations = np.vstack([accelerations, inside, np.zeros((1, 3))])
         self.accelerations = accelerations
         jerk = self.a.jerk or 0.0
-        self.jerks = _box_vertices(jerk) if certificate.mode == "improved" else np.zeros((1, 3))
+        self.jerks = _box_vertices(jerk) if certificate.mode != "paper" else np.zeros((1, 3))
         self.winds = _box_vertices(self.a.wind)
         self.homogeneous_quadratic = all(
             bool(np.all(part.exponents.sum(axis=1) == 2)) for part in self.parts
@@ -234,11 +234,9 @@ def verify_certificate(
             inverse[:, support] = np.linalg.inv(block)
             directions.append(inverse)
         if len(blocks) > 1:
+            hover = error_to_variables(certificate, np.zeros(8), np.zeros(3), np.zeros(3))
             gains = np.stack(
-                [
-                    certificate.controller[name].gradient(np.zeros(len(certificate.variables)))
-                    for name in ("thrust", "u_x", "u_y")
-                ]
+                [certificate.controller[name].gradient(hover) for name in ("thrust", "u_x", "u_y")]
             )[:, :8]
             directions.append(_corner_directions(blocks, options.n_boundary, rng, gains))
     boundary = problem.boundary_points(np.vstack(directions))
@@ -345,14 +343,14 @@ def _corner_directions(blocks, n: int, rng, gains: np.ndarray) -> np.ndarray:
 def _climb(problem: _Problem, boundary, derivative, options: VerifyOptions, rng):
     """Hill-climbs dV/dt from the worst boundary points by random perturbations.
 
-    The boundary direction and (improved mode, where the dynamics are not affine in it) the
-    planned acceleration inside its box are perturbed together; a move is kept when it
-    increases dV/dt.
+    The boundary direction and (improved and flat modes, where the dynamics are not affine
+    in it) the planned acceleration inside its box are perturbed together; a move is kept
+    when it increases dV/dt.
     """
     worst = np.argsort(derivative)[len(derivative) - options.n_adversarial :]
     points, values = boundary[worst].copy(), derivative[worst].copy()
     a_max = problem.a.acceleration
-    climb_acceleration = problem.c.mode == "improved"
+    climb_acceleration = problem.c.mode != "paper"
     accelerations = rng.choice(problem.accelerations, len(points))
     if climb_acceleration:
         values = np.maximum(values, problem.worst_derivative(points, accelerations))
@@ -384,10 +382,10 @@ def _climb(problem: _Problem, boundary, derivative, options: VerifyOptions, rng)
 def _optimize(problem: _Problem, boundary, derivative, options: VerifyOptions):
     """Local maximization of dV/dt (L-BFGS-B, finite differences) from the worst points.
 
-    Variables: the boundary direction (8) and, in improved mode, the planned acceleration
+    Variables: the boundary direction (8) and, in improved and flat modes, the planned acceleration
     and jerk inside their boxes (the wind is maximized exactly over its vertices).
     """
-    improved = problem.c.mode == "improved"
+    improved = problem.c.mode != "paper"
     a_max, j_max = problem.a.acceleration, problem.a.jerk or 0.0
     n_extra = 6 if improved else 0
     bounds = (

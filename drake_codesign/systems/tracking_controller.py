@@ -81,12 +81,15 @@ def scalar_controller_variables(
 
     The same formulas as :func:`~drake_codesign.control.error_coordinates.controller_variables`
     (paper: the error e; improved: e relative to the reference attitude, then f_ref and the
-    reference attitude rates, :mod:`drake_codesign.control.dynamics`), written with
+    reference attitude rates, :mod:`drake_codesign.control.dynamics`; flat: the ratio
+    errors and factors of :mod:`drake_codesign.control.flat`), written with
     ``math`` because numpy's overhead on 3-vectors is most of a control step.
     """
     error = [state8[i] - reference[i] for i in range(6)] + [state8[6], state8[7]]
     if certificate.mode == "paper":
         return error
+    if certificate.mode == "flat":
+        return error[:6] + _flat_scalar_variables(certificate.assumptions, state8, reference)
     if certificate.mode != "improved":
         raise ValueError(f"unsupported certificate mode {certificate.mode!r}")
     assumptions = certificate.assumptions
@@ -101,6 +104,27 @@ def scalar_controller_variables(
     phi_rate = (-jy * horizontal + ay * horizontal_rate) / (ay * ay + horizontal_sq)
     theta_rate = (az * jx - ax * jz) / horizontal_sq
     return error + [f_ref, phi_rate, theta_rate]
+
+
+def _flat_scalar_variables(assumptions, state8, reference) -> list[float]:
+    """e7, e8 and the extra variables of :mod:`drake_codesign.control.flat`, on floats."""
+    g, m = assumptions.g, assumptions.mass
+    ax, ay, gamma = reference[6], reference[7], reference[8] + g
+    jx, jy, jz = reference[9], reference[10], reference[11]
+    phi, theta = state8[6], state8[7]
+    cos_phi, cos_theta = math.cos(phi), math.cos(theta)
+    tan_theta = math.tan(theta)
+    return [
+        math.tan(phi) / cos_theta + ay / gamma,
+        tan_theta - ax / gamma,
+        m * gamma,
+        (jx * gamma - ax * jz) / (gamma * gamma),
+        (jy * gamma - ay * jz) / (gamma * gamma),
+        1.0 / (cos_phi * cos_theta),
+        cos_theta * cos_theta,
+        cos_phi * cos_phi * cos_theta,
+        math.sin(phi) * cos_phi * tan_theta,
+    ]
 
 
 class ClippedController:
