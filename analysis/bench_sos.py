@@ -11,7 +11,7 @@ model -- per block for the axes model; "none" when no level passes). The paper's
     .venv/bin/python analysis/bench_sos.py --wind-sweep   # sound per-axis bound vs wind
 
 ``--wind-sweep`` prints, per wind bound, for improved and flat mode and for map0 (a 1, j 5)
-and map1 (a 2, j 5) limits, the smallest delta_position of a sound per-axis certificate
+and map1 (a 2, j 10) limits, the smallest delta_position of a sound per-axis certificate
 over a grid of angle limits and thrust deviations (pole radius 20 rad/s), or
 "infeasible".
 """
@@ -111,19 +111,19 @@ FLAT_SWEEP_ANGLES = (0.03, 0.05, 0.08, 0.12, 0.16, 0.2, 0.25, 0.3)
 def wind_sweep() -> None:
     """The table of ``--wind-sweep`` (see the module docstring)."""
     columns = {
-        f"{mode} {name}": (mode, acceleration)
+        f"{mode} {name}": (mode, acceleration, jerk)
         for mode in ("improved", "flat")
-        for name, acceleration in (("map0", 1.0), ("map1", 2.0))
+        for name, acceleration, jerk in (("map0", 1.0, 5.0), ("map1", 2.0, 10.0))
     }
     print(f"{'wind':>5s} " + " ".join(f"{name + ' d_pos (alpha, kappa)':>32s}" for name in columns))
     for wind in WIND_SWEEP:
         cells = []
-        for mode, acceleration in columns.values():
+        for mode, acceleration, jerk in columns.values():
             settings = replace(
                 PRESETS["improved-map0-wind025"],
                 mode=mode,
                 acceleration=acceleration,
-                jerk=5.0,
+                jerk=jerk,
                 wind=wind,
                 max_pole_radius=20.0,
             )

@@ -645,7 +645,7 @@ def fbl_multi_mission(n_drones: int = 4) -> Mission:
             "unsafe2": {"lower": [1.0, 1.0, 0.0], "upper": [2.0, 2.0, 4.0]},
         },
         "workspace": {"lower": [-5.0, -5.0, 0.0], "upper": [5.0, 5.0, 5.0]},
-        "limits": {"velocity": 1.0, "acceleration": 2.0, "jerk": 5.0},  # see the YAML
+        "limits": {"velocity": 1.0, "acceleration": 2.0, "jerk": 10.0},  # see the YAML
         "planner": {"segment_duration": 1.0, "sample_period": 0.05, "smoothing": 10.0},
         "horizon": 20.0,
         "spec": "\nand ".join(parts),

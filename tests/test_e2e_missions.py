@@ -133,7 +133,7 @@ def test_wind_beyond_the_assumption_is_flagged(planned):
 ROTOR_LEVEL_WIND = [  # (mission, wind m/s^2, certificate, seeds): per-axis proofs
     ("fbl-reach-avoid", 0.25, "improved-map0-wind025", (1, 2)),  # improved mode
     ("fbl-reach-avoid", 0.5, "improved-map0", (1, 2)),  # flat mode, map0 limits
-    ("fbl-multi-mission", 0.5, "improved-map1", (1,)),  # flat mode, map1 (a 2, jerk 5)
+    ("fbl-multi-mission", 0.5, "improved-map1", (1,)),  # flat mode, map1 (a 2, jerk 10)
 ]
 
 

@@ -38,7 +38,7 @@ def test_builtin_missions_load_with_the_team_limits():
     }
     expected = {
         "fbl-reach-avoid": ((0.75, 1.0, 5.0), 50.0, 6.0, 2),
-        "fbl-multi-mission": ((1.0, 2.0, 5.0), 10.0, 20.0, 4),
+        "fbl-multi-mission": ((1.0, 2.0, 10.0), 10.0, 20.0, 4),
         "reach-avoid": ((1.0, 1.0, 5.0), 50.0, 8.0, 2),
         "multi-mission": ((1.0, 1.0, 5.0), 10.0, 20.0, 4),
     }

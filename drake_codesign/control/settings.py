@@ -152,9 +152,9 @@ PRESETS: dict[str, SynthesisSettings] = {
     "improved-map1": SynthesisSettings(
         mode="flat",
         acceleration=2.0,
-        jerk=5.0,
+        jerk=10.0,
         wind=0.5,
-        angle_limit=0.25,
+        angle_limit=0.2,
         thrust_deviation=0.36,
         model="axes",
         objective="position",
@@ -185,7 +185,7 @@ PRESETS: dict[str, SynthesisSettings] = {
     "improved-map1-calm": SynthesisSettings(
         mode="improved",
         acceleration=2.0,
-        jerk=5.0,
+        jerk=10.0,
         wind=0.0,
         angle_limit=0.03,
         thrust_deviation=0.15,

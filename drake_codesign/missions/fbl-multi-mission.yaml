@@ -20,12 +20,10 @@ regions:
   unsafe1: {lower: [-2.0, -2.0, 0.0], upper: [-1.0, -1.0, 2.5]}
   unsafe2: {lower: [1.0, 1.0, 0.0], upper: [2.0, 2.0, 4.0]}
 workspace: {lower: [-5.0, -5.0, 0.0], upper: [5.0, 5.0, 5.0]}
-# Jerk 5 (not 10): a min-jerk plan's jerk jumps at every waypoint, and the improved
-# controller's attitude-rate feed-forward jumps with it; at jerk 10 and a = 2 the
-# rotor-level plant (Ix = 0.2, rotors that cannot push below zero) cannot realize those
-# rate steps and uav2 leaves its set near t = 18 s. At jerk 5 every UAV flies within
-# 3 mm of its plan (robustness 0.219 instead of 0.344).
-limits: {velocity: 1.0, acceleration: 2.0, jerk: 5.0}
+# Fly-by-Logic's map1 limits (v 1, a 2) with jerk 10. (Until the mixer gave yaw the
+# lowest priority, the rate steps of the min-jerk plan's jerk jumps flipped uav2 near
+# t = 18 s at jerk 10, and the mission planned with jerk 5: robustness 0.219, not 0.344.)
+limits: {velocity: 1.0, acceleration: 2.0, jerk: 10.0}
 planner: {segment_duration: 1.0, sample_period: 0.05, smoothing: 10}
 horizon: 20.0
 spec: >
