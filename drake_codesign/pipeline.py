@@ -70,7 +70,8 @@ class DroneOutcome:
             chain checks this one against delta_position.
         velocity_error: max |v - v_ref|_inf, m/s.
         attitude_error: max |(phi, theta)|_inf (paper mode) or against the reference attitude
-            (improved mode), rad: the error coordinates the certificate's delta_attitude bounds.
+            (improved mode), rad, or of the thrust-direction ratio errors (flat mode, no
+            unit): the error coordinates the certificate's delta_attitude bounds.
         saturation_events: tracking-controller samples with an input clipped to its bound.
         mixer_clamps: inner-loop samples with a rotor speed clamped (0 for the ideal model).
     """

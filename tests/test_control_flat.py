@@ -12,7 +12,11 @@ import pytest
 from drake_codesign.control import flat
 from drake_codesign.control.assemble import flat_controller_polynomials, synthesize_certificate
 from drake_codesign.control.axes import axis_blocks, flat_limits
-from drake_codesign.control.certificate import Certificate, select_certificate
+from drake_codesign.control.certificate import (
+    Certificate,
+    select_certificate,
+    shipped_certificates,
+)
 from drake_codesign.control.dynamics import error_derivative, state_derivative
 from drake_codesign.control.error_coordinates import (
     MODE_VARIABLES,
@@ -207,3 +211,17 @@ def test_the_main_job_picks_the_flat_certificates_in_wind(acceleration, wind, ex
     limits = SimpleNamespace(velocity=0.75, acceleration=acceleration, jerk=5.0)
     name, _ = select_certificate(limits, wind=wind)
     assert name == expected
+
+
+@pytest.mark.parametrize("name", ["improved-map0", "improved-map1"])
+def test_flat_certificates_claim_their_jerk_bound_and_fail_beyond_it(name):
+    """The feed-forward ratio rates grow with the jerk: the certificate must record the jerk
+    it was designed for, refuse a mission beyond it, and fail verify if it claimed more."""
+    certificate = Certificate.load(shipped_certificates()[name])
+    jerk = PRESETS[name].jerk
+    assert certificate.assumptions.jerk == jerk
+    limits = SimpleNamespace(velocity=0.75, acceleration=PRESETS[name].acceleration, jerk=2 * jerk)
+    assert not certificate.covers(limits)
+    assert verify_certificate(certificate, SAMPLING_ONLY).passed
+    claims_more = replace(certificate, assumptions=replace(certificate.assumptions, jerk=20.0))
+    assert not verify_certificate(claims_more, SAMPLING_ONLY).passed

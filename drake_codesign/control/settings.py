@@ -105,7 +105,7 @@ class SynthesisSettings:
         return Assumptions(
             velocity=self.velocity,
             acceleration=self.acceleration,
-            jerk=self.jerk if self.mode == "improved" else None,
+            jerk=self.jerk if self.mode != "paper" else None,
             input_lower=tuple(self.input_lower),
             input_upper=tuple(self.input_upper),
             mass=self.mass,

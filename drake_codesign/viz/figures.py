@@ -111,8 +111,10 @@ def tracking_error_figure(sim, bounds) -> Figure:
         deltas = (bounds.delta_position, bounds.delta_velocity, bounds.delta_attitude)
     else:
         deltas = (float(bounds),) * 3
+    flat = getattr(bounds, "mode", None) == "flat"  # e7, e8: thrust-direction ratios
+    attitude = "roll, pitch ratio (-)" if flat else "roll, pitch (rad)"
     groups = (("position (m)", slice(0, 3)), ("velocity (m/s)", slice(3, 6)),
-              ("roll, pitch (rad)", slice(6, 8)))  # fmt: skip
+              (attitude, slice(6, 8)))  # fmt: skip
     figure, axes = plt.subplots(3, 1, figsize=(9, 7.5), sharex=True)
     t = sim.dense_trace.t
     for (label, columns), delta, ax in zip(groups, deltas, axes, strict=True):
