@@ -57,6 +57,9 @@ def mix(wrench, parameters: QuadrotorParameters) -> tuple[list[float], bool]:
     every squared speed in [0, w_max^2]; then the yaw torque by the largest such factor.
     """
     limit = parameters.max_rotor_speed**2
+    exact = squared_rotor_speeds(wrench, parameters)
+    if all(0.0 <= value <= limit for value in exact):  # the usual case: no clamp
+        return [math.sqrt(value) for value in exact], False
     thrust, torque_x, torque_y, torque_z = wrench
     max_thrust = 4.0 * parameters.thrust_coefficient * limit
     # Clips and minima written as comparisons: the min/max builtins cost more than the rest.
