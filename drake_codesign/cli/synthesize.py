@@ -48,13 +48,15 @@ def run(args: argparse.Namespace) -> int:
     except SynthesisError as error:
         raise NoSolutionError(f"synthesis failed: {error}") from None
     certificate.save(args.out)
+    attitude_unit = " (ratio)" if certificate.mode == "flat" else " rad"
     _LOG.info(
-        "wrote %s: delta %.4g, position %.4g m, velocity %.4g m/s, attitude %.4g rad (%.1f s)",
+        "wrote %s: delta %.4g, position %.4g m, velocity %.4g m/s, attitude %.4g%s (%.1f s)",
         args.out,
         certificate.delta,
         certificate.delta_position,
         certificate.delta_velocity,
         certificate.delta_attitude,
+        attitude_unit,
         result.wall_time_s,
     )
     return 0
