@@ -131,42 +131,28 @@ def error_derivative(
     """
     error = np.asarray(error, float)
     a_ref = np.asarray(a_ref, float)
+    inputs = np.asarray(inputs, float)
+    phi_dot, theta_dot = inputs[..., 1] / assumptions.Ix, inputs[..., 2] / assumptions.Iy
     if mode == "paper":
         phi, theta = error[..., 6], error[..., 7]
-        phi_rate = theta_rate = 0.0
+        attitude_rates = (phi_dot, theta_dot)
     elif mode == "improved":
         _, phi_ref, theta_ref = reference_thrust_attitude(a_ref, assumptions)
         phi, theta = phi_ref + error[..., 6], theta_ref + error[..., 7]
         phi_rate, theta_rate = reference_attitude_rates(a_ref, j_ref, assumptions)
+        attitude_rates = (phi_dot - phi_rate, theta_dot - theta_rate)
     elif mode == "flat":
         phi, theta = attitude_from_error(error[..., 6], error[..., 7], a_ref, assumptions.g)
+        attitude_rates = flat_attitude_rates(
+            phi, theta, phi_dot, theta_dot, a_ref, np.asarray(j_ref, float), assumptions.g
+        )
     else:
         raise ValueError(f"unknown mode {mode!r}")
-    inputs = np.asarray(inputs, float)
     acceleration = (inputs[..., :1] / assumptions.mass) * thrust_direction(phi, theta)
     acceleration[..., 2] -= assumptions.g
-    if mode == "flat":
-        de7, de8 = flat_attitude_rates(
-            phi,
-            theta,
-            inputs[..., 1] / assumptions.Ix,
-            inputs[..., 2] / assumptions.Iy,
-            a_ref,
-            np.asarray(j_ref, float),
-            assumptions.g,
-        )
-        attitude = np.stack(np.broadcast_arrays(de7, de8), axis=-1)
-        velocity = np.broadcast_to(error[..., 3:6], attitude.shape[:-1] + (3,))
-        return np.concatenate([velocity, acceleration + wind - a_ref, attitude], axis=-1)
-    return np.concatenate(
-        [
-            error[..., 3:6],
-            acceleration + wind - a_ref,
-            (inputs[..., 1] / assumptions.Ix - phi_rate)[..., None],
-            (inputs[..., 2] / assumptions.Iy - theta_rate)[..., None],
-        ],
-        axis=-1,
-    )
+    attitude = np.stack(np.broadcast_arrays(*attitude_rates), axis=-1)
+    velocity = np.broadcast_to(error[..., 3:6], attitude.shape[:-1] + (3,))
+    return np.concatenate([velocity, acceleration + wind - a_ref, attitude], axis=-1)
 
 
 def symbolic_state_derivative(state8, inputs, wind, assumptions: Assumptions) -> np.ndarray:

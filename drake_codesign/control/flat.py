@@ -50,6 +50,13 @@ FLAT_EXTRA_VARIABLES = (
 )
 
 
+def reference_ratio(a_ref: np.ndarray, g: float) -> tuple[np.ndarray, np.ndarray]:
+    """gamma_v (...) and the reference ratios (..., 2) [x, y] of a_ref (..., 3), a_z > -g."""
+    a_ref = np.asarray(a_ref, float)
+    gamma = a_ref[..., 2] + g
+    return gamma, a_ref[..., :2] / gamma[..., None]
+
+
 def reference_ratios(
     a_ref: np.ndarray, j_ref: np.ndarray, g: float
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -59,8 +66,7 @@ def reference_ratios(
         a_ref, j_ref: (..., 3) planned acceleration (m/s^2, a_z > -g) and jerk (m/s^3).
     """
     a_ref, j_ref = np.asarray(a_ref, float), np.asarray(j_ref, float)
-    gamma = a_ref[..., 2] + g
-    ratio = a_ref[..., :2] / gamma[..., None]
+    gamma, ratio = reference_ratio(a_ref, g)
     rate = (j_ref[..., :2] * gamma[..., None] - a_ref[..., :2] * j_ref[..., 2:3]) / (
         gamma[..., None] ** 2
     )
@@ -71,7 +77,7 @@ def error_from_attitude(
     phi: np.ndarray, theta: np.ndarray, a_ref: np.ndarray, g: float
 ) -> tuple[np.ndarray, np.ndarray]:
     """The flat attitude errors (e7, e8), each of shape (...), of the true angles (rad)."""
-    _, ratio, _ = reference_ratios(a_ref, np.zeros_like(np.asarray(a_ref, float)), g)
+    _, ratio = reference_ratio(a_ref, g)
     e7 = np.tan(phi) / np.cos(theta) + ratio[..., 1]
     e8 = np.tan(theta) - ratio[..., 0]
     return e7, e8
@@ -81,7 +87,7 @@ def attitude_from_error(
     e7: np.ndarray, e8: np.ndarray, a_ref: np.ndarray, g: float
 ) -> tuple[np.ndarray, np.ndarray]:
     """The true angles (phi, theta), rad, each of shape (...), of the flat errors."""
-    _, ratio, _ = reference_ratios(a_ref, np.zeros_like(np.asarray(a_ref, float)), g)
+    _, ratio = reference_ratio(a_ref, g)
     theta = np.arctan(ratio[..., 0] + e8)
     phi = np.arctan((e7 - ratio[..., 1]) * np.cos(theta))
     return phi, theta

@@ -26,11 +26,10 @@ from typing import Any
 
 import yaml
 
-from drake_codesign.control.certificate import Assumptions
+from drake_codesign.control.certificate import MODES, Assumptions
 from drake_codesign.errors import InputError
 
 OBJECTIVES = ("volume", "position", "delta")
-MODES = ("paper", "improved", "flat")
 MODELS = ("sector", "hover", "axes")
 SOLVERS = ("auto", "Clarabel", "SCS", "CSDP")
 

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import minimize
 
-from drake_codesign.control.certificate import Certificate
+from drake_codesign.control.certificate import CONTROLLER_OUTPUTS, Certificate
 from drake_codesign.control.delta import GROUPS
 from drake_codesign.control.dynamics import error_derivative
 from drake_codesign.control.error_coordinates import (
@@ -236,7 +236,7 @@ def verify_certificate(
         if len(blocks) > 1:
             hover = error_to_variables(certificate, np.zeros(8), np.zeros(3), np.zeros(3))
             gains = np.stack(
-                [certificate.controller[name].gradient(hover) for name in ("thrust", "u_x", "u_y")]
+                [certificate.controller[name].gradient(hover) for name in CONTROLLER_OUTPUTS]
             )[:, :8]
             directions.append(_corner_directions(blocks, options.n_boundary, rng, gains))
     boundary = problem.boundary_points(np.vstack(directions))
