@@ -7,6 +7,7 @@ from dataclasses import replace
 
 import pytest
 
+from drake_codesign.cli import verify as verify_command
 from drake_codesign.cli.main import main
 from drake_codesign.cli.verify import claim_line
 from drake_codesign.control.assemble import is_proof
@@ -14,10 +15,19 @@ from drake_codesign.control.certificate import Certificate, shipped_certificates
 from drake_codesign.control.lmi import check_conditions
 from drake_codesign.control.settings import SynthesisSettings, load_settings
 from drake_codesign.control.synthesis import synthesize
+from drake_codesign.control.verify import VerifyOptions, verify_certificate
 from drake_codesign.errors import InputError
 
 
-def test_verify_exit_codes(tmp_path, capsys):
+def test_verify_exit_codes(tmp_path, capsys, monkeypatch):
+    """The command's exit codes and verdict lines; the sampler's own thoroughness at its
+    default sample counts is tests/test_control_verify.py's (here fewer samples, for time)."""
+    quick = VerifyOptions(n_boundary=500, n_interior=300, n_adversarial=8, n_optimized=2)
+    monkeypatch.setattr(
+        verify_command,
+        "verify_certificate",
+        lambda certificate, **kwargs: verify_certificate(certificate, quick, **kwargs),
+    )
     assert main(["verify", str(shipped_certificates()["paper"])]) == 0
     assert "verified" in capsys.readouterr().out
     data = json.loads(shipped_certificates()["paper"].read_text())
