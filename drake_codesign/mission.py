@@ -8,7 +8,9 @@ Only ``drones``, ``regions`` (may be empty) and ``spec`` are required; defaults:
 - ``name``: the file name without extension;
 - ``workspace``: the bounding box of all regions and starts, grown by
   :data:`DEFAULT_WORKSPACE_PADDING` on every side;
-- ``limits``: :data:`DEFAULT_LIMITS` (each of the three keys separately);
+- ``limits``: :data:`DEFAULT_LIMITS` (each of the three keys separately); the
+  optional ``snap`` limit defaults to none for ``planner.spline: min-jerk`` and
+  to :data:`DEFAULT_MIN_SNAP_SNAP` for ``min-snap``;
 - ``planner``: :class:`PlannerSettings` defaults (each key separately);
 - ``horizon``: the spec's horizon (a given horizon must not be shorter);
 - ``description``: empty (free text, for people);
@@ -118,15 +120,22 @@ class Drone:
 
 @dataclass(frozen=True)
 class Limits:
-    """Per-axis kinematic bounds of planned trajectories: |v| m/s, |a| m/s^2, |j| m/s^3."""
+    """Per-axis kinematic bounds of planned trajectories: |v| m/s, |a| m/s^2, |j| m/s^3,
+    and |snap| m/s^4 (None: no snap limit; the planner then bounds snap only through
+    the acceleration and jerk limits, see ``planning.constraints``)."""
 
     velocity: float
     acceleration: float
     jerk: float
+    snap: float | None = None
 
 
 #: Limits of the paper's case studies, used when a mission file gives none.
 DEFAULT_LIMITS = Limits(velocity=1.0, acceleration=1.0, jerk=5.0)
+
+#: Snap limit (m/s^4, per axis) of a ``min-snap`` mission whose file gives none
+#: (chosen by measurement, docs/DESIGN.md "Spline families").
+DEFAULT_MIN_SNAP_SNAP = 40.0
 
 
 #: Most random starts a mission may ask for (``planner.starts``).
@@ -139,12 +148,14 @@ class PlannerSettings:
     log-sum-exp smoothing C (1/m), and ``starts``: how many random starts (perturbed
     tours) the planner tries besides its tours and hovering (an integer >= 0; the
     default 1 is chosen by measurement, see docs/DESIGN.md). The segment is a whole
-    number of samples."""
+    number of samples. ``spline``: the segment family, ``"min-jerk"`` (Fly-by-Logic's
+    quintics) or ``"min-snap"`` (degree 7, jerk continuous; ``planning.shapes``)."""
 
     segment_duration: float = 1.0
     sample_period: float = 0.05
     smoothing: float = 50.0
     starts: int = 1
+    spline: str = "min-jerk"
 
 
 @dataclass(frozen=True, eq=False)
@@ -401,6 +412,8 @@ def mission_from_data(data: Any, source: str, lines: Mapping[str, int] | None = 
     stl.validate(spec, [d.name for d in drones], regions, source=f"{source}:spec")
     _warn_outside_workspace(read, regions, workspace, spec)
     planner = _read_planner(read, top.get("planner", {}))
+    if planner.spline == "min-snap" and limits.snap is None:
+        limits = Limits(limits.velocity, limits.acceleration, limits.jerk, DEFAULT_MIN_SNAP_SNAP)
     horizon = _read_horizon(read, top, stl.horizon(spec))
     if horizon / planner.sample_period > MAX_SAMPLES:
         raise read.fail(
@@ -501,21 +514,30 @@ def _warn_outside_workspace(
 
 def _read_limits(read: _Reader, data: Any) -> Limits:
     keys = ("velocity", "acceleration", "jerk")
-    data = read.mapping(data, "limits", keys)
+    data = read.mapping(data, "limits", (*keys, "snap"))
+    snap = read.number(data["snap"], "limits.snap", positive=True) if "snap" in data else None
     return Limits(
         **{
             key: read.number(
                 data.get(key, getattr(DEFAULT_LIMITS, key)), f"limits.{key}", positive=True
             )
             for key in keys
-        }
+        },
+        snap=snap,
     )
 
 
 def _read_planner(read: _Reader, data: Any) -> PlannerSettings:
+    from drake_codesign.planning.shapes import SPLINE_NAMES
+
     keys = ("segment_duration", "sample_period", "smoothing")
-    data = read.mapping(data, "planner", (*keys, "starts"))
+    data = read.mapping(data, "planner", (*keys, "starts", "spline"))
     defaults = PlannerSettings()
+    spline = data.get("spline", defaults.spline)
+    if spline not in SPLINE_NAMES:
+        raise read.fail(
+            "planner.spline", f"expected one of {', '.join(SPLINE_NAMES)}, got {_describe(spline)}"
+        )
     starts = data.get("starts", defaults.starts)
     if isinstance(starts, bool) or not isinstance(starts, int) or starts < 0:
         raise read.fail("planner.starts", f"expected a whole number >= 0, got {_describe(starts)}")
@@ -527,7 +549,9 @@ def _read_planner(read: _Reader, data: Any) -> PlannerSettings:
             for key in keys
         },
         starts=starts,
+        spline=spline,
     )
+
     per_segment = planner.segment_duration / planner.sample_period
     if abs(per_segment - round(per_segment)) > 1e-9 * per_segment:
         raise read.fail(

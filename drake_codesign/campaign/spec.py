@@ -93,11 +93,9 @@ class SweepPoint:
 
     def limits_for(self, base: Limits) -> Limits:
         """The limits this point gives a mission whose own limits are ``base``."""
-        return Limits(
-            **{
-                key: getattr(base, key) if getattr(self, key) is None else getattr(self, key)
-                for key in LIMIT_KEYS
-            }
+        return dataclasses.replace(
+            base,
+            **{key: getattr(self, key) for key in LIMIT_KEYS if getattr(self, key) is not None},
         )
 
 
@@ -387,7 +385,7 @@ def synthesis_settings(mission: Mission, limits: Limits, winds: tuple[float, ...
             "synthesis", "preset", f"no synthesis preset for certificate '{preset}'; give one"
         )
     data = {"wind": max(winds), **overrides, "preset": preset}
-    data.update(dataclasses.asdict(limits))
+    data.update({key: getattr(limits, key) for key in LIMIT_KEYS})
     return settings_from_mapping(data, "synthesis")
 
 

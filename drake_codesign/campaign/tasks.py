@@ -103,14 +103,17 @@ def pack_plan(plan):
 
 def unpack_plan(packed):
     """The PlanResult with its trajectories rebuilt from the waypoints."""
-    from drake_codesign.planning.minjerk import min_jerk_trajectory
+    from drake_codesign.planning.minjerk import spline_trajectory
+    from drake_codesign.planning.shapes import segment_shape
 
+    shape = segment_shape(packed.spline)
     trajectories = {
-        name: min_jerk_trajectory(
-            packed.waypoints[d], packed.start_velocities[d], packed.segment_duration
+        name: spline_trajectory(
+            packed.waypoints[d], packed.start_velocities[d], packed.segment_duration, shape
         )
         for d, name in enumerate(packed.drone_names)
     }
+
     return dataclasses.replace(packed, trajectories=trajectories)
 
 

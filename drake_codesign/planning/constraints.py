@@ -28,6 +28,16 @@ Derivation of the bounds, for all t in the segment (not only at samples):
 The acceleration and jerk limits both bound ``|dp_j|``; the rows keep the tighter
 of the two. Workspace bounds apply to the waypoints ``p_1 .. p_K`` only, as in
 DESIGN.md; the spline between waypoints may leave the box slightly.
+
+**Snap and the min-snap family.** The snap on segment ``j`` is
+``dp_j h''''(s) / T^4``; its exact sup is ``peak_snap |dp_j| / T^4`` (45 for
+min-jerk, 140 for min-snap), so an optional snap limit is one more bound on
+``|dp_j|``. The min-snap segments (:mod:`.shapes`) have the same structure with
+their own factors: ``h'' >= 0`` on ``[0, 1]`` (velocity monotone, extremes at the
+waypoints), ``max|h''| = 3.6639``, ``max|h'''| = 11.9611``, ``max|h''''| = 140``.
+Every factor comes from the map's :class:`~.shapes.SegmentShape`. Note that the
+min-jerk snap bound holds inside each segment; at a waypoint its jerk jumps, so
+its snap there is not a function (a min-snap spline has no such jump).
 """
 
 from __future__ import annotations
@@ -38,12 +48,13 @@ import numpy as np
 from pydrake.solvers import MathematicalProgram
 
 from drake_codesign.planning.minjerk import TrajectoryMap
+from drake_codesign.planning.shapes import MIN_JERK, SegmentShape
 
-#: max over s in [0, 1] of |h''(s)|, attained at s = 1 - 1/sqrt(3).
-PEAK_ACCELERATION_FACTOR = 5.0 / np.sqrt(3.0)
+#: max over s in [0, 1] of |h''(s)| (min-jerk), attained at s = 1 - 1/sqrt(3).
+PEAK_ACCELERATION_FACTOR = MIN_JERK.peak_acceleration
 
-#: max over s in [0, 1] of |h'''(s)|, attained at s = 0.
-PEAK_JERK_FACTOR = 15.0
+#: max over s in [0, 1] of |h'''(s)| (min-jerk), attained at s = 0.
+PEAK_JERK_FACTOR = MIN_JERK.peak_jerk
 
 
 @dataclass(frozen=True)
@@ -81,29 +92,50 @@ class AxisConstraints:
         return self.matrix[:, 1:-1], self.lower - fixed, self.upper - fixed
 
 
-def displacement_bound(segment_duration: float, acceleration: float, jerk: float) -> float:
-    """Largest ``|dp_j|`` (m) keeping ``|a| <= acceleration`` and ``|j| <= jerk`` on a segment."""
+def displacement_bound(
+    segment_duration: float,
+    acceleration: float,
+    jerk: float,
+    snap: float | None = None,
+    shape: SegmentShape = MIN_JERK,
+) -> float:
+    """Largest ``|dp_j|`` (m) keeping ``|a| <= acceleration``, ``|j| <= jerk`` and, when
+    given, ``|snap| <= snap`` (m/s^4) on a segment of the family ``shape``."""
     T = float(segment_duration)
-    return min(acceleration * T**2 / PEAK_ACCELERATION_FACTOR, jerk * T**3 / PEAK_JERK_FACTOR)
+    bound = min(acceleration * T**2 / shape.peak_acceleration, jerk * T**3 / shape.peak_jerk)
+    if snap is not None:
+        bound = min(bound, snap * T**4 / shape.peak_snap)
+    return bound
 
 
 def kinematic_constraints(
-    trajectory_map: TrajectoryMap, velocity: float, acceleration: float, jerk: float
+    trajectory_map: TrajectoryMap,
+    velocity: float,
+    acceleration: float,
+    jerk: float,
+    snap: float | None = None,
 ) -> AxisConstraints:
-    """Rows that guarantee per-axis ``|v| <= velocity``, ``|a| <= acceleration``, ``|j| <= jerk``.
+    """Rows that guarantee per-axis ``|v| <= velocity``, ``|a| <= acceleration``, ``|j| <= jerk``
+    and, when ``snap`` is given, ``|snap| <= snap``.
 
     The guarantee holds for all t in every segment, given ``|v_0| <= velocity``
-    (see the module docstring for the derivation).
+    (see the module docstring for the derivation); the factors are those of the
+    map's spline family (``trajectory_map.shape``).
 
     Args:
         trajectory_map: the linear maps of the spline.
         velocity: vmax, m/s; acceleration: amax, m/s^2; jerk: jmax, m/s^3 (all > 0).
+        snap: smax, m/s^4 (> 0), or None for no snap limit.
     """
-    for name, value in (("velocity", velocity), ("acceleration", acceleration), ("jerk", jerk)):
+    limits = [("velocity", velocity), ("acceleration", acceleration), ("jerk", jerk)]
+    for name, value in limits + ([("snap", snap)] if snap is not None else []):
         if not (value > 0.0 and np.isfinite(value)):
             raise ValueError(f"{name} limit must be positive and finite, got {value}")
     K = trajectory_map.n_segments
-    d_max = displacement_bound(trajectory_map.segment_duration, acceleration, jerk)
+    d_max = displacement_bound(
+        trajectory_map.segment_duration, acceleration, jerk, snap, trajectory_map.shape
+    )
+
     matrix = np.vstack([trajectory_map.waypoint_velocity[1:], trajectory_map.displacement])
     bound = np.concatenate([np.full(K, float(velocity)), np.full(K, d_max)])
     labels = tuple(f"velocity v_{k}" for k in range(1, K + 1)) + tuple(

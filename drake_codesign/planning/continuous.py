@@ -27,7 +27,8 @@ the plan covers.
 
 Lipschitz constants come from the plan itself, exactly: per axis, ``|v|`` peaks
 at a waypoint (monotone on each segment), ``|a|`` and ``|j|`` at ``5/sqrt(3)`` and
-``15`` times ``|dp_j| / T^2``, ``/ T^3`` (see :mod:`.constraints`). A box or
+``15`` times ``|dp_j| / T^2``, ``/ T^3`` (see :mod:`.constraints`) for min-jerk,
+at the min-snap family's own factors (:mod:`.shapes`) for min-snap. A box or
 position atom moves at most as fast as ``max |v|`` (inf-norm); ``dist`` at
 ``2 max |v|``; velocity atoms at ``max |a|``; acceleration atoms at ``max |j|``.
 """
@@ -40,7 +41,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drake_codesign.planning.constraints import PEAK_ACCELERATION_FACTOR, PEAK_JERK_FACTOR
 from drake_codesign.planning.minjerk import TrajectoryMap, build_trajectory_map, sample_times
 from drake_codesign.stl import robustness
 from drake_codesign.stl.exact import BoxLike
@@ -68,11 +68,14 @@ class SignalRates:
 
     Attributes:
         velocity: max |v|, m/s.  acceleration: max |a|, m/s^2.  jerk: max |j|, m/s^3.
+        snap: max |snap| inside the segments, m/s^4 (for min-jerk the jerk also jumps
+            at the waypoints; the min-snap family has no jump).
     """
 
     velocity: float
     acceleration: float
     jerk: float
+    snap: float
 
 
 @dataclass(frozen=True)
@@ -95,21 +98,24 @@ class ContinuousBound:
 def signal_rates(
     trajectory_map: TrajectoryMap, waypoints: np.ndarray, start_velocity: np.ndarray
 ) -> SignalRates:
-    """Exact sup of |v|, |a|, |j| per axis over the splines of all UAVs.
+    """Exact sup of |v|, |a|, |j|, |snap| per axis over the splines of all UAVs.
 
     Args:
-        trajectory_map: maps of the spline (only its waypoint matrices are used).
+        trajectory_map: maps of the spline (its waypoint matrices and its family's
+            peak factors are used).
         waypoints: (n_drones, K + 1, 3), m.  start_velocity: (n_drones, 3), m/s.
     """
     T = trajectory_map.segment_duration
+    shape = trajectory_map.shape
     z = np.concatenate([waypoints, start_velocity[:, None, :]], axis=1)  # (n_drones, K + 2, 3)
     velocities = np.einsum("kc,dca->dka", trajectory_map.waypoint_velocity, z)
     displacements = np.einsum("jc,dca->dja", trajectory_map.displacement, z)
     largest_dp = float(np.max(np.abs(displacements)))
     return SignalRates(
         velocity=float(np.max(np.abs(velocities))),
-        acceleration=PEAK_ACCELERATION_FACTOR * largest_dp / T**2,
-        jerk=PEAK_JERK_FACTOR * largest_dp / T**3,
+        acceleration=shape.peak_acceleration * largest_dp / T**2,
+        jerk=shape.peak_jerk * largest_dp / T**3,
+        snap=shape.peak_snap * largest_dp / T**4,
     )
 
 
@@ -186,8 +192,12 @@ def continuous_lower_bound(
     h = aligned_grid_spacing(phi, sample_period, density)
     duration = trajectory_map.n_segments * trajectory_map.segment_duration
     dense_map = build_trajectory_map(
-        trajectory_map.n_segments, trajectory_map.segment_duration, sample_times(duration, h)
+        trajectory_map.n_segments,
+        trajectory_map.segment_duration,
+        sample_times(duration, h),
+        trajectory_map.shape,
     )
+
     dense_states = dense_map.sample_states(waypoints, start_velocity)
     dense = robustness(phi, dense_states, drone_names, regions, h)
     lipschitz = atom_lipschitz(phi, signal_rates(trajectory_map, waypoints, start_velocity))

@@ -41,6 +41,7 @@ from pydrake.solvers import ClarabelSolver, MathematicalProgram
 from drake_codesign.planning.constraints import AxisConstraints, add_waypoint_constraints
 from drake_codesign.planning.minjerk import build_trajectory_map
 from drake_codesign.planning.routes import KeepOut, RouteMap, routes
+from drake_codesign.planning.shapes import MIN_JERK, SegmentShape
 from drake_codesign.stl.exact import BoxLike
 from drake_codesign.stl.formula import (
     Always,
@@ -386,12 +387,14 @@ def _add_corridor(
     start_position: np.ndarray,
     start_velocity: np.ndarray,
     slack_weight: float | None = None,
+    shape: SegmentShape = MIN_JERK,
 ) -> None:
-    """Adds the rows of one UAV's corridor (``variables`` (K, 3) its free waypoints);
-    with ``slack_weight`` (per m) as soft rows whose violations cost that much each."""
+    """Adds the rows of one UAV's corridor (``variables`` (K, 3) its free waypoints, splines
+    of the family ``shape``); with ``slack_weight`` (per m) as soft rows whose violations
+    cost that much each."""
     if rows.times.size == 0:
         return
-    position = build_trajectory_map(n_segments, segment_duration, rows.times).position
+    position = build_trajectory_map(n_segments, segment_duration, rows.times, shape).position
     for axis in range(3):
         mine = rows.axis == axis
         if not np.any(mine):
@@ -421,11 +424,13 @@ def project(
     corridors: Sequence[Corridor] = (),
     segment_duration: float = 1.0,
     soft: bool = False,
+    shape: SegmentShape = MIN_JERK,
 ) -> np.ndarray:
     """The feasible waypoints closest (least squares) to ``desired`` (n_drones, K, 3), m.
 
-    With ``corridors`` (segments of ``segment_duration`` s) their rows hold too; with
-    ``soft`` as closely as the limits allow (violations cost :data:`SOFT_CORRIDOR_WEIGHT`).
+    With ``corridors`` (segments of ``segment_duration`` s, splines of the family
+    ``shape``) their rows hold too; with ``soft`` as closely as the limits allow
+    (violations cost :data:`SOFT_CORRIDOR_WEIGHT`).
 
     Raises:
         ValueError: the kinematic and workspace constraints (and the corridors) admit
@@ -446,6 +451,7 @@ def project(
             start_positions[c.drone],
             start_velocities[c.drone],
             SOFT_CORRIDOR_WEIGHT if soft else None,
+            shape,
         )
     prog.AddQuadraticErrorCost(np.eye(desired.size), desired.ravel(), variables.ravel())
     result = ClarabelSolver().Solve(prog)
@@ -465,6 +471,7 @@ def _routed_projection(
     constraint_args: tuple,
     segment_duration: float,
     score: Callable[[np.ndarray], float] | None,
+    shape: SegmentShape = MIN_JERK,
 ) -> np.ndarray:
     """The start of a routed tour: its projection inside the corridors; when the limits
     cannot follow them at the tour's cruise, the best (``score``) projection of a slower
@@ -472,21 +479,23 @@ def _routed_projection(
     if not corridors:
         return project(desired, *constraint_args)
     try:
-        return project(desired, *constraint_args, corridors, segment_duration)
+        return project(desired, *constraint_args, corridors, segment_duration, shape=shape)
     except ValueError:
         pass
     candidates = []
     for fraction in SLOWER_CRUISE_FRACTIONS:
         slow, slow_corridors = slower(fraction)
         try:
-            candidates.append(project(slow, *constraint_args, slow_corridors, segment_duration))
+            candidates.append(
+                project(slow, *constraint_args, slow_corridors, segment_duration, shape=shape)
+            )
         except ValueError:
             continue
         if score is None:
             return candidates[0]
     if candidates:
         return max(candidates, key=score) if score is not None else candidates[0]
-    return project(desired, *constraint_args, corridors, segment_duration, soft=True)
+    return project(desired, *constraint_args, corridors, segment_duration, soft=True, shape=shape)
 
 
 class TourRouter:
@@ -540,6 +549,7 @@ def starting_points(
     routes_per_tour: int = 2,
     corridor_times: np.ndarray | None = None,
     score: Callable[[np.ndarray], float] | None = None,
+    shape: SegmentShape = MIN_JERK,
 ) -> list[Start]:
     """Feasible starts: routed tours per disjunct choice and route, ``n_random`` noisy
     tours, hover.
@@ -562,6 +572,7 @@ def starting_points(
         score: how good free waypoints (n_drones, K, 3) are (e.g. their exact
             robustness), to choose between projections of a routed tour whose
             corridor the limits cannot follow; None: the first that exists.
+        shape: the spline family of the waypoints (the corridors hold on its splines).
     """
     constraint_args = (rows, start_positions, start_velocities, workspace_lower, workspace_upper)
     if corridor_times is None:
@@ -607,7 +618,9 @@ def starting_points(
             constraint_args,
             segment_duration,
             score,
+            shape,
         )
+
         name = f"tour {choice}" if variant == 0 else f"tour {choice} route {variant}"
         starts.append(Start(name, waypoints))
     for i in range(n_random):

@@ -1,4 +1,4 @@
-"""The min-jerk spline primitive and the linear map from waypoints to samples.
+"""The planner's spline primitive and the linear map from waypoints to samples.
 
 Fly-by-Logic joins the waypoints ``p_0 .. p_K`` of a UAV by min-jerk segments of
 a fixed duration ``T`` (Mueller, Hehn, D'Andrea, T-RO 2015): per axis, segment
@@ -20,6 +20,10 @@ to all UAVs and axes with one matrix product.
 The maps are dense: ``v_j`` depends on every earlier waypoint, so a sample row has
 up to ``K + 2`` non-zeros out of ``K + 2`` columns; the matrices are tiny
 (``n_samples x (K + 2)``).
+
+The same construction with another shape ``h`` gives the min-snap family (degree
+7, ``a = j = 0`` at the waypoints, :mod:`.shapes`): every function here takes a
+``shape`` (default :data:`~.shapes.MIN_JERK`, whose results are unchanged).
 """
 
 from __future__ import annotations
@@ -30,28 +34,29 @@ import numpy as np
 from pydrake.polynomial import Polynomial
 from pydrake.trajectories import PiecewisePolynomial
 
-#: Coefficients of h(s) in ascending powers s^0 .. s^5.
-SHAPE_COEFFICIENTS = np.array([0.0, 0.0, 0.0, 2.5, -1.875, 0.375])
+from drake_codesign.planning.shapes import MIN_JERK, SegmentShape
 
-#: v_{j+1} - v_j = END_VELOCITY_GAIN * dp_j / T, i.e. h'(1).
-END_VELOCITY_GAIN = 15.0 / 8.0
+#: Coefficients of the min-jerk h(s) in ascending powers s^0 .. s^5.
+SHAPE_COEFFICIENTS = MIN_JERK.coefficients
+
+#: v_{j+1} - v_j = END_VELOCITY_GAIN * dp_j / T, i.e. h'(1) (min-jerk).
+END_VELOCITY_GAIN = MIN_JERK.end_velocity_gain
 
 #: Relative tolerance on ``t / sample_period`` when counting samples (DESIGN.md).
 SAMPLE_TOLERANCE = 1e-9
 
 
-def shape_derivatives(s: np.ndarray) -> np.ndarray:
+def shape_derivatives(s: np.ndarray, shape: SegmentShape = MIN_JERK) -> np.ndarray:
     """The shape function h and its first three derivatives at the phases ``s``.
 
     Args:
         s: segment phases (any shape), normally in [0, 1].
+        shape: the spline family.
 
     Returns:
         array of shape ``(4,) + s.shape``: ``h, h', h'', h'''`` (per unit phase).
     """
-    s = np.asarray(s, dtype=float)
-    h = np.polynomial.polynomial.Polynomial(SHAPE_COEFFICIENTS)
-    return np.stack([h(s), h.deriv(1)(s), h.deriv(2)(s), h.deriv(3)(s)])
+    return shape.derivatives(s, 4)
 
 
 def sample_times(duration: float, sample_period: float) -> np.ndarray:
@@ -81,6 +86,7 @@ class TrajectoryMap:
         waypoint_velocity: (K + 1, K + 2) velocities ``v_0 .. v_K`` at the waypoints, m/s.
         displacement: (K, K + 2) ``dp_j = p_{j+1} - p_j - T v_j``, m; the jerk on
             segment ``j`` is ``dp_j h'''(s) / T^3`` and its acceleration ``dp_j h''(s) / T^2``.
+        shape: the spline family (:data:`~.shapes.MIN_JERK` or :data:`~.shapes.MIN_SNAP`).
     """
 
     segment_duration: float
@@ -90,6 +96,7 @@ class TrajectoryMap:
     acceleration: np.ndarray
     waypoint_velocity: np.ndarray
     displacement: np.ndarray
+    shape: SegmentShape = MIN_JERK
 
     @property
     def n_segments(self) -> int:
@@ -147,7 +154,10 @@ class TrajectoryMap:
 
 
 def build_trajectory_map(
-    n_segments: int, segment_duration: float, times: np.ndarray
+    n_segments: int,
+    segment_duration: float,
+    times: np.ndarray,
+    shape: SegmentShape = MIN_JERK,
 ) -> TrajectoryMap:
     """Builds the linear maps of :class:`TrajectoryMap` for the given sample times.
 
@@ -155,6 +165,7 @@ def build_trajectory_map(
         n_segments: K >= 1.
         segment_duration: T > 0, s.
         times: (n,) sample instants in ``[0, K T]``, s (e.g. from :func:`sample_times`).
+        shape: the spline family.
     """
     if n_segments < 1:
         raise ValueError(f"n_segments must be at least 1, got {n_segments}")
@@ -171,11 +182,13 @@ def build_trajectory_map(
     waypoint_velocity[0] = unit[start_velocity_col]
     for j in range(n_segments):
         displacement[j] = unit[j + 1] - unit[j] - T * waypoint_velocity[j]
-        waypoint_velocity[j + 1] = waypoint_velocity[j] + END_VELOCITY_GAIN * displacement[j] / T
+        waypoint_velocity[j + 1] = (
+            waypoint_velocity[j] + shape.end_velocity_gain * displacement[j] / T
+        )
 
     segment = np.minimum(np.floor(times / T).astype(int), n_segments - 1)
     local_time = times - segment * T
-    h, dh, ddh, _ = shape_derivatives(local_time / T)
+    h, dh, ddh = shape.derivatives(local_time / T, 3)
     v_start = waypoint_velocity[segment]
     dp = displacement[segment]
     position = unit[segment] + local_time[:, None] * v_start + h[:, None] * dp
@@ -189,11 +202,15 @@ def build_trajectory_map(
         acceleration=acceleration,
         waypoint_velocity=waypoint_velocity,
         displacement=displacement,
+        shape=shape,
     )
 
 
 def waypoint_velocities(
-    waypoints: np.ndarray, start_velocity: np.ndarray, segment_duration: float
+    waypoints: np.ndarray,
+    start_velocity: np.ndarray,
+    segment_duration: float,
+    shape: SegmentShape = MIN_JERK,
 ) -> np.ndarray:
     """Velocities ``v_0 .. v_K`` at the waypoints of one UAV.
 
@@ -201,6 +218,7 @@ def waypoint_velocities(
         waypoints: (K + 1, 3) ``p_0 .. p_K``, m.
         start_velocity: (3,) ``v_0``, m/s.
         segment_duration: T, s.
+        shape: the spline family.
 
     Returns:
         (K + 1, 3) velocities, m/s.
@@ -210,7 +228,7 @@ def waypoint_velocities(
     velocities[0] = start_velocity
     for j in range(waypoints.shape[0] - 1):
         dp = waypoints[j + 1] - waypoints[j] - T * velocities[j]
-        velocities[j + 1] = velocities[j] + END_VELOCITY_GAIN * dp / T
+        velocities[j + 1] = velocities[j] + shape.end_velocity_gain * dp / T
     return velocities
 
 
@@ -229,16 +247,40 @@ def min_jerk_trajectory(
         waypoints); ``.derivative(1)``, ``(2)``, ``(3)`` give velocity,
         acceleration and jerk.
     """
+    return spline_trajectory(waypoints, start_velocity, segment_duration, MIN_JERK)
+
+
+def spline_trajectory(
+    waypoints: np.ndarray,
+    start_velocity: np.ndarray,
+    segment_duration: float,
+    shape: SegmentShape,
+) -> PiecewisePolynomial:
+    """The spline of one UAV in the family ``shape`` as a Drake ``PiecewisePolynomial``.
+
+    Args:
+        waypoints: (K + 1, 3) ``p_0 .. p_K``, m.
+        start_velocity: (3,) ``v_0``, m/s.
+        segment_duration: T, s.
+        shape: the spline family.
+
+    Returns:
+        3x1 position trajectory on ``[0, K T]`` (segments of degree
+        ``shape.degree``, breaks at the waypoints); ``.derivative(k)`` gives
+        velocity, acceleration, jerk and snap for k = 1 .. 4.
+    """
     T = float(segment_duration)
     waypoints = np.asarray(waypoints, dtype=float)
-    velocities = waypoint_velocities(waypoints, np.asarray(start_velocity, float), T)
-    time_powers = T ** -np.arange(6.0)  # h(tau / T) coefficients in powers of tau
+    velocities = waypoint_velocities(waypoints, np.asarray(start_velocity, float), T, shape)
+    # h(tau / T) coefficients in powers of tau
+    time_powers = T ** -np.arange(float(shape.coefficients.shape[0]))
     segments = []
     for j in range(waypoints.shape[0] - 1):
         dp = waypoints[j + 1] - waypoints[j] - T * velocities[j]
         rows = []
         for axis in range(3):
-            coefficients = dp[axis] * SHAPE_COEFFICIENTS * time_powers
+            coefficients = dp[axis] * shape.coefficients * time_powers
+
             coefficients[0] += waypoints[j, axis]
             coefficients[1] += velocities[j, axis]
             rows.append([Polynomial(coefficients)])

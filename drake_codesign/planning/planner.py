@@ -59,7 +59,7 @@ from drake_codesign.planning.continuous import (
     continuous_lower_bound,
 )
 from drake_codesign.planning.initial_guess import Start, starting_points
-from drake_codesign.planning.minjerk import min_jerk_trajectory
+from drake_codesign.planning.minjerk import spline_trajectory
 from drake_codesign.planning.problem import PlanningProblem, RobustnessFunction, build_problem
 from drake_codesign.planning.result import PlanResult, StartOutcome
 
@@ -203,6 +203,7 @@ def initial_starts(problem: PlanningProblem, options: PlannerOptions) -> list[St
             options.start_noise * (upper - lower),
             routes_per_tour=options.routes_per_tour,
             score=lambda waypoints: problem.exact_robustness(waypoints.ravel()),
+            shape=tm.shape,
         )
     except ValueError as error:
         raise InputError(mission.source, "limits", str(error)) from None
@@ -362,7 +363,8 @@ def plan(
     options: PlannerOptions | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> PlanResult:
-    """Plans min-jerk trajectories of every UAV that maximize the STL robustness.
+    """Plans splines (the mission's ``planner.spline`` family) of every UAV that maximize
+    the STL robustness.
 
     Args:
         mission: the mission.
@@ -505,8 +507,8 @@ def _result(
         sample_times=tm.sample_times,
         states=problem.states(best.x),
         trajectories={
-            name: min_jerk_trajectory(
-                waypoints[d], problem.start_velocities[d], tm.segment_duration
+            name: spline_trajectory(
+                waypoints[d], problem.start_velocities[d], tm.segment_duration, tm.shape
             )
             for d, name in enumerate(mission.drone_names)
         },
@@ -523,4 +525,5 @@ def _result(
         start=start,
         starts=tuple(outcomes),
         selection=options.selection,
+        spline=tm.shape.name,
     )

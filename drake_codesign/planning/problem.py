@@ -1,7 +1,8 @@
 """The planning problem of a mission: validated data, linear maps, objective with gradient.
 
 :func:`build_problem` checks a mission for planning and builds, once, what
-every solve shares: the min-jerk sample maps, the kinematic rows, the start
+every solve shares: the sample maps of the mission's spline family (min-jerk or
+min-snap, ``planner.spline``), the kinematic rows, the start
 positions and velocities, the workspace.
 :class:`RobustnessFunction` is the objective: the smooth robustness of the
 free waypoints ``x`` (flat ``n_drones * K * 3``), evaluated as a matrix product
@@ -31,6 +32,7 @@ from drake_codesign.planning.minjerk import (
     build_trajectory_map,
     sample_times,
 )
+from drake_codesign.planning.shapes import segment_shape
 from drake_codesign.stl import SmoothRobustness, horizon, robustness
 
 #: A solution may violate a kinematic row or the workspace by at most this (m, m/s).
@@ -43,7 +45,8 @@ class PlanningProblem:
 
     Attributes:
         mission: the mission.
-        trajectory_map: the min-jerk sample maps (K segments covering the horizon).
+        trajectory_map: the sample maps of the mission's spline family (K segments
+            covering the horizon).
         rows: the kinematic constraints of one axis.
         start_positions: (n_drones, 3) ``p_0``, m.  start_velocities: (n_drones, 3) ``v_0``, m/s.
         workspace_lower, workspace_upper: (3,) waypoint bounds, m.
@@ -144,12 +147,13 @@ def build_problem(mission: Mission) -> PlanningProblem:
                 f"start speed {speed:g} m/s exceeds the velocity limit {limits.velocity:g} m/s",
             )
     n_segments = max(1, math.ceil(mission.horizon / T - SAMPLE_TOLERANCE))
-    trajectory_map = build_trajectory_map(n_segments, T, sample_times(n_segments * T, dt))
+    shape = segment_shape(mission.planner.spline)
+    trajectory_map = build_trajectory_map(n_segments, T, sample_times(n_segments * T, dt), shape)
     return PlanningProblem(
         mission=mission,
         trajectory_map=trajectory_map,
         rows=kinematic_constraints(
-            trajectory_map, limits.velocity, limits.acceleration, limits.jerk
+            trajectory_map, limits.velocity, limits.acceleration, limits.jerk, limits.snap
         ),
         start_positions=np.array([d.start for d in mission.drones], dtype=float),
         start_velocities=np.array([d.velocity for d in mission.drones], dtype=float),

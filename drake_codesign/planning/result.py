@@ -41,7 +41,7 @@ class PlanResult:
         sample_times: (n,) sample instants, s.
         states: (n_drones, n, 9) sampled ``[p, v, a]``, m, m/s, m/s^2.
         trajectories: drone -> 3x1 position ``PiecewisePolynomial`` on ``[0, K T]``;
-            ``.derivative(1..3)`` gives velocity, acceleration, jerk.
+            ``.derivative(1..4)`` gives velocity, acceleration, jerk, snap.
         robustness: exact robustness at the samples, m.
         robustness_continuous: certified lower bound of the continuous-time
             robustness, m (:mod:`.continuous`).
@@ -57,6 +57,7 @@ class PlanResult:
         start: name of the winning start.
         starts: outcome of every start tried.
         selection: how the plan was chosen (``PlannerOptions.selection``).
+        spline: the spline family, ``"min-jerk"`` (degree 5) or ``"min-snap"`` (degree 7).
     """
 
     drone_names: tuple[str, ...]
@@ -80,6 +81,7 @@ class PlanResult:
     start: str
     starts: tuple[StartOutcome, ...]
     selection: str = "certified"
+    spline: str = "min-jerk"
 
     @property
     def margin_met(self) -> bool:
@@ -111,6 +113,7 @@ class PlanResult:
             "solve_time_s": self.solve_time_s,
             "start": self.start,
             "selection": self.selection,
+            "spline": self.spline,
             "starts": [
                 {
                     "name": s.name,
