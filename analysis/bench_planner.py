@@ -20,6 +20,17 @@ robustness at the samples; ``--selection``).
 
 Example: ``python analysis/bench_planner.py --cases map0:2 map0:4 --repeats 5``;
 ``python analysis/bench_planner.py --cases --set stlpy --selection sampled --repeats 3``
+
+``--splines`` prints another table instead: the two spline families (min-jerk,
+min-snap at its default snap limit, and min-snap at every ``--snap-limits`` value)
+on each case, same run: median planning time and its ratio to min-jerk's, the
+sampled robustness and its continuous-time bound, the largest jerk step at a
+waypoint (one-sided values 1e-9 s apart; 0 for min-snap) and the largest snap
+inside a segment. ``--fly CASE ...`` also flies those cases' rows with ``run``'s
+pipeline (the shipped certificate ``run`` picks) and gives the mixer clamps
+summed over the UAVs, the largest attitude error against the certificate's
+bound, the largest V/eta and the chain's verdict. Example:
+``python analysis/bench_planner.py --splines --cases map0:2 map0:4 map1:4 --fly map1:4``
 """
 
 from __future__ import annotations
@@ -33,9 +44,14 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from drake_codesign.mission import fbl_multi_mission, fbl_reach_avoid, load_mission
+from drake_codesign.mission import (
+    DEFAULT_MIN_SNAP_SNAP,
+    fbl_multi_mission,
+    fbl_reach_avoid,
+    load_mission,
+)
 from drake_codesign.planning import PlannerOptions, plan
-from drake_codesign.planning.continuous import continuous_lower_bound
+from drake_codesign.planning.continuous import continuous_lower_bound, signal_rates
 from drake_codesign.planning.planner import initial_starts
 from drake_codesign.planning.problem import RobustnessFunction, build_problem
 from drake_codesign.stl import (
@@ -249,6 +265,93 @@ def case_name(case: str) -> str:
     return Path(path).stem.removeprefix("stlpy-") + at + period
 
 
+#: Built-in mission files that are generated cases (``case_name`` shows both).
+ALIASES = {"map0:2": "fbl-reach-avoid", "map1:4": "fbl-multi-mission"}
+
+#: One-sided offset (s) at a waypoint for the jerk step.
+STEP_OFFSET = 1e-9
+
+
+def with_spline(mission, spline: str, snap: float | None):
+    """``mission`` planned with the family ``spline`` and the snap limit ``snap`` (m/s^4)."""
+    planner = dataclasses.replace(mission.planner, spline=spline)
+    limits = dataclasses.replace(mission.limits, snap=snap)
+    return dataclasses.replace(mission, planner=planner, limits=limits)
+
+
+def jerk_step_and_snap(mission, result) -> tuple[float, float]:
+    """Largest |jerk(t+) - jerk(t-)| at a waypoint (m/s^3) and largest |snap| in a segment
+    of the plan ``result`` of ``mission``."""
+    steps = []
+    for trajectory in result.trajectories.values():
+        breaks = np.asarray(trajectory.get_segment_times())[1:-1]
+        jerk = trajectory.derivative(3)
+        after = jerk.vector_values(breaks + STEP_OFFSET)
+        before = jerk.vector_values(breaks - STEP_OFFSET)
+        steps.append(np.max(np.abs(after - before)) if breaks.size else 0.0)
+    problem = build_problem(mission)
+    rates = signal_rates(problem.trajectory_map, result.waypoints, result.start_velocities)
+    return float(max(steps)), rates.snap
+
+
+def fly(mission, wind: float) -> str:
+    """Flies ``mission`` as ``run`` does; the clamp, attitude, V and verdict columns."""
+    from drake_codesign.pipeline import RunOptions, mission_certificate, run_codesign
+
+    name, certificate = mission_certificate(mission, wind)
+    flown = run_codesign(mission, certificate, name, RunOptions(wind=wind))
+    clamps = sum(d.mixer_clamps for d in flown.drones.values())
+    attitude = max(d.attitude_error for d in flown.drones.values())
+    ratio = max(d.max_V_ratio for d in flown.drones.values())
+    verdict = "PASS" if flown.chain_holds else "FAIL"
+    return (
+        f"{clamps:>8d}{attitude:>8.4f}/{certificate.delta_attitude:<6.3f}{ratio:>8.3f}"
+        f"{verdict:>6}  {name}"
+    )
+
+
+def spline_rows(args, options: PlannerOptions) -> None:
+    """The ``--splines`` table (see the module docstring)."""
+    families = [("min-jerk", None), ("min-snap", DEFAULT_MIN_SNAP_SNAP)]
+    families += [("min-snap", s) for s in args.snap_limits if s != DEFAULT_MIN_SNAP_SNAP]
+    print(f"planner options: {options}")
+    print(
+        "rho: exact sampled robustness (m); cont: certified continuous-time lower bound (m); "
+        "jerk step: max |j(t+) - j(t-)| at a waypoint (m/s^3); snap: max |snap| inside a "
+        f"segment (m/s^4); medians of {args.repeats} runs, ratio: time / min-jerk's"
+    )
+    header = (
+        f"{'case':<28}{'spline':<10}{'snap<=':>7}{'plan s':>9}{'ratio':>7}{'rho':>9}"
+        f"{'cont':>9}{'jerk step':>10}{'snap':>8}"
+    )
+    if args.fly:
+        header += f"{'clamps':>8}{'att/bound':>14}{'V/eta':>8}{'chain':>6}  certificate"
+    print(header)
+    for case in args.cases:
+        base = case_mission(case)
+        label = case_name(case) + (f" ({ALIASES[case]})" if case in ALIASES else "")
+        reference_s = None
+        for spline, snap in families:
+            mission = with_spline(base, spline, snap)
+            times, result = [], None
+            for _ in range(args.repeats):
+                started = time.perf_counter()
+                result = plan(mission, 0.0, options, progress=lambda line: None)
+                times.append(time.perf_counter() - started)
+            seconds = statistics.median(times)
+            reference_s = seconds if reference_s is None else reference_s
+            step, snap_seen = jerk_step_and_snap(mission, result)
+            limit = "-" if snap is None else f"{snap:g}"
+            line = (
+                f"{label:<28}{spline:<10}{limit:>7}{seconds:>9.2f}{seconds / reference_s:>7.2f}"
+                f"{result.robustness:>9.4f}{result.robustness_continuous:>9.4f}"
+                f"{step:>10.3f}{snap_seen:>8.1f}"
+            )
+            if case in args.fly:
+                line += fly(mission, args.wind)
+            print(line, flush=True)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument(
@@ -266,8 +369,20 @@ def main() -> None:
     )
     parser.add_argument("--repeats", type=int, default=5, help="runs per case (median reported)")
     parser.add_argument("--no-baseline", action="store_true", help="time our planner only")
+    parser.add_argument(
+        "--splines", action="store_true", help="compare the spline families (no baseline)"
+    )
+    parser.add_argument(
+        "--snap-limits", nargs="*", type=float, default=[], help="more min-snap rows, m/s^4"
+    )
+    parser.add_argument("--fly", nargs="*", default=[], help="cases to fly (with --splines)")
+    parser.add_argument("--wind", type=float, default=0.0, help="wind of --fly, m/s^2")
     args = parser.parse_args()
     options = PlannerOptions(selection=args.selection)
+    if args.splines:
+        spline_rows(args, options)
+        return
+
     cases = list(args.cases)
     if args.set == "stlpy":
         cases += [f"{path}{at}" for at in ("@1", "") for path in STLPY]

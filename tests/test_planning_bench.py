@@ -36,3 +36,28 @@ def test_bench_planner_runs_a_mission_file_at_another_sample_period():
     rows = [line.split() for line in completed.stdout.splitlines() if line.startswith("reach-")]
     assert len(rows) == 1 and rows[0][0] == "reach-avoid@1"
     assert float(rows[0][2]) > 0 and float(rows[0][5]) > 0  # both satisfy it
+
+
+def test_bench_planner_compares_the_spline_families_and_flies_them():
+    completed = subprocess.run(
+        [sys.executable, str(SCRIPT), "--splines", "--cases", "map0:1", "--repeats", "1",
+         "--snap-limits", "30", "--fly", "map0:1"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=True,
+    )  # fmt: skip
+    rows = [line.split() for line in completed.stdout.splitlines() if line.startswith("map0:1")]
+    assert [(r[1], r[2]) for r in rows] == [
+        ("min-jerk", "-"),
+        ("min-snap", "40"),
+        ("min-snap", "30"),
+    ]
+    for row in rows:
+        seconds, ratio, rho, cont, step, snap, clamps = map(float, row[3:10])
+        assert seconds > 0 and ratio > 0 and cont <= rho and clamps >= 0
+        assert row[12] in ("PASS", "FAIL")
+    jerk, snap40, snap30 = rows
+    assert float(jerk[7]) > 1.0  # min-jerk's jerk jumps at the waypoints
+    assert float(snap40[7]) < 1e-3 and float(snap30[7]) < 1e-3  # min-snap's does not
+    assert float(snap30[8]) <= 30.0 * (1 + 1e-6)  # the snap limit holds

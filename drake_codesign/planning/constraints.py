@@ -135,7 +135,6 @@ def kinematic_constraints(
     d_max = displacement_bound(
         trajectory_map.segment_duration, acceleration, jerk, snap, trajectory_map.shape
     )
-
     matrix = np.vstack([trajectory_map.waypoint_velocity[1:], trajectory_map.displacement])
     bound = np.concatenate([np.full(K, float(velocity)), np.full(K, d_max)])
     labels = tuple(f"velocity v_{k}" for k in range(1, K + 1)) + tuple(
