@@ -347,3 +347,15 @@ def test_a_min_snap_mission_plans_end_to_end(tmp_path):
     report = json.loads((out / "report.json").read_text())
     assert report["planning"]["spline"] == "min-snap"
     assert report["planned_robustness"] > 0.1
+
+
+def test_run_flies_a_min_snap_mission_and_the_chain_holds(tmp_path):
+    """The degree-7 reference goes through the shipped controller and the rotor-level plant."""
+    path = tmp_path / "m.yaml"
+    path.write_text(mission_text(", spline: min-snap"))
+    out = tmp_path / "out"
+    assert main(["-q", "run", str(path), "--out", str(out), "--no-html"]) == 0
+    report = json.loads((out / "report.json").read_text())
+    assert report["planning"]["spline"] == "min-snap"
+    assert report["chain"]["holds"] and report["mixer_clamps"] == {"uav1": 0}
+    assert report["simulated_robustness"] > 0.1
