@@ -39,6 +39,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
+from pydrake.systems.framework import Diagram
 from pydrake.trajectories import PiecewisePolynomial
 
 from drake_codesign.control.certificate import Certificate
@@ -52,6 +53,7 @@ from drake_codesign.systems.parameters import (
 )
 from drake_codesign.systems.quadrotor import IdealState, QuadrotorState
 from drake_codesign.systems.reference import check_position_trajectory
+from drake_codesign.systems.rigid_body import set_rigid_body_state
 from drake_codesign.trace import Trace
 
 log = logging.getLogger(__name__)
@@ -280,6 +282,7 @@ def simulate(
     integrator: str = "runge_kutta2",
     max_step: float | None = None,
     layout: str = "fused",
+    rigid_body: str = "drake",
 ) -> SimulationResult:
     """Flies every UAV of ``mission`` along its planned trajectory with the certificate controller.
 
@@ -302,6 +305,9 @@ def simulate(
         layout: full model: ``"fused"`` (one FlightComputer system) or ``"separate"``
             (controller, attitude loop and mixer as three systems); the same flight
             (:mod:`drake_codesign.systems.diagram`).
+        rigid_body: full model: ``"drake"`` (Drake's C++ QuadrotorPlant with our wind and
+            rotors) or ``"python"`` (our QuadrotorPlant); the same ODE
+            (:mod:`drake_codesign.systems.rigid_body`).
 
     Raises:
         InputError: a certificate for other UAV parameters, a missing, non-finite or
@@ -333,7 +339,7 @@ def simulate(
     wind_settings = WindSettings(bound=float(wind), seed=seed)
     winds = random_winds(names, wind_settings, duration) if wind > 0 else None
     stack = FlightStack(
-        certificate, model, parameters, gains or AttitudeLoopGains(), timing, layout=layout
+        certificate, model, parameters, gains or AttitudeLoopGains(), timing, layout, rigid_body
     )
     period = log_period(sample_period, timing)
     stride = int(round(sample_period / period))
@@ -366,11 +372,14 @@ def _set_initial_states(fleet: Fleet, mission, context) -> None:
     """Each plant starts at its drone's start position and velocity, level, at rest in rotation."""
     for drone in mission.drones:
         plant = fleet.uavs[drone.name].GetSubsystemByName("plant")
-        layout = QuadrotorState if plant.num_continuous_states() == 12 else IdealState
+        layout = IdealState if plant.num_continuous_states() == 8 else QuadrotorState
         state = layout.Zero()
         state.x, state.y, state.z = drone.start
         state.vx, state.vy, state.vz = drone.velocity
-        plant.GetMyMutableContextFromRoot(context).SetContinuousState(state[:])
+        if isinstance(plant, Diagram):  # make_rigid_body_plant
+            set_rigid_body_state(plant, context, state[:])
+        else:
+            plant.GetMyMutableContextFromRoot(context).SetContinuousState(state[:])
 
 
 def _check_divergence(fleet: Fleet, context) -> None:

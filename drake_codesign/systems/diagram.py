@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import (
+    ConstantVectorSource,
     MatrixGain,
     Multiplexer,
     TrajectorySource,
@@ -47,10 +48,15 @@ from drake_codesign.systems.parameters import (
 )
 from drake_codesign.systems.quadrotor import FULL_TO_IDEAL, IdealQuadrotor8, QuadrotorPlant
 from drake_codesign.systems.reference import make_reference_source
+from drake_codesign.systems.rigid_body import make_rigid_body_plant
 from drake_codesign.systems.tracking_controller import TrackingController
 
 MODELS = ("full", "ideal")
 LAYOUTS = ("fused", "separate")
+RIGID_BODIES = ("drake", "python")
+"""Full model's plant: Drake's C++ QuadrotorPlant with our wind and rotors
+(:func:`~drake_codesign.systems.rigid_body.make_rigid_body_plant`, the default) or the
+Python :class:`~drake_codesign.systems.quadrotor.QuadrotorPlant` (same ODE, slower)."""
 LOGGED_PORTS = ("state8", "acceleration", "reference", "command", "rotor_speeds")
 """Output ports of a UAV subdiagram that :func:`make_fleet_diagram` logs at the sample period
 (rotor_speeds: full)."""
@@ -73,6 +79,7 @@ class FlightStack:
         layout: full model only: ``"fused"`` (one FlightComputer system) or ``"separate"``
             (TrackingController, AttitudeLoop and Mixer wired as three systems); both fly
             the same.
+        rigid_body: full model only: the plant's implementation, one of :data:`RIGID_BODIES`.
     """
 
     certificate: Certificate
@@ -81,6 +88,7 @@ class FlightStack:
     gains: AttitudeLoopGains = AttitudeLoopGains()
     timing: ControlTiming = ControlTiming()
     layout: str = "fused"
+    rigid_body: str = "drake"
 
 
 def _selection_matrix() -> np.ndarray:
@@ -96,7 +104,9 @@ def make_uav_closed_loop(name: str, trajectory: PiecewisePolynomial, stack: Flig
     Subsystems: ``reference``, ``plant``, and ``controller`` (ideal model),
     ``state8`` + ``flight_computer`` (full, fused) or ``state8`` + ``controller``,
     ``attitude_loop``, ``mixer`` (full, separate).
-    Exported input: ``wind`` (3,) m/s^2. Exported outputs: ``state8`` (8,),
+    Exported input: ``wind`` (3,) m/s^2 (optional, except for the full model's default
+    ``rigid_body="drake"`` plant, whose wind must be connected: zeros for none, as
+    :func:`make_fleet_diagram` does). Exported outputs: ``state8`` (8,),
     ``acceleration`` (3,), ``reference`` (12,), ``command`` (3,), ``saturation_events``
     (1,), and for the full model ``state`` (12,), ``rotor_speeds`` (4,), ``clamp_events`` (1,).
     """
@@ -104,6 +114,8 @@ def make_uav_closed_loop(name: str, trajectory: PiecewisePolynomial, stack: Flig
         raise ValueError(f"model must be one of {MODELS}, got {stack.model!r}")
     if stack.layout not in LAYOUTS:
         raise ValueError(f"layout must be one of {LAYOUTS}, got {stack.layout!r}")
+    if stack.rigid_body not in RIGID_BODIES:
+        raise ValueError(f"rigid_body must be one of {RIGID_BODIES}, got {stack.rigid_body!r}")
     builder = DiagramBuilder()
     reference = builder.AddNamedSystem("reference", make_reference_source(trajectory))
     if stack.model == "ideal":
@@ -113,7 +125,12 @@ def make_uav_closed_loop(name: str, trajectory: PiecewisePolynomial, stack: Flig
         builder.Connect(controller.GetOutputPort("command"), plant.GetInputPort("u"))
         builder.ExportOutput(plant.GetOutputPort("state"), "state8")
     else:
-        plant = builder.AddNamedSystem("plant", QuadrotorPlant(stack.parameters))
+        plant = builder.AddNamedSystem(
+            "plant",
+            make_rigid_body_plant(stack.parameters)
+            if stack.rigid_body == "drake"
+            else QuadrotorPlant(stack.parameters),
+        )
         selector = builder.AddNamedSystem("state8", MatrixGain(_selection_matrix()))
         builder.Connect(plant.GetOutputPort("state"), selector.get_input_port())
         builder.ExportOutput(plant.GetOutputPort("state"), "state")
@@ -255,6 +272,9 @@ def make_fleet_diagram(
         uavs[name] = uav
         if winds is not None and name in winds:
             wind = builder.AddNamedSystem(f"{name}_wind", TrajectorySource(winds[name]))
+            builder.Connect(wind.get_output_port(), uav.GetInputPort("wind"))
+        elif stack.model == "full" and stack.rigid_body == "drake":  # its wind must be connected
+            wind = builder.AddNamedSystem(f"{name}_wind", ConstantVectorSource(np.zeros(3)))
             builder.Connect(wind.get_output_port(), uav.GetInputPort("wind"))
     sampled = _add_log(builder, "log", uavs, LOGGED_PORTS, sample_period)
     dense = _add_log(builder, "dense_log", uavs, DENSE_PORTS, dense_period or sample_period)
