@@ -9,7 +9,13 @@ time relative to the 1-UAV full-model run measured in the same invocation
 With --separate, full-model rows also time the flight stack wired as three
 systems (controller, attitude loop, mixer; the same flight) instead of the
 fused FlightComputer, and give its wall time over the fused one.
-Target: 4 UAVs x 20 s at >= 20x real time.
+Full-model rows also fly the old plant (``rigid_body="python"``: the Python
+QuadrotorPlant instead of Drake's C++ one, :mod:`drake_codesign.systems.rigid_body`),
+interleaved with the new runs so both see the same load, and give its real-time
+factor and the new time over the old one, in wall time and in this process's CPU
+time (on a shared machine the CPU-time ratio is the steadier one; --no-baseline:
+skip the old runs).
+Target: 16 UAVs x 20 s at >= 20x real time.
 """
 
 from __future__ import annotations
@@ -35,6 +41,10 @@ def main() -> None:
     parser.add_argument(
         "--separate", action="store_true", help="also time the separate-systems layout (full)"
     )
+    parser.add_argument(
+        "--no-baseline", dest="baseline", action="store_false",
+        help="do not fly the old configuration (Python plant) for the new/old column",
+    )  # fmt: skip
     args = parser.parse_args()
 
     if args.controller:
@@ -47,6 +57,7 @@ def main() -> None:
     print(f"controller {name} ({certificate.mode}), {args.duration:g} s, "
           f"median of {args.repeats}")  # fmt: skip
     print(f"{'model':<7}{'UAVs':>5}{'wall s':>9}{'x real time':>13}{'vs 1 full':>11}"
+          + (f"{'old x rt':>10}{'new/old':>9}{'(cpu)':>7}" if args.baseline else "")
           + (f"{'separate/fused':>16}" if args.separate else ""))  # fmt: skip
     baseline = None
     for model in args.models:
@@ -59,19 +70,32 @@ def main() -> None:
                 for drone in mission.drones
             }
 
-            layouts = ("fused", "separate") if args.separate and model == "full" else ("fused",)
-            walls = {layout: [] for layout in layouts}
-            for _ in range(args.repeats):  # interleaved: both layouts see the same load
-                for layout in layouts:
+            variants = {"fused": {"layout": "fused"}}
+            if args.separate and model == "full":
+                variants["separate"] = {"layout": "separate"}
+            if args.baseline and model == "full":
+                variants["old"] = {"layout": "fused", "rigid_body": "python"}
+            walls = {variant: [] for variant in variants}
+            cpus = {variant: [] for variant in variants}
+            for _ in range(args.repeats):  # interleaved: every variant sees the same load
+                for variant, options in variants.items():
                     flown = simulate(
                         mission, plan, certificate, model=model, duration=args.duration,
-                        layout=layout,
+                        **options,
                     )  # fmt: skip
-                    walls[layout].append(flown.wall_time_s)
+                    walls[variant].append(flown.wall_time_s)
+                    cpus[variant].append(flown.cpu_time_s)
             wall = statistics.median(walls["fused"])
             baseline = baseline or wall
             row = (f"{model:<7}{size:>5}{wall:>9.3f}{args.duration / wall:>13.1f}"
                    f"{wall / baseline:>11.2f}")  # fmt: skip
+            if args.baseline:
+                if "old" in walls:
+                    old = statistics.median(walls["old"])
+                    cpu = statistics.median(cpus["fused"]) / statistics.median(cpus["old"])
+                    row += f"{args.duration / old:>10.1f}{wall / old:>9.2f}{cpu:>7.2f}"
+                else:
+                    row += f"{'-':>10}{'-':>9}{'-':>7}"
             if args.separate:
                 ratio = statistics.median(walls["separate"]) / wall if "separate" in walls else None
                 row += f"{ratio:>16.2f}" if ratio else f"{'-':>16}"

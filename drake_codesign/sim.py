@@ -35,7 +35,7 @@ import logging
 import math
 import time
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
@@ -138,6 +138,8 @@ class SimulationResult:
         dense_lyapunov: drone -> (m,) the certificate's V at the controller's variables at
             dense_trace.t (no unit; the certified set is V <= certificate.eta). Empty when
             not recorded (a result built by hand).
+        cpu_time_s: this process's CPU time during the integration, s (NaN: not measured); on
+            a shared machine less disturbed by other processes than ``wall_time_s``.
     """
 
     trace: Trace
@@ -152,6 +154,7 @@ class SimulationResult:
     error_acceleration_bound: np.ndarray
     wind: WindSettings = field(default_factory=WindSettings)
     dense_lyapunov: dict[str, np.ndarray] = field(default_factory=dict)
+    cpu_time_s: float = math.nan
 
     def max_tracking_error(self) -> dict[str, dict[str, float]]:
         """drone -> max inf-norm of the position, velocity and attitude errors (m, m/s, rad).
@@ -349,23 +352,27 @@ def simulate(
     simulator = Simulator(fleet.diagram)
     ResetIntegratorFromFlags(simulator, integrator, max_step or timing.attitude_period)
     _set_initial_states(fleet, mission, simulator.get_mutable_context())
-    started = time.perf_counter()
+    started, cpu_started = time.perf_counter(), time.process_time()
     simulator.Initialize()
     n_samples = int(round(duration / sample_period)) + 1
     chunk = max(1, int(round(1.0 / sample_period)))  # check for divergence every ~1 s
     for k in range(chunk, n_samples - 1 + chunk, chunk):
         t = min(k, n_samples - 1) * sample_period
         simulator.AdvanceTo(t)
-        _check_divergence(fleet, simulator.get_context())
+        if _diverged_now(fleet, simulator.get_context()):
+            _check_divergence(fleet, simulator.get_context())
         if progress is not None:
             progress(t, duration)
+    _check_divergence(fleet, simulator.get_context())  # every dense sample, once
     wall_time = time.perf_counter() - started
+    cpu_time = time.process_time() - cpu_started
     log.debug("simulated %d UAVs for %.1f s in %.2f s", len(names), duration, wall_time)
-    return _result(
+    result = _result(
         fleet, simulator.get_context(), certificate, n_samples, sample_period, stride, model,
         wall_time, wind_settings,
         error_acceleration_bound(trajectories, duration, model, parameters, certificate, wind),
     )  # fmt: skip
+    return replace(result, cpu_time_s=cpu_time)
 
 
 def _set_initial_states(fleet: Fleet, mission, context) -> None:
@@ -380,6 +387,17 @@ def _set_initial_states(fleet: Fleet, mission, context) -> None:
             set_rigid_body_state(plant, context, state[:])
         else:
             plant.GetMyMutableContextFromRoot(context).SetContinuousState(state[:])
+
+
+def _diverged_now(fleet: Fleet, context) -> bool:
+    """Whether some UAV's state8 is non-finite or flipped now: the check after every chunk
+    (reading the whole dense log after every chunk cost time quadratic in the duration; the
+    dense log is checked, from its first sample, when this finds something and at the end)."""
+    for uav in fleet.uavs.values():
+        state = uav.GetOutputPort("state8").Eval(uav.GetMyContextFromRoot(context))
+        if not (np.all(np.isfinite(state)) and np.all(np.abs(state[6:8]) < MAX_TILT)):
+            return True
+    return False
 
 
 def _check_divergence(fleet: Fleet, context) -> None:
