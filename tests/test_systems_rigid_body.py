@@ -22,38 +22,55 @@ OFFSET_ROWS = [0, 1, 2, 6, 7, 8]
 
 def fast_plant_derivatives(parameters, state, drift, speeds, wind):
     """d/dt of the flown state (12,) (rigid body + wind drift), and the acceleration output,
-    with the rigid body at ``state`` - drift offset and the drift state ``drift`` (6,)."""
-    plant = make_rigid_body_plant(parameters)
+    with the rigid body at ``state`` - drift offset and the drift state ``drift`` (6,), or,
+    for ``wind`` None, a calm plant (no wind input) at ``state``."""
+    plant = make_rigid_body_plant(parameters, wind=wind is not None)
     context = plant.CreateDefaultContext()
+    has_drift = plant.HasSubsystemNamed("wind_drift")
     offset = np.zeros(12)
-    offset[OFFSET_ROWS] = drift
+    if has_drift:
+        offset[OFFSET_ROWS] = drift
     set_rigid_body_state(plant, context, state - offset)
-    drift_system = plant.GetSubsystemByName("wind_drift")
-    drift_system.GetMyMutableContextFromRoot(context).SetContinuousState(drift)
+    if has_drift:
+        drift_system = plant.GetSubsystemByName("wind_drift")
+        drift_system.GetMyMutableContextFromRoot(context).SetContinuousState(drift)
     plant.GetInputPort("rotor_speeds").FixValue(context, speeds)
-    plant.GetInputPort("wind").FixValue(context, wind)
+    if wind is not None:
+        plant.GetInputPort("wind").FixValue(context, wind)
     np.testing.assert_allclose(plant.GetOutputPort("state").Eval(context), state, atol=1e-12)
     derivatives = plant.EvalTimeDerivatives(context).CopyToVector()
     rigid = plant.GetSubsystemByName("rigid_body").num_continuous_states()
     flown = derivatives[:rigid].copy()
-    flown[OFFSET_ROWS] += derivatives[rigid:]
+    if has_drift:
+        flown[OFFSET_ROWS] += derivatives[rigid:]
     return flown, plant.GetOutputPort("acceleration").Eval(context)
 
 
+@pytest.mark.parametrize("windy", [True, False])
 @pytest.mark.parametrize("g", [9.81, 9.0])
-def test_drake_plant_has_the_python_plants_ode_at_random_states(g):
+def test_drake_plant_has_the_python_plants_ode_at_random_states(g, windy):
     """Same derivative of the flown state and the same acceleration output, with wind and a
-    wind drift already accumulated, for Drake's g and another g."""
+    wind drift already accumulated or calm, for Drake's g and another g."""
     parameters = QuadrotorParameters(g=g)
     rng = np.random.default_rng(4)
     states, speeds = random_states(20, seed=3)
     for state, speed in zip(states, speeds, strict=True):
-        wind = rng.uniform(-0.5, 0.5, 3)
+        wind = rng.uniform(-0.5, 0.5, 3) if windy else None
         drift = rng.uniform(-1.0, 1.0, 6)
         expected = plant_derivatives(QuadrotorPlant(parameters), state, speed, wind)
         flown, acceleration = fast_plant_derivatives(parameters, state, drift, speed, wind)
         np.testing.assert_allclose(flown, expected, atol=1e-11)
         np.testing.assert_allclose(acceleration, expected[6:9], atol=1e-12)
+
+
+def test_a_calm_plant_has_no_wind_input_and_no_drift_at_drakes_g():
+    calm = make_rigid_body_plant(QuadrotorParameters(), wind=False)
+    assert not calm.HasInputPort("wind") and calm.num_continuous_states() == 12
+    windy = make_rigid_body_plant(QuadrotorParameters())
+    assert windy.HasInputPort("wind") and windy.num_continuous_states() == 18
+    assert (
+        make_rigid_body_plant(QuadrotorParameters(g=9.0), wind=False).num_continuous_states() == 18
+    )
 
 
 def test_linear_acceleration_is_the_rigid_body_derivatives_translation():
@@ -68,9 +85,11 @@ def test_linear_acceleration_is_the_rigid_body_derivatives_translation():
         )
 
 
-def test_flight_on_the_drake_plant_equals_the_python_plants():
-    """The whole windy flight, both plants: the same trace, errors and counters to rounding."""
-    kwargs = {"wind": 0.5, "seed": 2, "duration": 6.0}
+@pytest.mark.parametrize("wind", [0.5, 0.0])
+def test_flight_on_the_drake_plant_equals_the_python_plants(wind):
+    """The whole flight, both plants, windy and calm: the same trace, errors and counters to
+    rounding."""
+    kwargs = {"wind": wind, "seed": 2, "duration": 6.0}
     fast = simulate(MISSION, reach_plan(), CERTIFICATE, rigid_body="drake", **kwargs)
     slow = simulate(MISSION, reach_plan(), CERTIFICATE, rigid_body="python", **kwargs)
     np.testing.assert_allclose(fast.trace.states, slow.trace.states, atol=1e-9)

@@ -29,7 +29,6 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import (
-    ConstantVectorSource,
     MatrixGain,
     Multiplexer,
     TrajectorySource,
@@ -98,17 +97,21 @@ def _selection_matrix() -> np.ndarray:
     return selection
 
 
-def make_uav_closed_loop(name: str, trajectory: PiecewisePolynomial, stack: FlightStack) -> Diagram:
+def make_uav_closed_loop(
+    name: str, trajectory: PiecewisePolynomial, stack: FlightStack, wind: bool = True
+) -> Diagram:
     """The closed loop of one UAV tracking the position ``trajectory`` (3x1), named ``name``.
 
     Subsystems: ``reference``, ``plant``, and ``controller`` (ideal model),
     ``state8`` + ``flight_computer`` (full, fused) or ``state8`` + ``controller``,
     ``attitude_loop``, ``mixer`` (full, separate).
-    Exported input: ``wind`` (3,) m/s^2 (optional, except for the full model's default
-    ``rigid_body="drake"`` plant, whose wind must be connected: zeros for none, as
-    :func:`make_fleet_diagram` does). Exported outputs: ``state8`` (8,),
-    ``acceleration`` (3,), ``reference`` (12,), ``command`` (3,), ``saturation_events``
-    (1,), and for the full model ``state`` (12,), ``rotor_speeds`` (4,), ``clamp_events`` (1,).
+    Exported input: ``wind`` (3,) m/s^2, optional; except for the full model's default
+    ``rigid_body="drake"`` plant, whose wind must be connected, and which has no wind input
+    when ``wind`` is False (a calm flight: the plant then integrates no wind drift, see
+    :func:`~drake_codesign.systems.rigid_body.make_rigid_body_plant`).
+    Exported outputs: ``state8`` (8,), ``acceleration`` (3,), ``reference`` (12,), ``command``
+    (3,), ``saturation_events`` (1,), and for the full model ``state`` (12,), ``rotor_speeds``
+    (4,), ``clamp_events`` (1,).
     """
     if stack.model not in MODELS:
         raise ValueError(f"model must be one of {MODELS}, got {stack.model!r}")
@@ -127,7 +130,7 @@ def make_uav_closed_loop(name: str, trajectory: PiecewisePolynomial, stack: Flig
     else:
         plant = builder.AddNamedSystem(
             "plant",
-            make_rigid_body_plant(stack.parameters)
+            make_rigid_body_plant(stack.parameters, wind)
             if stack.rigid_body == "drake"
             else QuadrotorPlant(stack.parameters),
         )
@@ -158,7 +161,8 @@ def make_uav_closed_loop(name: str, trajectory: PiecewisePolynomial, stack: Flig
         builder.Connect(rotors.GetOutputPort("rotor_speeds"), plant.GetInputPort("rotor_speeds"))
         builder.ExportOutput(rotors.GetOutputPort("rotor_speeds"), "rotor_speeds")
         builder.ExportOutput(rotors.GetOutputPort("clamp_events"), "clamp_events")
-    builder.ExportInput(plant.GetInputPort("wind"), "wind")
+    if plant.HasInputPort("wind"):
+        builder.ExportInput(plant.GetInputPort("wind"), "wind")
     builder.ExportOutput(plant.GetOutputPort("acceleration"), "acceleration")
     builder.ExportOutput(reference.get_output_port(), "reference")
     builder.ExportOutput(controller.GetOutputPort("command"), "command")
@@ -268,13 +272,11 @@ def make_fleet_diagram(
     builder = DiagramBuilder()
     uavs = {}
     for name, trajectory in trajectories.items():
-        uav = builder.AddNamedSystem(name, make_uav_closed_loop(name, trajectory, stack))
+        windy = winds is not None and name in winds
+        uav = builder.AddNamedSystem(name, make_uav_closed_loop(name, trajectory, stack, windy))
         uavs[name] = uav
-        if winds is not None and name in winds:
+        if windy:
             wind = builder.AddNamedSystem(f"{name}_wind", TrajectorySource(winds[name]))
-            builder.Connect(wind.get_output_port(), uav.GetInputPort("wind"))
-        elif stack.model == "full" and stack.rigid_body == "drake":  # its wind must be connected
-            wind = builder.AddNamedSystem(f"{name}_wind", ConstantVectorSource(np.zeros(3)))
             builder.Connect(wind.get_output_port(), uav.GetInputPort("wind"))
     sampled = _add_log(builder, "log", uavs, LOGGED_PORTS, sample_period)
     dense = _add_log(builder, "dense_log", uavs, DENSE_PORTS, dense_period or sample_period)

@@ -28,10 +28,12 @@ import math
 import numpy as np
 from pydrake.examples import QuadrotorPlant as DrakeQuadrotorPlant
 from pydrake.systems.framework import BasicVector, Diagram, DiagramBuilder, LeafSystem
-from pydrake.systems.primitives import Adder, AffineSystem
+from pydrake.systems.primitives import Adder, AffineSystem, ConstantVectorSource
 
 from drake_codesign.systems.parameters import QuadrotorParameters
 from drake_codesign.systems.quadrotor import rotor_wrench
+
+_CALM = (0.0, 0.0, 0.0)
 
 DRAKE_ROTOR_ORDER = (1, 2, 3, 0)
 """Drake's rotors 0..3 are our rotors 2, 3, 4, 1 (0-based indices into our rotor_speeds)."""
@@ -56,7 +58,7 @@ class Accelerometer(LeafSystem):
     """World-frame linear acceleration dv/dt (3,) m/s^2 of the full plant: the Python plant's
     ``acceleration`` output (:func:`linear_acceleration`).
 
-    Input ports: state (12,), rotor_speeds (4,) rad/s, wind (3,) m/s^2.
+    Input ports: state (12,), rotor_speeds (4,) rad/s, wind (3,) m/s^2 (unconnected: none).
     Output port: acceleration (3,). Evaluated only where something reads it (the sampled log).
     """
 
@@ -71,7 +73,9 @@ class Accelerometer(LeafSystem):
     def _calc(self, context, output: BasicVector) -> None:
         thrust = rotor_wrench(self._rotor_port.Eval(context).tolist(), self._parameters)[0]
         state = self._state_port.Eval(context).tolist()
-        wind = self._wind_port.Eval(context).tolist()
+        wind = _CALM
+        if self._wind_port.HasValue(context):
+            wind = self._wind_port.Eval(context).tolist()
         output.SetFromVector(linear_acceleration(state, thrust, wind, self._parameters))
 
 
@@ -111,13 +115,15 @@ def _wind_drift(parameters: QuadrotorParameters, drake_g: float) -> AffineSystem
     return AffineSystem(A=A, B=B, f0=f0, C=C, D=np.zeros((12, 3)), y0=np.zeros(12))
 
 
-def make_rigid_body_plant(parameters: QuadrotorParameters) -> Diagram:
+def make_rigid_body_plant(parameters: QuadrotorParameters, wind: bool = True) -> Diagram:
     """The full plant as a Diagram on Drake's C++ QuadrotorPlant, with the Python plant's ports.
 
-    Input ports: rotor_speeds (4,) rad/s (our rotor numbering), wind (3,) m/s^2 (must be
-    connected; zeros for none). Output ports: state (12,) QuadrotorState, acceleration (3,).
-    Continuous state (18,): the rigid body's (12,) first (:func:`set_rigid_body_state`),
-    then the wind drift's (6,), zero at the start.
+    Input ports: rotor_speeds (4,) rad/s (our rotor numbering); with ``wind``, wind (3,)
+    m/s^2, which must then be connected (zeros for none). Output ports: state (12,)
+    QuadrotorState, acceleration (3,). Continuous state: the rigid body's (12,) first
+    (:func:`set_rigid_body_state`), then, with ``wind`` or a g other than Drake's, the wind
+    drift's (6,), zero at the start (without them the plant has no drift: every state
+    integrated costs the integrator a little).
     """
     builder = DiagramBuilder()
     inertia = np.diag([parameters.Ix, parameters.Iy, parameters.Iz])
@@ -128,19 +134,26 @@ def make_rigid_body_plant(parameters: QuadrotorParameters) -> Diagram:
             parameters.drag_coefficient,
         ),
     )  # fmt: skip
-    drift = builder.AddNamedSystem("wind_drift", _wind_drift(parameters, rigid_body.g()))
     rotors = builder.AddNamedSystem("rotor_inputs", RotorInputs())
-    state = builder.AddNamedSystem("state", Adder(2, 12))
     accelerometer = builder.AddNamedSystem("accelerometer", Accelerometer(parameters))
     builder.Connect(rotors.get_output_port(), rigid_body.get_input_port())
-    builder.Connect(rigid_body.get_output_port(), state.get_input_port(0))
-    builder.Connect(drift.get_output_port(), state.get_input_port(1))
-    builder.Connect(state.get_output_port(), accelerometer.GetInputPort("state"))
     builder.ExportInput(rotors.get_input_port(), "rotor_speeds")
     builder.ConnectInput("rotor_speeds", accelerometer.GetInputPort("rotor_speeds"))
-    builder.ExportInput(drift.get_input_port(), "wind")
-    builder.ConnectInput("wind", accelerometer.GetInputPort("wind"))
-    builder.ExportOutput(state.get_output_port(), "state")
+    state = rigid_body.get_output_port()
+    if wind or parameters.g != rigid_body.g():
+        drift = builder.AddNamedSystem("wind_drift", _wind_drift(parameters, rigid_body.g()))
+        total = builder.AddNamedSystem("state", Adder(2, 12))
+        builder.Connect(state, total.get_input_port(0))
+        builder.Connect(drift.get_output_port(), total.get_input_port(1))
+        state = total.get_output_port()
+        if wind:
+            builder.ExportInput(drift.get_input_port(), "wind")
+            builder.ConnectInput("wind", accelerometer.GetInputPort("wind"))
+        else:
+            calm = builder.AddNamedSystem("calm", ConstantVectorSource(np.zeros(3)))
+            builder.Connect(calm.get_output_port(), drift.get_input_port())
+    builder.Connect(state, accelerometer.GetInputPort("state"))
+    builder.ExportOutput(state, "state")
     builder.ExportOutput(accelerometer.GetOutputPort("acceleration"), "acceleration")
     diagram = builder.Build()
     diagram.set_name("plant")
@@ -151,5 +164,6 @@ def set_rigid_body_state(plant: Diagram, root_context, state) -> None:
     """Sets the plant of :func:`make_rigid_body_plant` to ``state`` (12,) with no wind drift."""
     rigid_body = plant.GetSubsystemByName("rigid_body").GetMyMutableContextFromRoot(root_context)
     rigid_body.SetContinuousState(np.asarray(state, dtype=float))
-    drift = plant.GetSubsystemByName("wind_drift").GetMyMutableContextFromRoot(root_context)
-    drift.SetContinuousState(np.zeros(6))
+    if plant.HasSubsystemNamed("wind_drift"):
+        drift = plant.GetSubsystemByName("wind_drift").GetMyMutableContextFromRoot(root_context)
+        drift.SetContinuousState(np.zeros(6))
