@@ -37,6 +37,9 @@ def main() -> None:
     parser.add_argument("--duration", type=float, default=20.0, help="simulated time, s")
     parser.add_argument("--repeats", type=int, default=5, help="runs per row (median)")
     parser.add_argument("--sizes", type=int, nargs="+", default=[1, 4, 16], help="fleet sizes")
+    parser.add_argument(
+        "--wind", type=float, default=0.0, help="random wind bound, m/s^2 (campaign flights)"
+    )
     parser.add_argument("--models", nargs="+", default=["full", "ideal"], help="plant models")
     parser.add_argument(
         "--separate", action="store_true", help="also time the separate-systems layout (full)"
@@ -54,8 +57,8 @@ def main() -> None:
     segment = 2.0
     n_segments = int(np.ceil(args.duration / segment))
     tour = np.array([[0, 0, 0], [0.6, 0, 0], [0.6, 0.6, -0.3], [0, 0.6, -0.3]])
-    print(f"controller {name} ({certificate.mode}), {args.duration:g} s, "
-          f"median of {args.repeats}")  # fmt: skip
+    print(f"controller {name} ({certificate.mode}), {args.duration:g} s, wind {args.wind:g} "
+          f"m/s^2, median of {args.repeats}")  # fmt: skip
     print(f"{'model':<7}{'UAVs':>5}{'wall s':>9}{'x real time':>13}{'vs 1 full':>11}"
           + (f"{'old x rt':>10}{'new/old':>9}{'(cpu)':>7}" if args.baseline else "")
           + (f"{'separate/fused':>16}" if args.separate else ""))  # fmt: skip
@@ -80,8 +83,8 @@ def main() -> None:
             for _ in range(args.repeats):  # interleaved: every variant sees the same load
                 for variant, options in variants.items():
                     flown = simulate(
-                        mission, plan, certificate, model=model, duration=args.duration,
-                        **options,
+                        mission, plan, certificate, args.wind, seed=1, model=model,
+                        duration=args.duration, **options,
                     )  # fmt: skip
                     walls[variant].append(flown.wall_time_s)
                     cpus[variant].append(flown.cpu_time_s)

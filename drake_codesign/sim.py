@@ -27,6 +27,13 @@ integrated with fixed-step second-order Runge-Kutta, one step per inner-loop
 period (chosen by measurement: flown positions agree with error-controlled RK3
 at 10x finer maximum steps to well below a millimetre, see
 tests/test_sim_accuracy.py, at about half RK3's cost).
+
+Plant: the full model's rigid body is integrated by Drake's C++ ``QuadrotorPlant``
+with our wind, g and rotor numbering around it
+(:mod:`drake_codesign.systems.rigid_body`; ``rigid_body="python"`` flies the
+Python :class:`~drake_codesign.systems.quadrotor.QuadrotorPlant` instead, the
+same ODE, equal flights to rounding, tests/test_systems_rigid_body.py): a Python
+derivative at every integrator stage of every UAV was a third of a step.
 """
 
 from __future__ import annotations

@@ -2,7 +2,8 @@
 
 reference (TrajectorySource) -> TrackingController (certificate polynomial, clipped)
 -> AttitudeLoop (roll/pitch-rate loop, yaw hold) -> Mixer (rotor equations, clamped)
--> QuadrotorPlant (rigid body, rotor speeds in); FlightComputer samples the same
+-> QuadrotorPlant (rigid body, rotor speeds in; simulated on Drake's C++ QuadrotorPlant,
+:mod:`.rigid_body`); FlightComputer samples the same
 controller, attitude loop and mixer in one system (fewer Python callbacks per
 simulated step); IdealQuadrotor8 is the paper's 8-state model the certificates
 are proofs for. Parameters with units and sources are in :mod:`.parameters`.
@@ -31,6 +32,7 @@ from drake_codesign.systems.quadrotor import (
     QuadrotorState,
 )
 from drake_codesign.systems.reference import make_reference_source, rest_to_rest_min_jerk
+from drake_codesign.systems.rigid_body import make_rigid_body_plant
 from drake_codesign.systems.tracking_controller import (
     ClippedController,
     CompiledPolynomials,
@@ -43,5 +45,5 @@ __all__ = [
     "IdealQuadrotor8_", "IdealState", "Mixer", "QuadrotorParameters", "QuadrotorPlant",
     "QuadrotorPlant_", "QuadrotorState",
     "TrackingController", "attitude_wrench", "make_fleet_diagram", "make_reference_source",
-    "make_uav_closed_loop", "mix", "rest_to_rest_min_jerk",
+    "make_rigid_body_plant", "make_uav_closed_loop", "mix", "rest_to_rest_min_jerk",
 ]  # fmt: skip
