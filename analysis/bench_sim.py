@@ -15,7 +15,12 @@ interleaved with the new runs so both see the same load, and give its real-time
 factor and the new time over the old one, in wall time and in this process's CPU
 time (on a shared machine the CPU-time ratio is the steadier one; --no-baseline:
 skip the old runs).
-Target: 16 UAVs x 20 s at >= 20x real time.
+Target: 16 UAVs x 20 s at >= 20x real time (not reached: the FlightComputer's
+Python update, one per UAV and control period, is about half of a step's
+instructions). On a machine shared with other jobs the timings swing by 2x from
+run to run; instruction counts do not: ``valgrind --tool=callgrind
+--collect-atstart=no --toggle-collect='drake::systems::Simulator<double>::AdvanceTo*'``
+on a short flight counts the simulation loop alone.
 """
 
 from __future__ import annotations

@@ -33,7 +33,10 @@ with our wind, g and rotor numbering around it
 (:mod:`drake_codesign.systems.rigid_body`; ``rigid_body="python"`` flies the
 Python :class:`~drake_codesign.systems.quadrotor.QuadrotorPlant` instead, the
 same ODE, equal flights to rounding, tests/test_systems_rigid_body.py): a Python
-derivative at every integrator stage of every UAV was a third of a step.
+derivative at every integrator stage of every UAV was about 40 % of a step's
+instructions (callgrind, 2 UAVs); Drake's plant cuts a step's instructions by a
+quarter (calm) or a fifth (wind), and the FlightComputer's Python update is then
+about half of what remains.
 """
 
 from __future__ import annotations
