@@ -18,7 +18,8 @@ flown state is the sum of the rigid body flown without wind and the wind's
 double integral (superposition; a Runge-Kutta step is linear in the derivative,
 so the sum is also what the integrator computes for the whole ODE, up to
 rounding). Drake's plant hard-codes g = 9.81 m/s^2; the difference to
-``parameters.g`` enters the wind drift as a constant acceleration.
+``parameters.g`` enters the wind drift as a constant acceleration. A calm plant
+(``wind=False``, Drake's g) has neither the wind input nor the drift.
 """
 
 from __future__ import annotations
