@@ -27,6 +27,16 @@ integrated with fixed-step second-order Runge-Kutta, one step per inner-loop
 period (chosen by measurement: flown positions agree with error-controlled RK3
 at 10x finer maximum steps to well below a millimetre, see
 tests/test_sim_accuracy.py, at about half RK3's cost).
+
+Plant: the full model's rigid body is integrated by Drake's C++ ``QuadrotorPlant``
+with our wind, g and rotor numbering around it
+(:mod:`drake_codesign.systems.rigid_body`; ``rigid_body="python"`` flies the
+Python :class:`~drake_codesign.systems.quadrotor.QuadrotorPlant` instead, the
+same ODE, equal flights to rounding, tests/test_systems_rigid_body.py): a Python
+derivative at every integrator stage of every UAV was about 40 % of a step's
+instructions (callgrind, 2 UAVs); Drake's plant cuts a step's instructions by a
+quarter (calm) or a fifth (wind), and the FlightComputer's Python update is then
+about half of what remains.
 """
 
 from __future__ import annotations
@@ -35,10 +45,11 @@ import logging
 import math
 import time
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
+from pydrake.systems.framework import Diagram
 from pydrake.trajectories import PiecewisePolynomial
 
 from drake_codesign.control.certificate import Certificate
@@ -52,6 +63,7 @@ from drake_codesign.systems.parameters import (
 )
 from drake_codesign.systems.quadrotor import IdealState, QuadrotorState
 from drake_codesign.systems.reference import check_position_trajectory
+from drake_codesign.systems.rigid_body import set_rigid_body_state
 from drake_codesign.trace import Trace
 
 log = logging.getLogger(__name__)
@@ -136,6 +148,8 @@ class SimulationResult:
         dense_lyapunov: drone -> (m,) the certificate's V at the controller's variables at
             dense_trace.t (no unit; the certified set is V <= certificate.eta). Empty when
             not recorded (a result built by hand).
+        cpu_time_s: this process's CPU time during the integration, s (NaN: not measured); on
+            a shared machine less disturbed by other processes than ``wall_time_s``.
     """
 
     trace: Trace
@@ -150,6 +164,7 @@ class SimulationResult:
     error_acceleration_bound: np.ndarray
     wind: WindSettings = field(default_factory=WindSettings)
     dense_lyapunov: dict[str, np.ndarray] = field(default_factory=dict)
+    cpu_time_s: float = math.nan
 
     def max_tracking_error(self) -> dict[str, dict[str, float]]:
         """drone -> max inf-norm of the position, velocity and attitude errors (m, m/s, rad).
@@ -280,6 +295,7 @@ def simulate(
     integrator: str = "runge_kutta2",
     max_step: float | None = None,
     layout: str = "fused",
+    rigid_body: str = "drake",
 ) -> SimulationResult:
     """Flies every UAV of ``mission`` along its planned trajectory with the certificate controller.
 
@@ -302,6 +318,9 @@ def simulate(
         layout: full model: ``"fused"`` (one FlightComputer system) or ``"separate"``
             (controller, attitude loop and mixer as three systems); the same flight
             (:mod:`drake_codesign.systems.diagram`).
+        rigid_body: full model: ``"drake"`` (Drake's C++ QuadrotorPlant with our wind and
+            rotors) or ``"python"`` (our QuadrotorPlant); the same ODE
+            (:mod:`drake_codesign.systems.rigid_body`).
 
     Raises:
         InputError: a certificate for other UAV parameters, a missing, non-finite or
@@ -333,7 +352,7 @@ def simulate(
     wind_settings = WindSettings(bound=float(wind), seed=seed)
     winds = random_winds(names, wind_settings, duration) if wind > 0 else None
     stack = FlightStack(
-        certificate, model, parameters, gains or AttitudeLoopGains(), timing, layout=layout
+        certificate, model, parameters, gains or AttitudeLoopGains(), timing, layout, rigid_body
     )
     period = log_period(sample_period, timing)
     stride = int(round(sample_period / period))
@@ -343,34 +362,52 @@ def simulate(
     simulator = Simulator(fleet.diagram)
     ResetIntegratorFromFlags(simulator, integrator, max_step or timing.attitude_period)
     _set_initial_states(fleet, mission, simulator.get_mutable_context())
-    started = time.perf_counter()
+    started, cpu_started = time.perf_counter(), time.process_time()
     simulator.Initialize()
     n_samples = int(round(duration / sample_period)) + 1
     chunk = max(1, int(round(1.0 / sample_period)))  # check for divergence every ~1 s
     for k in range(chunk, n_samples - 1 + chunk, chunk):
         t = min(k, n_samples - 1) * sample_period
         simulator.AdvanceTo(t)
-        _check_divergence(fleet, simulator.get_context())
+        if _diverged_now(fleet, simulator.get_context()):
+            _check_divergence(fleet, simulator.get_context())
         if progress is not None:
             progress(t, duration)
+    _check_divergence(fleet, simulator.get_context())  # every dense sample, once
     wall_time = time.perf_counter() - started
+    cpu_time = time.process_time() - cpu_started
     log.debug("simulated %d UAVs for %.1f s in %.2f s", len(names), duration, wall_time)
-    return _result(
+    result = _result(
         fleet, simulator.get_context(), certificate, n_samples, sample_period, stride, model,
         wall_time, wind_settings,
         error_acceleration_bound(trajectories, duration, model, parameters, certificate, wind),
     )  # fmt: skip
+    return replace(result, cpu_time_s=cpu_time)
 
 
 def _set_initial_states(fleet: Fleet, mission, context) -> None:
     """Each plant starts at its drone's start position and velocity, level, at rest in rotation."""
     for drone in mission.drones:
         plant = fleet.uavs[drone.name].GetSubsystemByName("plant")
-        layout = QuadrotorState if plant.num_continuous_states() == 12 else IdealState
+        layout = IdealState if plant.num_continuous_states() == 8 else QuadrotorState
         state = layout.Zero()
         state.x, state.y, state.z = drone.start
         state.vx, state.vy, state.vz = drone.velocity
-        plant.GetMyMutableContextFromRoot(context).SetContinuousState(state[:])
+        if isinstance(plant, Diagram):  # make_rigid_body_plant
+            set_rigid_body_state(plant, context, state[:])
+        else:
+            plant.GetMyMutableContextFromRoot(context).SetContinuousState(state[:])
+
+
+def _diverged_now(fleet: Fleet, context) -> bool:
+    """Whether some UAV's state8 is non-finite or flipped now: the check after every chunk
+    (reading the whole dense log after every chunk cost time quadratic in the duration; the
+    dense log is checked, from its first sample, when this finds something and at the end)."""
+    for uav in fleet.uavs.values():
+        state = uav.GetOutputPort("state8").Eval(uav.GetMyContextFromRoot(context))
+        if not (np.all(np.isfinite(state)) and np.all(np.abs(state[6:8]) < MAX_TILT)):
+            return True
+    return False
 
 
 def _check_divergence(fleet: Fleet, context) -> None:
