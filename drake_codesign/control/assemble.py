@@ -20,7 +20,12 @@ from drake_codesign.control.settings import SynthesisSettings
 from drake_codesign.control.synthesis import SynthesisResult, synthesize
 
 # Which (mode, model) pairs are proofs for the true dynamics of the 8-state model.
-PROOF_MODELS = {"taylor": ("paper",), "sector": ("paper", "improved"), "axes": ("improved", "flat")}
+# flat-rate: the 12-state rigid body under the rate law (drake_codesign.control.flat_rate).
+PROOF_MODELS = {
+    "taylor": ("paper",),
+    "sector": ("paper", "improved"),
+    "axes": ("improved", "flat", "flat-rate"),
+}
 
 
 def is_proof(settings: SynthesisSettings) -> bool:
@@ -251,6 +256,12 @@ def synthesize_certificate(
 
         result = synthesize_paper(settings, progress)
         return certificate_from_paper(result), result
+    if settings.mode == "flat-rate":
+        from drake_codesign.control.rate_axes import synthesize_rate_axes
+        from drake_codesign.control.rate_certificate import certificate_from_rate_axes
+
+        result = synthesize_rate_axes(settings, progress)
+        return certificate_from_rate_axes(result), result
     if settings.model == "axes":
         result = synthesize_axes(settings, progress)
         return certificate_from_axes(result), result

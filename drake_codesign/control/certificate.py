@@ -28,7 +28,7 @@ from drake_codesign.errors import InputError
 from drake_codesign.outputs import write_text_atomically
 
 FORMAT = "drake-codesign/certificate@1"
-MODES = ("paper", "improved", "flat")
+MODES = ("paper", "improved", "flat", "flat-rate")
 CONTROLLER_OUTPUTS = ("thrust", "u_x", "u_y")
 _LIMIT_TOLERANCE = 1e-9
 
@@ -45,6 +45,8 @@ class Assumptions:
         input_upper: (3,) upper bounds of the same.
         mass: kg.  Ix, Iy: roll and pitch inertia, kg m^2.  g: gravity, m/s^2.
         wind: per-axis bound on the wind acceleration, m/s^2 (0: no wind assumed).
+        snap: per-axis |s_hat| bound, m/s^4 (flat-rate certificates); None: not assumed
+            (then not written to the file).
     """
 
     velocity: float | None
@@ -57,6 +59,7 @@ class Assumptions:
     Iy: float = 0.2
     g: float = 9.81
     wind: float = 0.0
+    snap: float | None = None
 
 
 @dataclass(frozen=True)
@@ -108,6 +111,8 @@ class Certificate:
         assumptions = asdict(self.assumptions)
         assumptions["input_lower"] = list(self.assumptions.input_lower)
         assumptions["input_upper"] = list(self.assumptions.input_upper)
+        if assumptions["snap"] is None:
+            del assumptions["snap"]
         return {
             "format": FORMAT,
             "mode": self.mode,
@@ -158,9 +163,16 @@ class Certificate:
             wind: the wind bound the flight will see, m/s^2; None: not checked.
         """
         assumed = self.assumptions
-        for name in ("velocity", "acceleration", "jerk"):
+        for name in ("velocity", "acceleration", "jerk", "snap"):
             bound = getattr(assumed, name)
-            needed = getattr(limits, name)
+            needed = getattr(limits, name, None)
+            if bound is not None and needed is None:
+                raise InputError(
+                    source,
+                    f"assumptions.{name}",
+                    f"certificate assumes |{name}| <= {bound:g} per axis, the mission's "
+                    f"plan does not bound it (a snap bound needs a min-snap plan)",
+                )
             if bound is not None and needed > bound + _LIMIT_TOLERANCE:
                 raise InputError(
                     source,
@@ -315,6 +327,7 @@ def _assumptions_from_json(data: Any, source: str, number) -> Assumptions:
         Iy=number("assumptions.Iy", data.get("Iy", defaults.Iy), minimum=1e-9),
         g=number("assumptions.g", data.get("g", defaults.g)),
         wind=number("assumptions.wind", data.get("wind", defaults.wind), minimum=0.0),
+        snap=optional("snap"),
     )
 
 

@@ -32,11 +32,17 @@ from drake_codesign.control.flat import (
     error_from_attitude,
     extra_variables,
 )
+from drake_codesign.control.flat_rate import FLAT_RATE_VARIABLES
 
 PAPER_VARIABLES = ("e1", "e2", "e3", "e4", "e5", "e6", "e7", "e8")
 IMPROVED_VARIABLES = PAPER_VARIABLES + ("f_ref", "phi_ref_rate", "theta_ref_rate")
 FLAT_VARIABLES = PAPER_VARIABLES + FLAT_EXTRA_VARIABLES
-MODE_VARIABLES = {"paper": PAPER_VARIABLES, "improved": IMPROVED_VARIABLES, "flat": FLAT_VARIABLES}
+MODE_VARIABLES = {
+    "paper": PAPER_VARIABLES,
+    "improved": IMPROVED_VARIABLES,
+    "flat": FLAT_VARIABLES,
+    "flat-rate": FLAT_RATE_VARIABLES,
+}
 
 
 def controller_variables(

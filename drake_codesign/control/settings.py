@@ -81,6 +81,10 @@ class SynthesisSettings:
         v_degree: degree of V (2; model ``taylor`` measures 4 in analysis/bench_sos.py).
         k_degree: degree of the controller in e (model ``taylor``: 1 or 2; the other
             models: 1).
+        snap: per-axis |s_ref| bound, m/s^4 (flat-rate mode: the reference's snap enters
+            the feed-forward of the ratio accelerations; a min-snap plan bounds it).
+        rate_limit: flat-rate mode: bound of the ratio-rate errors |e9|, |e10| on the set,
+            1/s (a design choice like angle_limit; it sizes the rotor budget).
     """
 
     mode: str = "paper"
@@ -106,6 +110,8 @@ class SynthesisSettings:
     solver: str = "auto"
     v_degree: int = 2
     k_degree: int = 2
+    snap: float | None = None
+    rate_limit: float = 0.3
 
     def assumptions(self) -> Assumptions:
         """The assumptions a certificate made with these settings claims."""
@@ -113,6 +119,7 @@ class SynthesisSettings:
             velocity=self.velocity,
             acceleration=self.acceleration,
             jerk=self.jerk if self.mode != "paper" else None,
+            snap=self.snap if self.mode == "flat-rate" else None,
             input_lower=tuple(self.input_lower),
             input_upper=tuple(self.input_upper),
             mass=self.mass,
@@ -202,12 +209,34 @@ PRESETS: dict[str, SynthesisSettings] = {
         objective="position",
         max_pole_radius=10.0,
     ),
+    # Flat-rate mode (drake_codesign.control.flat_rate): roll/pitch rates are states, the
+    # torques come from the rotors (rotor budget). Needs a min-snap plan (snap bound).
+    # angle_limit, rate_limit, thrust_deviation and the pole radius by a grid search for
+    # the smallest delta_position (analysis/search_flat_rate.py).
+    "flat-rate-map0-wind05": SynthesisSettings(
+        mode="flat-rate",
+        acceleration=1.0,
+        jerk=5.0,
+        snap=20.0,
+        wind=0.5,
+        angle_limit=0.2,
+        rate_limit=0.8,
+        thrust_deviation=0.36,
+        model="axes",
+        objective="position",
+        max_pole_radius=20.0,
+    ),
 }
 
 
 # The preset a config of a given mode starts from when it names none: fields the config
 # leaves out then come from that mode's own measured choices, never from another mode's.
-MODE_PRESETS = {"paper": "paper", "improved": "improved-map0-wind025", "flat": "improved-map1"}
+MODE_PRESETS = {
+    "paper": "paper",
+    "improved": "improved-map0-wind025",
+    "flat": "improved-map1",
+    "flat-rate": "flat-rate-map0-wind05",
+}
 # V of degree 4 is measured by analysis/bench_sos.py --degrees (its controller step alone
 # is over the time budget) but not offered: its V step is not implemented.
 DEGREES = {"v_degree": (2,), "k_degree": (1, 2)}
@@ -299,7 +328,7 @@ def _validated(key: str, value: Any, source: str) -> Any:
         if isinstance(value, bool) or not isinstance(value, int) or value < 0:
             raise InputError(source, key, f"expected a non-negative integer, got {value!r}")
         return value
-    if key in ("velocity", "jerk", "max_pole_radius") and value is None:
+    if key in ("velocity", "jerk", "snap", "max_pole_radius") and value is None:
         return None
     number = _number(key, value, source)
     if number < 0 or (number == 0 and key not in ("wind", "acceleration", "allowance")):
@@ -326,5 +355,9 @@ def _check_consistency(settings: SynthesisSettings, source: str) -> None:
         )
     if settings.model == "taylor" and settings.mode != "paper":
         raise InputError(source, "model", "model taylor is the paper-mode program only")
-    if settings.mode == "flat" and settings.model != "axes":
-        raise InputError(source, "model", "flat mode has the per-axis model only ('axes')")
+    if settings.mode in ("flat", "flat-rate") and settings.model != "axes":
+        raise InputError(
+            source, "model", f"{settings.mode} mode has the per-axis model only ('axes')"
+        )
+    if settings.mode == "flat-rate" and settings.snap is None:
+        raise InputError(source, "snap", "flat-rate mode needs a snap bound (min-snap plans)")

@@ -221,6 +221,10 @@ def verify_certificate(
     Args:
         progress: called with a short line as each stage starts (for stderr).
     """
+    if certificate.mode == "flat-rate":  # the 12-state rigid body under the rate law
+        from drake_codesign.control.verify_rate import verify_flat_rate
+
+        return verify_flat_rate(certificate, options, source, progress)
     options = options or VerifyOptions()
     say = progress or (lambda line: None)
     problem = _Problem(certificate, options, source)

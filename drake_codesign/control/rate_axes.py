@@ -1,0 +1,354 @@
+"""Flat-rate per-axis synthesis: one SOS program per block, stated through the engine.
+
+The blocks of :mod:`drake_codesign.control.flat_rate` (the rates are states, the torques
+the inputs)::
+
+    x: (e1, e4, e8, e9),  de1 = e4, de4 = gamma e8 + d, de8 = e9, de9 = v_y
+    y: (e2, e5, e7, e10), de2 = e5, de5 = -gamma e7 + d, de7 = e10, de10 = v_x
+    z: (e3, e6),          de3 = e6, de6 = k_t / m + d_z
+
+with gamma in [g - a, g + a], |d| <= wind + kappa T / m, |d_z| <= wind. Each block gets a
+quadratic V_k = e' P e and a linear feedback K e; the set is {max(V_x, V_y, V_z) <= 1}.
+
+The conditions, in the variables Q = P^-1 and Y = K Q (convex for a fixed S-procedure
+multiplier lam, searched on a grid as in :mod:`drake_codesign.control.axes`), are
+polynomial SOS conditions in Drake indeterminates (:func:`drake_codesign.control.engine.
+add_sos`): for every gain vertex the quadratic form in (z, s)
+
+    -2 z' (A Q + B Y) z - lam z' Q z - 2 s d' z + lam s^2
+
+is SOS (the S-procedure form of dV/dt <= 0 on {V = 1} for every |d| <= d_max), and with a
+pole radius r the form (z, y) -> r z'Qz + 2 z'(A Q + B Y) y + r y'Qy is SOS. The
+ellipsoid-in-slab conditions |K e| <= V and |e_i| <= limit on {V_k <= 1} are genuine
+matrix inequalities ([[V^2, Y], [Y', Q]] >= 0) and linear bounds on Q_ii. Every solution
+is re-checked with numpy on (P, K) (:func:`recheck`) before it is kept.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.solvers import MathematicalProgram
+from pydrake.symbolic import Polynomial, Variables
+
+from drake_codesign.control import engine
+from drake_codesign.control.engine import StepReport, SynthesisError, describe_status
+from drake_codesign.control.flat_rate import RateLawParameters, RotorBudget, rotor_budget
+from drake_codesign.control.lmi import golden_section_argmax, refined_multipliers
+from drake_codesign.control.settings import SynthesisSettings
+from drake_codesign.control.uncertain_model import InconsistentLimitsError
+
+_TIGHTEN = 1e-5
+_LAMBDA_GRID = tuple(np.geomspace(0.05, 60.0, 16))
+
+
+@dataclass(frozen=True)
+class RateBlock:
+    """One axis chain: de = (A + B K) e + d, the gain in an interval, |d| <= disturbance.
+
+    Attributes:
+        name: ``"x"``, ``"y"`` or ``"z"``.
+        indices: the block's components of e1..e10 (0-based), chain order
+            [position, velocity(, ratio, ratio rate)].
+        output: the controller output it drives (0 k_t, 1 v_x, 2 v_y).
+        gains: (2,) interval of the chain gain: velocity row of A (x/y, 1/s^2) or the input
+            gain (z, 1/kg).
+        disturbance: bound of the additive term in the velocity row, m/s^2.
+        feedback_limit: |K e| must stay below this on the block's ellipsoid (N or 1/s^2).
+        state_limits: (index in the block, bound) pairs: |e_i| <= bound on the ellipsoid.
+    """
+
+    name: str
+    indices: tuple[int, ...]
+    output: int
+    gains: tuple[float, float]
+    disturbance: float
+    feedback_limit: float
+    state_limits: tuple[tuple[int, float], ...]
+
+    @property
+    def size(self) -> int:
+        """Number of states (4 for x/y, 2 for z)."""
+        return len(self.indices)
+
+    def vertex_matrices(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        """(A (n, n), B (n, 1)) at each end of the gain interval."""
+        vertices = []
+        for gain in self.gains:
+            A = np.zeros((self.size, self.size))
+            B = np.zeros((self.size, 1))
+            A[0, 1] = 1.0
+            if self.size == 2:
+                B[1, 0] = gain
+            else:
+                A[1, 2] = gain
+                A[2, 3] = 1.0
+                B[3, 0] = 1.0
+            vertices.append((A, B))
+        return vertices
+
+    def disturbance_vector(self) -> np.ndarray:
+        """(n,) the disturbance vertex (velocity row)."""
+        d = np.zeros(self.size)
+        d[1] = self.disturbance
+        return d
+
+
+def law_parameters(settings: SynthesisSettings) -> RateLawParameters:
+    """The rate law's constants for ``settings`` (rigid body from the settings, rotors and
+    yaw hold from :class:`~drake_codesign.control.flat_rate.RateLawParameters`' defaults,
+    which are :class:`~drake_codesign.systems.parameters.QuadrotorParameters`')."""
+    return RateLawParameters(mass=settings.mass, Ix=settings.Ix, Iy=settings.Iy, g=settings.g)
+
+
+def budget(settings: SynthesisSettings) -> RotorBudget:
+    """The rotor budget of ``settings`` (:func:`~drake_codesign.control.flat_rate.rotor_budget`).
+
+    Raises:
+        InconsistentLimitsError: no snap/jerk bound, or the rotors leave no feedback.
+    """
+    s = settings
+    if s.jerk is None or s.snap is None:
+        raise InconsistentLimitsError("flat-rate mode needs jerk and snap bounds")
+    result = rotor_budget(
+        s.acceleration, s.jerk, s.snap, s.angle_limit, s.rate_limit, s.thrust_deviation,
+        law_parameters(s),
+    )  # fmt: skip
+    if result.feedback_limit <= 0:
+        raise InconsistentLimitsError(
+            f"the rotors leave no torque for the feedback at these limits (feed-forward and "
+            f"rate terms need more than the {result.torque:.3g} N m every rotor can give at "
+            f"thrust {result.thrust_low:.3g}..{result.thrust_high:.3g} N)"
+        )
+    if result.thrust_high > s.input_upper[0]:
+        raise InconsistentLimitsError(
+            f"thrust on the set up to {result.thrust_high:.3g} N exceeds {s.input_upper[0]:g} N"
+        )
+    return result
+
+
+def rate_blocks(settings: SynthesisSettings) -> tuple[RateBlock, RateBlock, RateBlock]:
+    """The x, y, z blocks of ``settings`` (module docstring)."""
+    s = settings
+    rotors = budget(s)
+    low, high = s.g - s.acceleration, s.g + s.acceleration
+    leak = s.thrust_deviation * rotors.tilt / s.mass
+    V = rotors.feedback_limit
+    limits = ((2, s.angle_limit), (3, s.rate_limit))
+    x = RateBlock("x", (0, 3, 7, 8), 2, (low, high), s.wind + leak, V, limits)
+    y = RateBlock("y", (1, 4, 6, 9), 1, (-high, -low), s.wind + leak, V, limits)
+    z = RateBlock("z", (2, 5), 0, (1.0 / s.mass, 1.0 / s.mass), s.wind, s.thrust_deviation, ())
+    return x, y, z
+
+
+def vertex_gram(P, K, lam, A, B, d) -> np.ndarray:
+    """[[-(Acl'P + P Acl) - lam P, -P d], [-d'P, lam]], Acl = A + B K: (n+1, n+1)."""
+    closed = A + B @ K[None, :]
+    n = P.shape[0]
+    M = np.zeros((n + 1, n + 1))
+    M[:n, :n] = -(closed.T @ P + P @ closed) - lam * P
+    M[:n, n] = M[n, :n] = -P @ d
+    M[n, n] = lam
+    return M
+
+
+def recheck(block: RateBlock, P: np.ndarray, K: np.ndarray) -> float:
+    """Worst margin of every condition of (P, K), numpy only (>= 0: all hold).
+
+    Invariance at each gain vertex with its best multiplier (min-eig is concave in lam),
+    the feedback bound c - sqrt(K P^-1 K') and every state bound l - sqrt((P^-1)_ii).
+    """
+    if np.linalg.eigvalsh(P)[0] <= 0:
+        return -1.0
+    P_inv = np.linalg.inv(P)
+    margins = [block.feedback_limit - math.sqrt(max(K @ P_inv @ K, 0.0))]
+    margins += [bound - math.sqrt(P_inv[i, i]) for i, bound in block.state_limits]
+    d = block.disturbance_vector()
+    for A, B in block.vertex_matrices():
+
+        def min_eig(lam, A=A, B=B):
+            return np.linalg.eigvalsh(vertex_gram(P, K, lam, A, B, d))[0]
+
+        margins.append(min_eig(golden_section_argmax(min_eig, 0.0, 1e3, 100)))
+    return float(min(margins))
+
+
+def _quadratic_form(prog: MathematicalProgram, matrix: np.ndarray, name: str):
+    """The quadratic form u' matrix u in new indeterminates u: (Polynomial, u)."""
+    u = prog.NewIndeterminates(matrix.shape[0], name)
+    with np.errstate(invalid="ignore"):
+        expression = u @ matrix @ u
+    return Polynomial(expression, Variables(u)), u
+
+
+def _solve_block(block: RateBlock, lam: float, settings: SynthesisSettings, solvers):
+    """The convex (Q, Y) SOS program of one block for multiplier lam: (P, K, status, name)."""
+    n = block.size
+    prog = MathematicalProgram()
+    with np.errstate(invalid="ignore"):
+        Q = prog.NewSymmetricContinuousVariables(n, "Q")
+        Y = prog.NewContinuousVariables(1, n, "Y")
+        tau = prog.NewContinuousVariables(1, "tau")[0]
+        d = block.disturbance_vector()
+        for A, B in block.vertex_matrices():
+            closed = A @ Q + B @ Y
+            top = -(closed + closed.T) - lam * Q
+            M = np.block([[top, -d[:, None]], [-d[None, :], np.array([[lam]])]])
+            p, u = _quadratic_form(prog, M, "zs")
+            engine.add_sos(prog, p, list(u), 1, margin=settings.lmi_margin, min_degree=1,
+                           name="invariance")  # fmt: skip
+            if settings.max_pole_radius is not None:
+                r = settings.max_pole_radius
+                N = np.block([[r * Q, closed], [closed.T, r * Q]])
+                p, u = _quadratic_form(prog, N, "zy")
+                engine.add_sos(prog, p, list(u), 1, min_degree=1, name="poles")
+        c = block.feedback_limit * (1.0 - _TIGHTEN)
+        # Ellipsoid in the slab |K e| <= c: a genuine matrix inequality.
+        prog.AddPositiveSemidefiniteConstraint(np.block([[np.array([[c * c]]), Y], [Y.T, Q]]))
+        for i, bound in block.state_limits:
+            prog.AddLinearConstraint(Q[i, i] <= (bound * (1.0 - _TIGHTEN)) ** 2)
+        prog.AddLinearConstraint(Q[0, 0] <= tau)
+        prog.AddLinearCost(tau)
+    result, used = engine.solve(prog, solvers)
+    status = result.get_solution_result().name
+    if not result.is_success():
+        return None, None, status, used
+    Q_value = result.GetSolution(Q)
+    P = np.linalg.inv((Q_value + Q_value.T) / 2.0)
+    P = (P + P.T) / 2.0
+    return P, (result.GetSolution(Y) @ P).reshape(n), status, used
+
+
+@dataclass(frozen=True)
+class RateAxisSolution:
+    """The ellipsoid and gain of one block (see :class:`~drake_codesign.control.axes.AxisSolution`).
+
+    Attributes:
+        block: what was solved.  P: (n, n).  K: (n,).  multiplier: lam of the kept solve.
+        margin: the numpy re-check's worst margin.  status: solver status.
+        wall_time_s: time of the block's search, s.
+    """
+
+    block: RateBlock
+    P: np.ndarray
+    K: np.ndarray
+    multiplier: float
+    margin: float
+    status: str
+    wall_time_s: float
+
+    @property
+    def extents(self) -> np.ndarray:
+        """(n,) max |e_i| over the block's ellipsoid."""
+        return np.sqrt(np.diag(np.linalg.inv(self.P)))
+
+
+def solve_block(block: RateBlock, settings: SynthesisSettings, solvers, progress=None):
+    """The smallest position extent of one block over a multiplier grid, refined.
+
+    Args:
+        progress: called as progress(lam, extent or NaN, status, accepted, seconds, solver).
+    Returns the :class:`RateAxisSolution`, or None when no candidate passes :func:`recheck`.
+    """
+    began = time.perf_counter()
+    best: dict = {}
+
+    def attempt(lam: float) -> float:
+        start = time.perf_counter()
+        P, K, status, used = _solve_block(block, lam, settings, solvers)
+        ok, extent = False, math.nan
+        accepted = False
+        if P is not None and np.all(np.isfinite(P)) and np.all(np.isfinite(K)):
+            try:
+                margin = recheck(block, P, K)
+            except np.linalg.LinAlgError:
+                margin = -1.0
+            ok = margin >= 0
+            if ok:
+                extent = float(math.sqrt(np.linalg.inv(P)[0, 0]))
+            if ok and (not best or extent < best["extent"]):
+                best.update(P=P, K=K, lam=lam, margin=margin, status=status, extent=extent)
+                accepted = True
+            if not ok:
+                status = "rejected"
+        if progress is not None:
+            progress(lam, extent, status, accepted, time.perf_counter() - start, used)
+        return extent if ok else math.inf
+
+    values = [attempt(lam) for lam in _LAMBDA_GRID]
+    for lam in refined_multipliers(_LAMBDA_GRID, values):
+        attempt(lam)
+    if not best:
+        return None
+    return RateAxisSolution(block, best["P"], best["K"], best["lam"], best["margin"],
+                            best["status"], time.perf_counter() - began)  # fmt: skip
+
+
+@dataclass(frozen=True)
+class RateSynthesisResult:
+    """The three block solutions of a flat-rate synthesis.
+
+    Attributes:
+        settings: what was synthesized.  budget: the rotor budget the blocks were sized by.
+        blocks: (x, y, z).  K: (3, 10) feedback [k_t, v_x, v_y] = K e.
+        steps: one report per solver call.  solver: solver(s) used.  wall_time_s: s.
+    """
+
+    settings: SynthesisSettings
+    budget: RotorBudget
+    blocks: tuple[RateAxisSolution, RateAxisSolution, RateAxisSolution]
+    K: np.ndarray
+    steps: tuple[StepReport, ...]
+    solver: str
+    wall_time_s: float
+
+    def error_bounds(self) -> np.ndarray:
+        """(10,) max |e_i| over the product set."""
+        bounds = np.zeros(10)
+        for solution in self.blocks:
+            bounds[list(solution.block.indices)] = solution.extents
+        return bounds
+
+
+def synthesize_rate_axes(settings: SynthesisSettings, progress=None) -> RateSynthesisResult:
+    """Solves the x, y and z blocks of a flat-rate ``settings``.
+
+    Raises:
+        InconsistentLimitsError: the limits leave no room for a controller.
+        SynthesisError: a block has no valid certificate (message: block, statuses).
+    """
+    start = time.perf_counter()
+    solvers = engine.choose_solvers(settings.solver)
+    rotors = budget(settings)
+    steps: list[StepReport] = []
+    used_solvers: set[str] = set()
+    solutions = []
+    for block in rate_blocks(settings):
+        statuses: list[str] = []
+
+        def report(lam, extent, status, accepted, seconds, used, block=block, statuses=statuses):
+            statuses.append(status)
+            used_solvers.add(used)
+            step = StepReport(f"axis-{block.name}", 0, extent, f"{status} (lam={lam:.3g})",
+                              used, accepted, seconds, engine.peak_memory_mib())  # fmt: skip
+            steps.append(step)
+            if progress is not None:
+                progress(step)
+
+        solution = solve_block(block, settings, solvers, report)
+        if solution is None:
+            raise SynthesisError(
+                f"axis {block.name}: no valid certificate (disturbance {block.disturbance:.3g} "
+                f"m/s^2, feedback limit {block.feedback_limit:.3g}; solver: "
+                f"{', '.join(describe_status(s) for s in sorted(set(statuses)))})"
+            )
+        solutions.append(solution)
+    K = np.zeros((3, 10))
+    for solution in solutions:
+        K[solution.block.output, list(solution.block.indices)] = solution.K
+    return RateSynthesisResult(settings, rotors, tuple(solutions), K, tuple(steps),
+                               ", ".join(sorted(used_solvers)),
+                               time.perf_counter() - start)  # fmt: skip

@@ -1,0 +1,125 @@
+"""The certificate of a flat-rate synthesis (:mod:`drake_codesign.control.rate_axes`).
+
+Mode ``flat-rate`` (an extension of DESIGN.md's format): variables e1..e10
+(:data:`~drake_codesign.control.flat_rate.FLAT_RATE_VARIABLES`), V = max(V_x, V_y, V_z)
+with eta = 1, and the controller's three polynomials are the FEEDBACK
+``[k_t (N), v_x, v_y (1/s^2)] = K e``; the flight stack turns them into the wrench with
+the law of :func:`~drake_codesign.control.flat_rate.flat_rate_wrench`, whose constants
+(rigid body, rotors, yaw hold) are ``notes.rate_law``. ``assumptions.input_lower/upper``
+are the certified feedback bounds (-kappa, -V, -V) .. (kappa, V, V); the rotor budget
+(``notes.rotor_budget``) proves that on the set every rotor speed stays inside its range.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from drake_codesign.control.certificate import Certificate
+from drake_codesign.control.delta import group_bounds
+from drake_codesign.control.engine import step_notes
+from drake_codesign.control.flat_rate import FLAT_RATE_VARIABLES
+from drake_codesign.control.polynomial import MaxOfPolynomials, SparsePolynomial
+from drake_codesign.control.rate_axes import RateSynthesisResult, law_parameters
+
+SOUNDNESS = (
+    "proof for the true rigid-body dynamics (12 states, Newton-Euler, any yaw) under the "
+    "flat-rate law in continuous time, with the wrench realized exactly: the law makes "
+    "every axis an exact linear chain (x: e1, e4, e8, e9; y: e2, e5, e7, e10; z: e3, e6) "
+    "with one gain interval and a proven bound on the thrust feedback leaking through the "
+    "tilt (drake_codesign.control.flat_rate); the rotor budget proves that on the set every "
+    "squared rotor speed stays in [0, w_max^2], so the mixer reproduces the wrench exactly "
+    "(no clamp); |w_z| <= Omega holds for Ix = Iy because dw_z = k_r (c - w_z) with |c| <= "
+    "Omega (for Ix != Iy it is checked by simulation only). Per-axis vertex conditions "
+    "stated as SOS conditions through Drake's native SOS, re-checked with numpy. Not "
+    "covered by the proof (checked by simulation only): the 100 Hz sample-and-hold of "
+    "the law (the wrench is held for 10 ms; no inter-sample allowance is proven) and the "
+    "reference's snap, which must be bounded (a min-snap plan; min-jerk plans' jerk jumps "
+    "make the reference ratio rates jump). Rotor speeds are set instantly in the plant "
+    "(no rotor dynamics is simulated, so none is neglected)."
+)
+
+
+def quadratic_form(P: np.ndarray, indices: tuple[int, ...], n_vars: int) -> SparsePolynomial:
+    """e_I' P e_I as a polynomial in ``n_vars`` variables (I = ``indices``)."""
+    exponents, coefficients = [], []
+    for a, i in enumerate(indices):
+        for b in range(a, len(indices)):
+            row = np.zeros(n_vars, dtype=np.int64)
+            row[i] += 1
+            row[indices[b]] += 1
+            exponents.append(row)
+            coefficients.append(P[a, a] if a == b else 2.0 * P[a, b])
+    return SparsePolynomial(np.array(exponents), np.array(coefficients))
+
+
+def linear_polynomial(gains: np.ndarray) -> SparsePolynomial:
+    """sum_i gains[i] e_i (gains (n_vars,)); the zero polynomial when all gains vanish."""
+    n = len(gains)
+    support = [i for i in range(n) if gains[i] != 0.0]
+    if not support:
+        return SparsePolynomial.zero(n)
+    return SparsePolynomial(np.eye(n, dtype=np.int64)[support], np.asarray(gains)[support])
+
+
+def certificate_from_rate_axes(result: RateSynthesisResult) -> Certificate:
+    """The flat-rate certificate of ``result`` (module docstring)."""
+    s = result.settings
+    n = len(FLAT_RATE_VARIABLES)
+    parts = tuple(quadratic_form(b.P, b.block.indices, n) for b in result.blocks)
+    bounds = result.error_bounds() * (1.0 + 1e-7)
+    groups = group_bounds(bounds[:8])
+    kappa, V = s.thrust_deviation, result.budget.feedback_limit
+    notes = {
+        "proof": True,
+        "synthesis_model": "axes",
+        "variables": "e1..e3 position error (m), e4..e6 velocity error (m/s), e7 = rho_y - "
+        "r_y, e8 = r_x - rho_x (thrust-direction ratio errors, r = b3_xy / b3_z, rho = a_xy "
+        "/ (g + a_z)), e9 = de8/dt, e10 = de7/dt (1/s); controller outputs [k_t (N), v_x, "
+        "v_y (1/s^2)] (drake_codesign.control.flat_rate)",
+        "set": "{V <= eta}, V = max(V_x, V_y, V_z): one ellipsoid per axis (x: e1, e4, e8, "
+        "e9; y: e2, e5, e7, e10; z: e3, e6)",
+        "soundness": SOUNDNESS,
+        "rate_law": law_parameters(s).to_json(),
+        "rotor_budget": result.budget.to_json(),
+        "angle_limit": s.angle_limit,
+        "rate_limit_per_s": s.rate_limit,
+        "thrust_deviation_N": kappa,
+        "max_pole_radius": s.max_pole_radius,
+        "delta_rate_per_s": float(bounds[8:].max()),
+        "error_bounds": bounds.tolist(),
+        "axes": {
+            b.block.name: {
+                "gain_interval": list(b.block.gains),
+                "disturbance_bound": b.block.disturbance,
+                "feedback_limit": b.block.feedback_limit,
+                "multiplier": b.multiplier,
+                "worst_margin": b.margin,
+                "extents": b.extents.tolist(),
+            }
+            for b in result.blocks
+        },
+        "steps": step_notes(result.steps),
+    }
+    controller = {
+        "thrust": linear_polynomial(result.K[0]),
+        "u_x": linear_polynomial(result.K[1]),
+        "u_y": linear_polynomial(result.K[2]),
+    }
+    assumptions = replace(s.assumptions(), input_lower=(-kappa, -V, -V), input_upper=(kappa, V, V))
+    return Certificate(
+        mode="flat-rate",
+        variables=FLAT_RATE_VARIABLES,
+        V=MaxOfPolynomials(parts),
+        eta=1.0,
+        controller=controller,
+        delta=groups["all"],
+        delta_position=groups["position"],
+        delta_velocity=groups["velocity"],
+        delta_attitude=groups["attitude"],
+        assumptions=assumptions,
+        solver=result.solver,
+        solve_time_s=round(result.wall_time_s, 3),
+        notes=notes,
+    )

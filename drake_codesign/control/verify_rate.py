@@ -1,0 +1,275 @@
+"""Numeric re-check of a flat-rate certificate on the 12-state rigid body: sampling only.
+
+For points of the certified set {max(V_x, V_y, V_z) <= 1} (its boundary: one block on
+its ellipsoid, the others anywhere inside; the blocks' axes and eigenvectors; then a
+hill-climb from the worst points), random yaw angles, body yaw rates |w_z| <= Omega and
+references (planned acceleration at the box's vertices and inside, jerk and snap at
+their boxes' vertices), the check rebuilds the plant state
+(:func:`~drake_codesign.control.flat_rate.state_from_error`), applies the certificate's
+controller and the rate law of ``notes.rate_law``, integrates nothing but differentiates
+the errors along the rigid body's own Newton-Euler derivative
+(:func:`~drake_codesign.control.flat_rate.rigid_body_rates`, a central difference of the
+error map along the state and the reference), and checks:
+
+* invariance: dV_k/dt <= 0 for every block on its boundary, at the worst wind vertex;
+* rotor range: every squared rotor speed of the wrench (the mixer's exact solution) is
+  inside [0, w_max^2] on the set, so the mixer never clamps there;
+* feedback bounds: [k_t, v_x, v_y] inside the certificate's input bounds;
+* delta: the sampled set and the ellipsoids' exact extents inside the delta boxes.
+
+Sampling can refute a certificate, not prove it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from drake_codesign.control.certificate import CONTROLLER_OUTPUTS, Certificate
+from drake_codesign.control.delta import GROUPS
+from drake_codesign.control.flat_rate import (
+    FLAT_RATE_VARIABLES,
+    RateLawParameters,
+    flat_rate_error,
+    flat_rate_wrench,
+    rigid_body_rates,
+    state_from_error,
+)
+from drake_codesign.control.polynomial import polynomial_parts
+from drake_codesign.control.verify import CheckResult, VerificationReport, VerifyOptions
+from drake_codesign.errors import InputError
+from drake_codesign.systems.mixer import squared_rotor_speeds
+from drake_codesign.systems.parameters import QuadrotorParameters
+
+_STEP = 1e-5  # s, central difference of the error map along the flow
+
+
+def law_from_certificate(certificate: Certificate, source: str) -> RateLawParameters:
+    """``notes.rate_law`` of a flat-rate certificate; InputError naming the key if bad."""
+    data = certificate.notes.get("rate_law")
+    if not isinstance(data, dict):
+        raise InputError(source, "notes.rate_law", "a flat-rate certificate needs its rate law")
+    try:
+        law = RateLawParameters.from_json(data)
+    except KeyError as error:
+        raise InputError(source, f"notes.rate_law.{error.args[0]}", "unknown key") from None
+    except (TypeError, ValueError) as error:
+        raise InputError(source, "notes.rate_law", str(error)) from None
+    a = certificate.assumptions
+    if (law.mass, law.Ix, law.Iy, law.g) != (a.mass, a.Ix, a.Iy, a.g):
+        raise InputError(source, "notes.rate_law", "mass, Ix, Iy, g differ from the assumptions")
+    return law
+
+
+def rotor_parameters(law: RateLawParameters) -> QuadrotorParameters:
+    """The plant parameters the law's rotor constants describe."""
+    return QuadrotorParameters(
+        mass=law.mass, Ix=law.Ix, Iy=law.Iy, Iz=law.Iz, g=law.g,
+        thrust_coefficient=law.thrust_coefficient, arm_length=law.arm_length,
+        drag_coefficient=law.drag_coefficient, max_rotor_speed=law.max_rotor_speed,
+    )  # fmt: skip
+
+
+class _Problem:
+    def __init__(self, certificate: Certificate, source: str):
+        if tuple(certificate.variables) != FLAT_RATE_VARIABLES:
+            raise InputError(source, "variables", f"mode flat-rate expects {FLAT_RATE_VARIABLES}")
+        self.c = certificate
+        self.a = certificate.assumptions
+        if self.a.jerk is None or self.a.snap is None:
+            raise InputError(source, "assumptions.snap", "flat-rate needs jerk and snap bounds")
+        self.law = law_from_certificate(certificate, source)
+        self.rotors = rotor_parameters(self.law)
+        self.parts = polynomial_parts(certificate.V)
+        self.blocks = []
+        for k, part in enumerate(self.parts):
+            if not np.all(part.exponents.sum(axis=1) == 2):
+                raise InputError(source, f"V.max[{k}]", "expected a quadratic form")
+            P = np.zeros((10, 10))
+            for row, coefficient in zip(part.exponents, part.coefficients, strict=True):
+                i, j = np.repeat(np.arange(10), row)
+                P[i, j] += coefficient if i == j else coefficient / 2.0
+                if i != j:
+                    P[j, i] += coefficient / 2.0
+            support = np.flatnonzero(np.abs(P).sum(axis=0) > 0)
+            self.blocks.append((support, P[np.ix_(support, support)] / certificate.eta))
+        self.lower = np.asarray(self.a.input_lower)
+        self.upper = np.asarray(self.a.input_upper)
+        self.winds = np.array(np.meshgrid(*[[-1.0, 1.0]] * 3)).reshape(3, -1).T * self.a.wind
+
+    def values(self, e: np.ndarray) -> np.ndarray:
+        """(n_blocks, n) V_k / eta at points e (n, 10)."""
+        return np.stack([np.einsum("ni,ij,nj->n", e[:, s], B, e[:, s]) for s, B in self.blocks])
+
+    def references(self, n: int, rng) -> tuple[np.ndarray, ...]:
+        """n random references (a, j, s (n, 3)), yaw (n,) and body yaw rate (n,)."""
+        a = self.a
+        corners = rng.choice([-1.0, 1.0], (n, 3))
+        acceleration = np.where(rng.uniform(size=(n, 1)) < 0.5, corners,
+                                rng.uniform(-1, 1, (n, 3))) * a.acceleration  # fmt: skip
+        jerk = rng.choice([-1.0, 1.0], (n, 3)) * a.jerk
+        snap = rng.choice([-1.0, 1.0], (n, 3)) * a.snap
+        psi = rng.uniform(-np.pi, np.pi, n)
+        w_z = rng.choice([-1.0, 1.0, 0.0], n) * self.law.yaw_rate_limit
+        return acceleration, jerk, snap, psi, w_z
+
+    def evaluate(self, e: np.ndarray, reference) -> dict[str, np.ndarray]:
+        """Worst dV/dt of the active blocks, rotor margin, feedback margin: each (n,)."""
+        acceleration, jerk, snap, psi, w_z = reference
+        n = len(e)
+        zero = np.zeros((n, 3))
+        g = self.law.g
+        state = state_from_error(e, zero, zero, acceleration, jerk, psi, w_z, g)
+        feedback = np.stack([np.asarray(self.c.controller[k](e)) for k in CONTROLLER_OUTPUTS], -1)
+        wrench = flat_rate_wrench(state, feedback, acceleration, jerk, snap, self.law)
+        flow = rigid_body_rates(state, wrench, np.zeros(3), self.law)
+
+        def error_at(h: float) -> np.ndarray:
+            # The reference moves along its own Taylor series (p_ref = v_ref = 0 at h = 0).
+            p = 0.5 * h * h * acceleration
+            v = h * acceleration + 0.5 * h * h * jerk
+            return flat_rate_error(
+                state + h * flow, p, v, acceleration + h * jerk + 0.5 * h * h * snap,
+                jerk + h * snap, g,
+            )  # fmt: skip
+
+        rate = (error_at(_STEP) - error_at(-_STEP)) / (2 * _STEP)
+        values = self.values(e)
+        level = values.max(axis=0)
+        worst = np.full(n, -np.inf)
+        for (support, B), value in zip(self.blocks, values, strict=True):
+            gradient = np.zeros((n, 10))
+            gradient[:, support] = 2.0 * e[:, support] @ B
+            change = np.einsum("ni,ni->n", gradient, rate)
+            change = change + (gradient[:, 3:6] @ self.winds.T).max(axis=1)
+            active = value >= level - 1e-9
+            worst = np.maximum(worst, np.where(active, change, -np.inf))
+        limit = self.rotors.max_rotor_speed**2
+        speeds = np.array(squared_rotor_speeds(wrench.T, self.rotors)).T  # (n, 4)
+        rotor = np.minimum(speeds, limit - speeds).min(axis=1) / limit
+        bounds = np.minimum(feedback - self.lower, self.upper - feedback).min(axis=1)
+        return {"derivative": worst, "rotor": rotor, "feedback": bounds}
+
+    def boundary(self, n: int, rng) -> np.ndarray:
+        """n points of the set's boundary: a random block on its ellipsoid, the others inside."""
+        e = np.zeros((n, 10))
+        on = rng.integers(0, len(self.blocks), n)
+        for k, (support, B) in enumerate(self.blocks):
+            u = rng.standard_normal((n, len(support)))
+            u /= np.sqrt(np.einsum("ni,ij,nj->n", u, B, u))[:, None]
+            radius = np.where(on == k, 1.0, rng.uniform(0, 1, n) ** (1.0 / len(support)))
+            e[:, support] = u * radius[:, None]
+        return e
+
+    def special_points(self) -> np.ndarray:
+        """Each block's axes and eigenvectors scaled to its boundary (others at zero)."""
+        points = []
+        for support, B in self.blocks:
+            directions = np.vstack([np.eye(len(support)), np.linalg.eigh(B)[1].T])
+            directions = np.vstack([directions, -directions])
+            scale = np.sqrt(np.einsum("ni,ij,nj->n", directions, B, directions))
+            block = np.zeros((len(directions), 10))
+            block[:, support] = directions / scale[:, None]
+            points.append(block)
+        return np.vstack(points)
+
+
+def verify_flat_rate(
+    certificate: Certificate,
+    options: VerifyOptions | None = None,
+    source: str = "certificate",
+    progress: Callable[[str], None] | None = None,
+) -> VerificationReport:
+    """The checks of the module docstring (never raises on a failed check)."""
+    options = options or VerifyOptions()
+    say = progress or (lambda line: None)
+    problem = _Problem(certificate, source)
+    rng = np.random.default_rng(options.seed)
+    for _support, B in problem.blocks:
+        if np.linalg.eigvalsh(B)[0] <= 0:
+            return VerificationReport(
+                (CheckResult("V positive definite", 1, float(np.linalg.eigvalsh(B)[0]), ""),)
+            )
+    repeats = 4
+    boundary = np.vstack([problem.boundary(options.n_boundary, rng), problem.special_points()])
+    boundary = np.repeat(boundary, repeats, axis=0)
+    reference = problem.references(len(boundary), rng)
+    say(f"flat-rate invariance and rotor range at {len(boundary)} boundary samples")
+    result = problem.evaluate(boundary, reference)
+    say(f"hill-climbing from the {options.n_adversarial} worst samples")
+    boundary, reference, result = _climb(problem, boundary, reference, result, options, rng)
+    inside = problem.boundary(options.n_interior, rng) * rng.uniform(0, 1, (options.n_interior, 1))
+    inner = problem.evaluate(inside, problem.references(len(inside), rng))
+    points = np.vstack([boundary, inside])
+    bounds = np.zeros(8)
+    for name, part in GROUPS.items():
+        bounds[part] = getattr(certificate, f"delta_{name}")
+    bounds = np.minimum(bounds, certificate.delta)
+    exact = np.zeros(10)
+    for support, B in problem.blocks:
+        exact[support] = np.maximum(exact[support], np.sqrt(np.diag(np.linalg.inv(B))))
+    extent = np.abs(points).max(axis=0)
+    rotor = np.concatenate([result["rotor"], inner["rotor"]])
+    feedback = np.concatenate([result["feedback"], inner["feedback"]])
+    checks = (
+        CheckResult(
+            "invariance on the rigid body (dV/dt <= 0 on V = eta)",
+            len(boundary) * len(problem.winds),
+            float(-result["derivative"].max()),
+            f"{len(boundary)} boundary samples (random yaw, |w_z| <= Omega, reference "
+            f"vertices) incl. {options.n_adversarial} hill-climbed, {len(problem.winds)} winds; "
+            f"worst dV/dt {result['derivative'].max():.3e}",
+        ),
+        CheckResult(
+            "rotor speeds inside [0, w_max] on the set (no mixer clamp)",
+            len(rotor),
+            float(rotor.min()),
+            "margin as a fraction of w_max^2",
+        ),
+        CheckResult(
+            "feedback bounds on the set",
+            len(feedback),
+            float(feedback.min()),
+            f"bounds {problem.lower.tolist()} .. {problem.upper.tolist()}",
+        ),
+        CheckResult(
+            "delta box contains the set (sampled and exact extents)",
+            len(points) + 8,
+            float(min((bounds - extent[:8]).min(), (bounds - exact[:8]).min())),
+            f"extents {np.round(exact, 4).tolist()}",
+        ),
+    )
+    return VerificationReport(checks)
+
+
+def _climb(problem: _Problem, boundary, reference, result, options: VerifyOptions, rng):
+    """Random-perturbation ascent of dV/dt (and of the rotor deficit) from the worst samples."""
+    score = result["derivative"] - result["rotor"]
+    order = np.argsort(score)[-options.n_adversarial :]
+    e = boundary[order]
+    ref = tuple(x[order] for x in reference)
+    best = {k: v[order] for k, v in result.items()}
+    current = score[order]
+    a = problem.a
+    for step in range(options.climb_steps):
+        size = 0.3 * (1.0 - step / max(options.climb_steps, 1)) + 0.02
+        trial = e + size * rng.standard_normal(e.shape) * np.abs(e).max(axis=0)
+        values = problem.values(trial)
+        trial = trial / np.sqrt(values.max(axis=0))[:, None]  # back onto the boundary
+        acceleration = np.clip(ref[0] + size * a.acceleration * rng.standard_normal(ref[0].shape),
+                               -a.acceleration, a.acceleration)  # fmt: skip
+        trial_ref = (acceleration, ref[1], ref[2], ref[3] + size * rng.standard_normal(len(e)),
+                     ref[4])  # fmt: skip
+        out = problem.evaluate(trial, trial_ref)
+        trial_score = out["derivative"] - out["rotor"]
+        better = trial_score > current
+        e = np.where(better[:, None], trial, e)
+        ref = tuple(np.where(better[:, None] if x.ndim == 2 else better, t, x)
+                    for x, t in zip(ref, trial_ref, strict=True))  # fmt: skip
+        best = {k: np.where(better, out[k], best[k]) for k in best}
+        current = np.where(better, trial_score, current)
+    boundary = np.vstack([boundary, e])
+    reference = tuple(np.concatenate([x, y]) for x, y in zip(reference, ref, strict=True))
+    result = {k: np.concatenate([result[k], best[k]]) for k in result}
+    return boundary, reference, result
