@@ -43,6 +43,7 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from drake_codesign.control.certificate import Certificate
 from drake_codesign.control.error_coordinates import controller_variables
+from drake_codesign.control.flat_rate import flat_rate_error
 from drake_codesign.errors import InputError
 from drake_codesign.systems.diagram import Fleet, FleetLog, FlightStack, make_fleet_diagram
 from drake_codesign.systems.parameters import (
@@ -454,10 +455,16 @@ def _log_trace(
         if "rotor_speeds" in logs:
             for r in range(4):
                 extra[f"{name}.w{r + 1}"] = logs["rotor_speeds"][:, r]
-        variables = controller_variables(
-            certificate, state8, reference[:, 0:3], reference[:, 3:6], reference[:, 6:9],
-            reference[:, 9:12],
-        )  # fmt: skip
+        if certificate.mode == "flat-rate":  # e1..e10 of the whole plant state
+            variables = flat_rate_error(
+                logs["state"], reference[:, 0:3], reference[:, 3:6], reference[:, 6:9],
+                reference[:, 9:12], certificate.assumptions.g,
+            )  # fmt: skip
+        else:
+            variables = controller_variables(
+                certificate, state8, reference[:, 0:3], reference[:, 3:6], reference[:, 6:9],
+                reference[:, 9:12],
+            )  # fmt: skip
         errors[name] = variables[:, 0:8]
         lyapunov[name] = np.asarray(certificate.V(variables), dtype=float).reshape(n)
         if "command" in logs:

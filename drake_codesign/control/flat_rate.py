@@ -50,6 +50,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from drake_codesign.errors import InputError
+
 _ROUND_UP = 1.0 + 1e-9
 
 FLAT_RATE_VARIABLES = tuple(f"e{i}" for i in range(1, 11))
@@ -432,3 +434,20 @@ def rigid_body_rates(state: np.ndarray, wrench: np.ndarray, wind: np.ndarray, la
     out[..., 6:9] = accel
     out[..., 9], out[..., 10], out[..., 11] = phi_ddot, theta_ddot, psi_ddot
     return out
+
+
+def law_from_certificate(certificate, source: str) -> RateLawParameters:
+    """``notes.rate_law`` of a flat-rate certificate; InputError naming the key if bad."""
+    data = certificate.notes.get("rate_law")
+    if not isinstance(data, dict):
+        raise InputError(source, "notes.rate_law", "a flat-rate certificate needs its rate law")
+    try:
+        law = RateLawParameters.from_json(data)
+    except KeyError as error:
+        raise InputError(source, f"notes.rate_law.{error.args[0]}", "unknown key") from None
+    except (TypeError, ValueError) as error:
+        raise InputError(source, "notes.rate_law", str(error)) from None
+    a = certificate.assumptions
+    if (law.mass, law.Ix, law.Iy, law.g) != (a.mass, a.Ix, a.Iy, a.g):
+        raise InputError(source, "notes.rate_law", "mass, Ix, Iy, g differ from the assumptions")
+    return law

@@ -33,6 +33,7 @@ from drake_codesign.control.flat_rate import (
     RateLawParameters,
     flat_rate_error,
     flat_rate_wrench,
+    law_from_certificate,
     rigid_body_rates,
     state_from_error,
 )
@@ -43,23 +44,6 @@ from drake_codesign.systems.mixer import squared_rotor_speeds
 from drake_codesign.systems.parameters import QuadrotorParameters
 
 _STEP = 1e-5  # s, central difference of the error map along the flow
-
-
-def law_from_certificate(certificate: Certificate, source: str) -> RateLawParameters:
-    """``notes.rate_law`` of a flat-rate certificate; InputError naming the key if bad."""
-    data = certificate.notes.get("rate_law")
-    if not isinstance(data, dict):
-        raise InputError(source, "notes.rate_law", "a flat-rate certificate needs its rate law")
-    try:
-        law = RateLawParameters.from_json(data)
-    except KeyError as error:
-        raise InputError(source, f"notes.rate_law.{error.args[0]}", "unknown key") from None
-    except (TypeError, ValueError) as error:
-        raise InputError(source, "notes.rate_law", str(error)) from None
-    a = certificate.assumptions
-    if (law.mass, law.Ix, law.Iy, law.g) != (a.mass, a.Ix, a.Iy, a.g):
-        raise InputError(source, "notes.rate_law", "mass, Ix, Iy, g differ from the assumptions")
-    return law
 
 
 def rotor_parameters(law: RateLawParameters) -> QuadrotorParameters:

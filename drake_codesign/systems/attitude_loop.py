@@ -92,3 +92,67 @@ class AttitudeLoop(LeafSystem):
             self._gains,
         )
         output.SetFromVector(wrench)
+
+
+class RateLaw:
+    """The law a flat-rate certificate certifies, on one plant state (no rate loop of its own).
+
+    The certificate's controller gives the feedback [k_t (N), v_x, v_y (1/s^2)] at the
+    errors e1..e10 (:func:`~drake_codesign.control.flat_rate.flat_rate_error`), clipped to
+    its certified bounds (a clip means the flight left the certified set); the wrench is
+    :func:`~drake_codesign.control.flat_rate.flat_rate_wrench` with the certificate's
+    ``notes.rate_law`` constants: the same functions the certificate's re-check uses.
+
+    Args:
+        certificate: a ``flat-rate`` certificate.
+        parameters: the simulated UAV; its constants must be the certificate's (the rotor
+            budget, hence the no-clamp claim, is about those rotors).
+
+    Raises:
+        InputError: the certificate's rate law does not describe ``parameters``.
+    """
+
+    def __init__(self, certificate, parameters: QuadrotorParameters):
+        from drake_codesign.control.certificate import CONTROLLER_OUTPUTS
+        from drake_codesign.control.flat_rate import law_from_certificate
+        from drake_codesign.errors import InputError
+        from drake_codesign.systems.tracking_controller import CompiledPolynomials
+
+        law = law_from_certificate(certificate, "certificate")
+        for name in (
+            "mass", "Ix", "Iy", "Iz", "g", "thrust_coefficient", "arm_length",
+            "drag_coefficient", "max_rotor_speed",
+        ):  # fmt: skip
+            if not math.isclose(getattr(law, name), getattr(parameters, name), rel_tol=1e-12):
+                raise InputError(
+                    "certificate",
+                    f"notes.rate_law.{name}",
+                    f"{getattr(law, name):g} differs from the simulated UAV's "
+                    f"{getattr(parameters, name):g}: its rotor budget is about another UAV",
+                )
+        self._law = law
+        self._polynomials = CompiledPolynomials(
+            [certificate.controller[name] for name in CONTROLLER_OUTPUTS]
+        )
+        assumed = certificate.assumptions
+        self._bounds = tuple(zip(assumed.input_lower, assumed.input_upper, strict=True))
+
+    def __call__(self, state, reference, snap) -> tuple[list[float], bool, list[float]]:
+        """(clipped feedback (3,), whether clipped, wrench [f_t, T_x, T_y, T_z] (4,)).
+
+        For the plant ``state`` (12,), the reference [p, v, a, j] (12,) and its snap (3,).
+        """
+        import numpy as np
+
+        from drake_codesign.control.flat_rate import flat_rate_error, flat_rate_wrench
+
+        state = np.asarray(state, float)
+        reference = np.asarray(reference, float)
+        a, j = reference[6:9], reference[9:12]
+        error = flat_rate_error(state, reference[0:3], reference[3:6], a, j, self._law.g)
+        raw = self._polynomials(error.tolist())
+        feedback = [low if u < low else high if u > high else u
+                    for u, (low, high) in zip(raw, self._bounds, strict=True)]  # fmt: skip
+        wrench = flat_rate_wrench(state, np.array(feedback), a, j, np.asarray(snap, float),
+                                  self._law)  # fmt: skip
+        return feedback, feedback != raw, wrench.tolist()

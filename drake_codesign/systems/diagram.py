@@ -104,6 +104,8 @@ def make_uav_closed_loop(name: str, trajectory: PiecewisePolynomial, stack: Flig
         raise ValueError(f"model must be one of {MODELS}, got {stack.model!r}")
     if stack.layout not in LAYOUTS:
         raise ValueError(f"layout must be one of {LAYOUTS}, got {stack.layout!r}")
+    if stack.certificate.mode == "flat-rate" and (stack.model, stack.layout) != ("full", "fused"):
+        raise ValueError("a flat-rate certificate flies the full model in the fused layout")
     builder = DiagramBuilder()
     reference = builder.AddNamedSystem("reference", make_reference_source(trajectory))
     if stack.model == "ideal":
@@ -125,6 +127,9 @@ def make_uav_closed_loop(name: str, trajectory: PiecewisePolynomial, stack: Flig
             )
             builder.Connect(reference.get_output_port(), controller.GetInputPort("reference"))
             builder.Connect(plant.GetOutputPort("state"), controller.GetInputPort("plant_state"))
+            if stack.certificate.mode == "flat-rate":  # its law needs the planned snap
+                snap = builder.AddNamedSystem("snap", TrajectorySource(trajectory.derivative(4)))
+                builder.Connect(snap.get_output_port(), controller.GetInputPort("snap"))
             rotors = controller
         else:
             controller = _add_controller(builder, stack, reference)
@@ -256,8 +261,10 @@ def make_fleet_diagram(
         if winds is not None and name in winds:
             wind = builder.AddNamedSystem(f"{name}_wind", TrajectorySource(winds[name]))
             builder.Connect(wind.get_output_port(), uav.GetInputPort("wind"))
-    sampled = _add_log(builder, "log", uavs, LOGGED_PORTS, sample_period)
-    dense = _add_log(builder, "dense_log", uavs, DENSE_PORTS, dense_period or sample_period)
+    # A flat-rate certificate's errors need the rates and the yaw: the whole plant state.
+    extra = ("state",) if stack.certificate.mode == "flat-rate" else ()
+    sampled = _add_log(builder, "log", uavs, LOGGED_PORTS + extra, sample_period)
+    dense = _add_log(builder, "dense_log", uavs, DENSE_PORTS + extra, dense_period or sample_period)
     diagram = builder.Build()
     diagram.set_name("fleet")
     return Fleet(diagram=diagram, uavs=uavs, sampled=sampled, dense=dense)

@@ -27,7 +27,7 @@ import numpy as np
 from pydrake.systems.framework import EventStatus, LeafSystem
 
 from drake_codesign.control.certificate import Certificate
-from drake_codesign.systems.attitude_loop import attitude_wrench
+from drake_codesign.systems.attitude_loop import RateLaw, attitude_wrench
 from drake_codesign.systems.counters import count_event
 from drake_codesign.systems.mixer import mix
 from drake_codesign.systems.parameters import (
@@ -49,6 +49,13 @@ class FlightComputer(LeafSystem):
     loop and mixer every ``timing.attitude_period`` s (one update for both when the
     periods are equal, the default).
 
+    A ``flat-rate`` certificate certifies the whole law from the plant state to the wrench
+    (:class:`~drake_codesign.systems.attitude_loop.RateLaw`): every sample computes the
+    feedback, the wrench and the rotor speeds from the state and reference at the
+    sample (no held command in between, no rate loop of its own), at the one period
+    both timings must then share; its extra input port ``snap`` (3,) is the planned
+    snap (m/s^4) and ``command`` holds the clipped feedback [k_t, v_x, v_y].
+
     Input ports:
         plant_state: (12,) :data:`~drake_codesign.systems.quadrotor.QuadrotorState`.
         reference: (12,) planned [p, v, a, j] (m, m/s, m/s^2, m/s^3).
@@ -67,6 +74,9 @@ class FlightComputer(LeafSystem):
         timing: ControlTiming,
     ):
         super().__init__()
+        if certificate.mode == "flat-rate":
+            self._declare_rate_law(certificate, parameters, timing)
+            return
         self._law = ClippedController(certificate)
         self._parameters = parameters
         self._gains = gains
@@ -88,6 +98,40 @@ class FlightComputer(LeafSystem):
             )
             self.DeclarePeriodicDiscreteUpdateEvent(timing.attitude_period, 0.0, self._sample_mixer)
         self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
+
+    def _declare_rate_law(self, certificate, parameters, timing: ControlTiming) -> None:
+        if timing.tracking_period != timing.attitude_period:
+            raise ValueError("a flat-rate certificate's law runs at one period (both equal)")
+        self._rate_law = RateLaw(certificate, parameters)
+        self._parameters = parameters
+        self._state_port = self.DeclareVectorInputPort("plant_state", 12)
+        self._reference_port = self.DeclareVectorInputPort("reference", 12)
+        self._snap_port = self.DeclareVectorInputPort("snap", 3)
+        self._command = self.DeclareDiscreteState(3)
+        self._saturations = self.DeclareDiscreteState(1)
+        self._rotor_speeds = self.DeclareDiscreteState(np.full(4, parameters.hover_rotor_speed))
+        self._clamps = self.DeclareDiscreteState(1)
+        self.DeclareStateOutputPort("command", self._command)
+        self.DeclareStateOutputPort("saturation_events", self._saturations)
+        self.DeclareStateOutputPort("rotor_speeds", self._rotor_speeds)
+        self.DeclareStateOutputPort("clamp_events", self._clamps)
+        self.DeclarePeriodicDiscreteUpdateEvent(timing.attitude_period, 0.0, self._sample_rate_law)
+
+    def _sample_rate_law(self, context, discrete_state) -> EventStatus:
+        """Flat-rate sample: feedback, wrench and rotor speeds from the state at the sample."""
+        feedback, clipped, wrench = self._rate_law(
+            self._state_port.Eval(context),
+            self._reference_port.Eval(context),
+            self._snap_port.Eval(context),
+        )
+        discrete_state.set_value(self._command, np.array(feedback))
+        speeds, clamped = mix(wrench, self._parameters)
+        discrete_state.set_value(self._rotor_speeds, np.array(speeds))
+        if clipped:
+            count_event(discrete_state, self._saturations)
+        if clamped:
+            count_event(discrete_state, self._clamps)
+        return EventStatus.Succeeded()
 
     def _hold_command(self, state: list[float], context, discrete_state) -> bool:
         """Outer sample for plant ``state`` (12,): holds the clipped command; True if clipped."""

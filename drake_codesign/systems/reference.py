@@ -74,3 +74,23 @@ def rest_to_rest_min_jerk(waypoints: np.ndarray, segment_duration: float) -> Pie
         segments.append(np.array(rows, dtype=object).reshape(3, 1))
     breaks = list(T * np.arange(len(waypoints)))
     return PiecewisePolynomial(segments, breaks)
+
+
+def rest_to_rest_min_snap(waypoints: np.ndarray, segment_duration: float) -> PiecewisePolynomial:
+    """Minimum-snap position through ``waypoints`` (K+1, 3), at rest at every waypoint.
+
+    Each segment is p0 + (p1 - p0)(35 s^4 - 84 s^5 + 70 s^6 - 20 s^7), s = t/T: velocity,
+    acceleration and jerk zero at both ends, so the jerk is continuous at the waypoints
+    and the snap bounded (the references a flat-rate certificate needs). Returns a (3, 1)
+    PiecewisePolynomial on [0, K T].
+    """
+    waypoints = np.asarray(waypoints, dtype=float)
+    T = float(segment_duration)
+    shape = np.array([0.0, 0.0, 0.0, 0.0, 35.0, -84.0, 70.0, -20.0]) / T ** np.arange(8)
+    segments = []
+    for start, end in zip(waypoints[:-1], waypoints[1:], strict=True):
+        rows = [Polynomial(np.concatenate([[start[i]], np.zeros(7)]) + (end[i] - start[i]) * shape)
+                for i in range(3)]  # fmt: skip
+        segments.append(np.array(rows, dtype=object).reshape(3, 1))
+    breaks = list(T * np.arange(len(waypoints)))
+    return PiecewisePolynomial(segments, breaks)
