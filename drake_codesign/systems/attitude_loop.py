@@ -140,19 +140,57 @@ class RateLaw:
     def __call__(self, state, reference, snap) -> tuple[list[float], bool, list[float]]:
         """(clipped feedback (3,), whether clipped, wrench [f_t, T_x, T_y, T_z] (4,)).
 
-        For the plant ``state`` (12,), the reference [p, v, a, j] (12,) and its snap (3,).
+        For the plant ``state`` (12,), the reference [p, v, a, j] (12,) and its snap (3,),
+        sequences of floats. The formulas of
+        :func:`~drake_codesign.control.flat_rate.flat_rate_error` and
+        :func:`~drake_codesign.control.flat_rate.flat_rate_wrench` written out on floats
+        (numpy's overhead on 2- and 3-vectors is most of a sample; the tests compare them).
         """
-        import numpy as np
-
-        from drake_codesign.control.flat_rate import flat_rate_error, flat_rate_wrench
-
-        state = np.asarray(state, float)
-        reference = np.asarray(reference, float)
-        a, j = reference[6:9], reference[9:12]
-        error = flat_rate_error(state, reference[0:3], reference[3:6], a, j, self._law.g)
-        raw = self._polynomials(error.tolist())
+        law = self._law
+        phi, theta, psi = state[3], state[4], state[5]
+        phi_dot, theta_dot, psi_dot = state[9], state[10], state[11]
+        cf, sf, ct, st = math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta)
+        cp, sp = math.cos(psi), math.sin(psi)
+        b1x, b1y, b1z = cp * ct, sp * ct, -st
+        b2x, b2y, b2z = cp * st * sf - sp * cf, sp * st * sf + cp * cf, ct * sf
+        b3x, b3y, c = cp * st * cf + sp * sf, sp * st * cf - cp * sf, ct * cf
+        wx = phi_dot - st * psi_dot
+        wy = cf * theta_dot + sf * ct * psi_dot
+        wz = -sf * theta_dot + cf * ct * psi_dot
+        rx, ry = b3x / c, b3y / c
+        m00, m01 = b1x - rx * b1z, b2x - rx * b2z  # M = [P b1, P b2]
+        m10, m11 = b1y - ry * b1z, b2y - ry * b2z
+        rdx, rdy = (m00 * wy - m01 * wx) / c, (m10 * wy - m11 * wx) / c
+        c_dot = wy * b1z - wx * b2z
+        ax, ay, az, jx, jy, jz = reference[6:12]
+        sx, sy, sz = snap
+        G = az + law.g
+        G2, G3 = G * G, G * G * G
+        rate_x, rate_y = jx / G - ax * jz / G2, jy / G - ay * jz / G2
+        accel_x = sx / G - 2.0 * jx * jz / G2 - ax * sz / G2 + 2.0 * ax * jz * jz / G3
+        accel_y = sy / G - 2.0 * jy * jz / G2 - ay * sz / G2 + 2.0 * ay * jz * jz / G3
+        error = [state[i] - reference[i] for i in range(3)]
+        error += [state[6 + i] - reference[3 + i] for i in range(3)]
+        error += [ay / G - ry, rx - ax / G, rdx - rate_x, rate_y - rdy]
+        raw = self._polynomials(error)
         feedback = [low if u < low else high if u > high else u
                     for u, (low, high) in zip(raw, self._bounds, strict=True)]  # fmt: skip
-        wrench = flat_rate_wrench(state, np.array(feedback), a, j, np.asarray(snap, float),
-                                  self._law)  # fmt: skip
-        return feedback, feedback != raw, wrench.tolist()
+        k_t, v_x, v_y = feedback
+        thrust = (law.mass * G + k_t) / c
+        scale = 2.0 * c_dot / c
+        hx, hy = accel_x + v_y + scale * rdx, accel_y - v_x + scale * rdy
+        det = m00 * m11 - m01 * m10
+        q0, q1 = c * (m11 * hx - m01 * hy) / det, c * (m00 * hy - m10 * hx) / det
+        dwy, dwx = q0 - wx * wz, wy * wz - q1
+        omega = law.yaw_rate_limit
+        command = -law.yaw_angle_gain * psi
+        command = -omega if command < -omega else omega if command > omega else command
+        dwz = law.yaw_rate_gain * (command - wz)
+        Ix, Iy, Iz = law.Ix, law.Iy, law.Iz
+        wrench = [
+            thrust,
+            Ix * dwx + (Iz - Iy) * wy * wz,
+            Iy * dwy + (Ix - Iz) * wz * wx,
+            Iz * dwz + (Iy - Ix) * wx * wy,
+        ]
+        return feedback, feedback != raw, wrench

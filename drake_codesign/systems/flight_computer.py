@@ -120,9 +120,9 @@ class FlightComputer(LeafSystem):
     def _sample_rate_law(self, context, discrete_state) -> EventStatus:
         """Flat-rate sample: feedback, wrench and rotor speeds from the state at the sample."""
         feedback, clipped, wrench = self._rate_law(
-            self._state_port.Eval(context),
-            self._reference_port.Eval(context),
-            self._snap_port.Eval(context),
+            self._state_port.Eval(context).tolist(),
+            self._reference_port.Eval(context).tolist(),
+            self._snap_port.Eval(context).tolist(),
         )
         discrete_state.set_value(self._command, np.array(feedback))
         speeds, clamped = mix(wrench, self._parameters)
