@@ -227,7 +227,8 @@ def load_certificate(name_or_path: str) -> Certificate:
 
 def mission_certificate(mission: Mission, wind: float = 0.0) -> tuple[str, Certificate]:
     """The certificate a mission flies with by default: its ``controller`` key, else the
-    shipped certificate with the smallest position bound covering its limits and the wind.
+    shipped certificate with the smallest position bound covering its limits and the wind,
+    a flat-rate one (the rotor-level model) first.
 
     Raises:
         InputError: no shipped certificate covers the mission's limits and the wind (the
@@ -236,10 +237,13 @@ def mission_certificate(mission: Mission, wind: float = 0.0) -> tuple[str, Certi
     """
     if mission.controller is not None:
         return mission.controller, Certificate.load(shipped_certificates()[mission.controller])
-    try:
-        return select_certificate(mission.limits, wind=wind)
-    except InputError:
-        pass
+    # A flat-rate certificate is a claim about the rotor-level stack that flies (roll and
+    # pitch rates as states, torques the rotors can give); the others about the 8-state model.
+    for mode in ("flat-rate", None):
+        try:
+            return select_certificate(mission.limits, wind=wind, mode=mode)
+        except InputError:
+            pass
     limits = mission.limits
     asked = f"|v| <= {limits.velocity:g}, |a| <= {limits.acceleration:g}, |j| <= {limits.jerk:g}"
     shipped = [Certificate.load(path) for path in shipped_certificates().values()]

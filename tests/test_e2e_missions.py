@@ -104,15 +104,18 @@ def test_flight_satisfies_the_spec_within_the_bounds(planned, request):
 
 
 def test_certificate_claim_holds_on_the_8_state_model(planned):
-    """The certificate's own model, in the Diagram, without wind."""
+    """The certificate's own model, in the Diagram, without wind: the 8-state model, or for
+    a flat-rate certificate (whose model is the rigid body under its law) the rotor-level
+    plant with the law sampled at 500 Hz."""
     mission, name, certificate, margin, plan = planned
+    model = "full" if certificate.mode == "flat-rate" else "ideal"
     result = fly_and_check(
         mission,
         certificate,
         name,
         margin,
         plan,
-        RunOptions(model="ideal", control_period=CLAIM_PERIOD),
+        RunOptions(model=model, control_period=CLAIM_PERIOD),
     )
     assert result.chain_holds
 

@@ -237,8 +237,9 @@ def summary_table(result: CodesignResult) -> str:
     """The closing table: per UAV every error group against its bound, then the chain."""
     c = result.certificate
     ok = {True: "ok", False: "FAIL"}
-    claim = "proof for the 8-state model" if c.proof else "numerically checked, not a proof"
-    attitude_unit = "ratio" if c.mode == "flat" else "rad"
+    model = "rigid body under the rate law" if c.mode == "flat-rate" else "8-state model"
+    claim = f"proof for the {model}" if c.proof else "numerically checked, not a proof"
+    attitude_unit = "ratio" if c.mode in ("flat", "flat-rate") else "rad"
     period = result.simulation.dense_trace.sample_period
     lines = [
         f"mission {result.mission.name}: certificate {result.certificate_name} "

@@ -23,8 +23,11 @@ workspace: {lower: [-5.0, -5.0, 0.0], upper: [5.0, 5.0, 5.0]}
 # Fly-by-Logic's map1 limits (v 1, a 2) with jerk 10. (Until the mixer gave yaw the
 # lowest priority, the rate steps of the min-jerk plan's jerk jumps flipped uav2 near
 # t = 18 s at jerk 10, and the mission planned with jerk 5: robustness 0.219, not 0.344.)
-limits: {velocity: 1.0, acceleration: 2.0, jerk: 10.0}
-planner: {segment_duration: 1.0, sample_period: 0.05, smoothing: 10}
+# Min-snap plans with jerk 5 and snap 40 (issue 12): the flat-rate certificates (roll and
+# pitch rates as states, torques the rotors can give) cover these limits; at jerk 10
+# the rotors leave no torque for the feedback (analysis/search_flat_rate.py).
+limits: {velocity: 1.0, acceleration: 2.0, jerk: 5.0, snap: 40.0}
+planner: {segment_duration: 1.0, sample_period: 0.05, smoothing: 10, spline: min-snap}
 horizon: 20.0
 spec: >
   eventually[0,10] (uav1 in deliver) and eventually[10,20] (uav1 in base)

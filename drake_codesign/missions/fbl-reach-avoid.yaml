@@ -12,8 +12,10 @@ regions:
   goal:   {lower: [1.5, 1.5, 0.5], upper: [2.0, 2.0, 1.0]}
   unsafe: {lower: [-1.0, -1.0, 0.0], upper: [1.0, 1.0, 1.5]}
 workspace: {lower: [-2.0, -2.0, 0.45], upper: [2.0, 2.0, 2.0]}
-limits: {velocity: 0.75, acceleration: 1.0, jerk: 5.0}
-planner: {segment_duration: 1.0, sample_period: 0.05, smoothing: 50}
+# Min-snap plans (jerk continuous, snap <= 40): the flat-rate certificates, whose model
+# has the roll/pitch rates as states, need a bounded snap (issue 12).
+limits: {velocity: 0.75, acceleration: 1.0, jerk: 5.0, snap: 40.0}
+planner: {segment_duration: 1.0, sample_period: 0.05, smoothing: 50, spline: min-snap}
 horizon: 6.0
 spec: >
   eventually[0,5] always[0,1] (uav1 in goal) and always[0,6] not (uav1 in unsafe)
