@@ -92,3 +92,105 @@ class AttitudeLoop(LeafSystem):
             self._gains,
         )
         output.SetFromVector(wrench)
+
+
+class RateLaw:
+    """The law a flat-rate certificate certifies, on one plant state (no rate loop of its own).
+
+    The certificate's controller gives the feedback [k_t (N), v_x, v_y (1/s^2)] at the
+    errors e1..e10 (:func:`~drake_codesign.control.flat_rate.flat_rate_error`), clipped to
+    its certified bounds (a clip means the flight left the certified set); the wrench is
+    :func:`~drake_codesign.control.flat_rate.flat_rate_wrench` with the certificate's
+    ``notes.rate_law`` constants: the same functions the certificate's re-check uses.
+
+    Args:
+        certificate: a ``flat-rate`` certificate.
+        parameters: the simulated UAV; its constants must be the certificate's (the rotor
+            budget, hence the no-clamp claim, is about those rotors).
+
+    Raises:
+        InputError: the certificate's rate law does not describe ``parameters``.
+    """
+
+    def __init__(self, certificate, parameters: QuadrotorParameters):
+        from drake_codesign.control.certificate import CONTROLLER_OUTPUTS
+        from drake_codesign.control.flat_rate import law_from_certificate
+        from drake_codesign.errors import InputError
+        from drake_codesign.systems.tracking_controller import CompiledPolynomials
+
+        law = law_from_certificate(certificate, "certificate")
+        for name in (
+            "mass", "Ix", "Iy", "Iz", "g", "thrust_coefficient", "arm_length",
+            "drag_coefficient", "max_rotor_speed",
+        ):  # fmt: skip
+            if not math.isclose(getattr(law, name), getattr(parameters, name), rel_tol=1e-12):
+                raise InputError(
+                    "certificate",
+                    f"notes.rate_law.{name}",
+                    f"{getattr(law, name):g} differs from the simulated UAV's "
+                    f"{getattr(parameters, name):g}: its rotor budget is about another UAV",
+                )
+        self._law = law
+        self._polynomials = CompiledPolynomials(
+            [certificate.controller[name] for name in CONTROLLER_OUTPUTS]
+        )
+        assumed = certificate.assumptions
+        self._bounds = tuple(zip(assumed.input_lower, assumed.input_upper, strict=True))
+
+    def __call__(self, state, reference, snap) -> tuple[list[float], bool, list[float]]:
+        """(clipped feedback (3,), whether clipped, wrench [f_t, T_x, T_y, T_z] (4,)).
+
+        For the plant ``state`` (12,), the reference [p, v, a, j] (12,) and its snap (3,),
+        sequences of floats. The formulas of
+        :func:`~drake_codesign.control.flat_rate.flat_rate_error` and
+        :func:`~drake_codesign.control.flat_rate.flat_rate_wrench` written out on floats
+        (numpy's overhead on 2- and 3-vectors is most of a sample; the tests compare them).
+        """
+        law = self._law
+        phi, theta, psi = state[3], state[4], state[5]
+        phi_dot, theta_dot, psi_dot = state[9], state[10], state[11]
+        cf, sf, ct, st = math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta)
+        cp, sp = math.cos(psi), math.sin(psi)
+        b1x, b1y, b1z = cp * ct, sp * ct, -st
+        b2x, b2y, b2z = cp * st * sf - sp * cf, sp * st * sf + cp * cf, ct * sf
+        b3x, b3y, c = cp * st * cf + sp * sf, sp * st * cf - cp * sf, ct * cf
+        wx = phi_dot - st * psi_dot
+        wy = cf * theta_dot + sf * ct * psi_dot
+        wz = -sf * theta_dot + cf * ct * psi_dot
+        rx, ry = b3x / c, b3y / c
+        m00, m01 = b1x - rx * b1z, b2x - rx * b2z  # M = [P b1, P b2]
+        m10, m11 = b1y - ry * b1z, b2y - ry * b2z
+        rdx, rdy = (m00 * wy - m01 * wx) / c, (m10 * wy - m11 * wx) / c
+        c_dot = wy * b1z - wx * b2z
+        ax, ay, az, jx, jy, jz = reference[6:12]
+        sx, sy, sz = snap
+        G = az + law.g
+        G2, G3 = G * G, G * G * G
+        rate_x, rate_y = jx / G - ax * jz / G2, jy / G - ay * jz / G2
+        accel_x = sx / G - 2.0 * jx * jz / G2 - ax * sz / G2 + 2.0 * ax * jz * jz / G3
+        accel_y = sy / G - 2.0 * jy * jz / G2 - ay * sz / G2 + 2.0 * ay * jz * jz / G3
+        error = [state[i] - reference[i] for i in range(3)]
+        error += [state[6 + i] - reference[3 + i] for i in range(3)]
+        error += [ay / G - ry, rx - ax / G, rdx - rate_x, rate_y - rdy]
+        raw = self._polynomials(error)
+        feedback = [low if u < low else high if u > high else u
+                    for u, (low, high) in zip(raw, self._bounds, strict=True)]  # fmt: skip
+        k_t, v_x, v_y = feedback
+        thrust = (law.mass * G + k_t) / c
+        scale = 2.0 * c_dot / c
+        hx, hy = accel_x + v_y + scale * rdx, accel_y - v_x + scale * rdy
+        det = m00 * m11 - m01 * m10
+        q0, q1 = c * (m11 * hx - m01 * hy) / det, c * (m00 * hy - m10 * hx) / det
+        dwy, dwx = q0 - wx * wz, wy * wz - q1
+        omega = law.yaw_rate_limit
+        command = -law.yaw_angle_gain * psi
+        command = -omega if command < -omega else omega if command > omega else command
+        dwz = law.yaw_rate_gain * (command - wz)
+        Ix, Iy, Iz = law.Ix, law.Iy, law.Iz
+        wrench = [
+            thrust,
+            Ix * dwx + (Iz - Iy) * wy * wz,
+            Iy * dwy + (Ix - Iz) * wz * wx,
+            Iz * dwz + (Iy - Ix) * wx * wy,
+        ]
+        return feedback, feedback != raw, wrench
