@@ -47,10 +47,15 @@ from drake_codesign.systems.parameters import (
 )
 from drake_codesign.systems.quadrotor import FULL_TO_IDEAL, IdealQuadrotor8, QuadrotorPlant
 from drake_codesign.systems.reference import make_reference_source
+from drake_codesign.systems.rigid_body import make_rigid_body_plant
 from drake_codesign.systems.tracking_controller import TrackingController
 
 MODELS = ("full", "ideal")
 LAYOUTS = ("fused", "separate")
+RIGID_BODIES = ("drake", "python")
+"""Full model's plant: Drake's C++ QuadrotorPlant with our wind and rotors
+(:func:`~drake_codesign.systems.rigid_body.make_rigid_body_plant`, the default) or the
+Python :class:`~drake_codesign.systems.quadrotor.QuadrotorPlant` (same ODE, slower)."""
 LOGGED_PORTS = ("state8", "acceleration", "reference", "command", "rotor_speeds")
 """Output ports of a UAV subdiagram that :func:`make_fleet_diagram` logs at the sample period
 (rotor_speeds: full)."""
@@ -73,6 +78,7 @@ class FlightStack:
         layout: full model only: ``"fused"`` (one FlightComputer system) or ``"separate"``
             (TrackingController, AttitudeLoop and Mixer wired as three systems); both fly
             the same.
+        rigid_body: full model only: the plant's implementation, one of :data:`RIGID_BODIES`.
     """
 
     certificate: Certificate
@@ -81,6 +87,7 @@ class FlightStack:
     gains: AttitudeLoopGains = AttitudeLoopGains()
     timing: ControlTiming = ControlTiming()
     layout: str = "fused"
+    rigid_body: str = "drake"
 
 
 def _selection_matrix() -> np.ndarray:
@@ -90,15 +97,21 @@ def _selection_matrix() -> np.ndarray:
     return selection
 
 
-def make_uav_closed_loop(name: str, trajectory: PiecewisePolynomial, stack: FlightStack) -> Diagram:
+def make_uav_closed_loop(
+    name: str, trajectory: PiecewisePolynomial, stack: FlightStack, wind: bool = True
+) -> Diagram:
     """The closed loop of one UAV tracking the position ``trajectory`` (3x1), named ``name``.
 
     Subsystems: ``reference``, ``plant``, and ``controller`` (ideal model),
     ``state8`` + ``flight_computer`` (full, fused) or ``state8`` + ``controller``,
     ``attitude_loop``, ``mixer`` (full, separate).
-    Exported input: ``wind`` (3,) m/s^2. Exported outputs: ``state8`` (8,),
-    ``acceleration`` (3,), ``reference`` (12,), ``command`` (3,), ``saturation_events``
-    (1,), and for the full model ``state`` (12,), ``rotor_speeds`` (4,), ``clamp_events`` (1,).
+    Exported input: ``wind`` (3,) m/s^2, optional; except for the full model's default
+    ``rigid_body="drake"`` plant, whose wind must be connected, and which has no wind input
+    when ``wind`` is False (a calm flight: the plant then integrates no wind drift, see
+    :func:`~drake_codesign.systems.rigid_body.make_rigid_body_plant`).
+    Exported outputs: ``state8`` (8,), ``acceleration`` (3,), ``reference`` (12,), ``command``
+    (3,), ``saturation_events`` (1,), and for the full model ``state`` (12,), ``rotor_speeds``
+    (4,), ``clamp_events`` (1,).
     """
     if stack.model not in MODELS:
         raise ValueError(f"model must be one of {MODELS}, got {stack.model!r}")
@@ -115,7 +128,12 @@ def make_uav_closed_loop(name: str, trajectory: PiecewisePolynomial, stack: Flig
         builder.Connect(controller.GetOutputPort("command"), plant.GetInputPort("u"))
         builder.ExportOutput(plant.GetOutputPort("state"), "state8")
     else:
-        plant = builder.AddNamedSystem("plant", QuadrotorPlant(stack.parameters))
+        plant = builder.AddNamedSystem(
+            "plant",
+            make_rigid_body_plant(stack.parameters, wind)
+            if stack.rigid_body == "drake"
+            else QuadrotorPlant(stack.parameters),
+        )
         selector = builder.AddNamedSystem("state8", MatrixGain(_selection_matrix()))
         builder.Connect(plant.GetOutputPort("state"), selector.get_input_port())
         builder.ExportOutput(plant.GetOutputPort("state"), "state")
@@ -146,7 +164,8 @@ def make_uav_closed_loop(name: str, trajectory: PiecewisePolynomial, stack: Flig
         builder.Connect(rotors.GetOutputPort("rotor_speeds"), plant.GetInputPort("rotor_speeds"))
         builder.ExportOutput(rotors.GetOutputPort("rotor_speeds"), "rotor_speeds")
         builder.ExportOutput(rotors.GetOutputPort("clamp_events"), "clamp_events")
-    builder.ExportInput(plant.GetInputPort("wind"), "wind")
+    if plant.HasInputPort("wind"):
+        builder.ExportInput(plant.GetInputPort("wind"), "wind")
     builder.ExportOutput(plant.GetOutputPort("acceleration"), "acceleration")
     builder.ExportOutput(reference.get_output_port(), "reference")
     builder.ExportOutput(controller.GetOutputPort("command"), "command")
@@ -256,9 +275,10 @@ def make_fleet_diagram(
     builder = DiagramBuilder()
     uavs = {}
     for name, trajectory in trajectories.items():
-        uav = builder.AddNamedSystem(name, make_uav_closed_loop(name, trajectory, stack))
+        windy = winds is not None and name in winds
+        uav = builder.AddNamedSystem(name, make_uav_closed_loop(name, trajectory, stack, windy))
         uavs[name] = uav
-        if winds is not None and name in winds:
+        if windy:
             wind = builder.AddNamedSystem(f"{name}_wind", TrajectorySource(winds[name]))
             builder.Connect(wind.get_output_port(), uav.GetInputPort("wind"))
     # A flat-rate certificate's errors need the rates and the yaw: the whole plant state.
