@@ -317,6 +317,51 @@ def linear_worst(audit: Audit, n: int, rng) -> list[float]:
     return worst
 
 
+def chain_residual(audit: Audit, n: int, rng) -> tuple[float, float]:
+    """max |de/dt (plant) - de/dt (claimed chains)| over n random points of the set, with
+    random references in the boxes, yaw, |w_z| <= Omega and wind vertices; and the largest
+    |de/dt| (scale). The claim (flat_rate's docstring): de1..3 = e4..6, de4 = gamma e8 +
+    (k_t/m) r_x + w_x, de5 = -gamma e7 + (k_t/m) r_y + w_y, de6 = k_t/m + w_z, de7 = e10,
+    de8 = e9, de9 = v_y, de10 = v_x."""
+    g = audit.params.g
+    worst, scale = 0.0, 0.0
+    for _ in range(n):
+        x = rng.standard_normal(audit.n_search())
+        e, a, j, s, psi, w_z = audit.decode(x, int(rng.integers(len(audit.parts))))
+        e *= rng.uniform() ** 0.1  # inside, near the boundary
+        wind = rng.choice([-1.0, 1.0], 3) * audit.wind
+        state = state_of(e, a, j, psi, w_z, g)
+        feedback, _, wrench = audit.wrench(state, a, j, s)
+        speeds, _ = mix(wrench.tolist(), audit.params)
+        thrust, *torques = rotor_wrench(speeds, audit.params)
+        flow = rigid_body_derivatives(
+            state.tolist(), thrust, torques, wind.tolist(), audit.params, sin=math.sin, cos=math.cos
+        )
+        flow = np.array(flow)
+
+        def e_at(h, state=state, flow=flow, a=a, j=j, s=s):
+            p = 0.5 * a * h**2 + j * h**3 / 6 + s * h**4 / 24
+            v = a * h + 0.5 * j * h**2 + s * h**3 / 6
+            return errors(state + h * flow, p, v, a + j * h + 0.5 * s * h**2, j + s * h, g)
+
+        measured = (e_at(_H) - e_at(-_H)) / (2 * _H)
+        gamma = g + a[2]
+        rho = a[:2] / gamma
+        r = np.array([rho[0] + e[7], rho[1] - e[6]])
+        k_t, v_x, v_y = feedback
+        m = audit.params.mass
+        claimed = np.array([
+            e[3], e[4], e[5],
+            gamma * e[7] + k_t / m * r[0] + wind[0],
+            -gamma * e[6] + k_t / m * r[1] + wind[1],
+            k_t / m + wind[2],
+            e[9], e[8], v_y, v_x,
+        ])  # fmt: skip
+        worst = max(worst, float(np.abs(measured - claimed).max()))
+        scale = max(scale, float(np.abs(claimed).max()))
+    return worst, scale
+
+
 # --- exact arithmetic ----------------------------------------------------------------------
 
 
@@ -581,6 +626,11 @@ def main() -> None:
             f"{np.round(a, 3).tolist()}, j = {np.round(j, 3).tolist()}, s = "
             f"{np.round(s, 2).tolist()}, psi = {psi:.3f}, w_z = {w_z:.4f}"
         )
+    print("\n| certificate | points | max residual de/dt (plant - chains) | max abs de/dt |")
+    print("|---|---|---|---|")
+    for name in names:
+        residual, scale = chain_residual(Audit(name), 2000, rng)
+        print(f"| {name} | 2000 | {residual:.2e} | {scale:.2e} |", flush=True)
     print("\n| certificate | condition | holds (exact) | detail |")
     print("|---|---|---|---|")
     for name in names:

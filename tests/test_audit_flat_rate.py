@@ -7,30 +7,17 @@ be un-marked) the day the hole is closed. analysis/audit_flat_rate.py is the aud
 
 from __future__ import annotations
 
-import math
+import importlib.util
 from pathlib import Path
 
 import numpy as np
 import pytest
-from pydrake.polynomial import Polynomial
-from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource, VectorLogSink
-from pydrake.trajectories import PiecewisePolynomial
 
-from drake_codesign.control.flat_rate import flat_rate_error, state_from_error
-from drake_codesign.control.polynomial import polynomial_parts
 from drake_codesign.mission import load_mission
-from drake_codesign.pipeline import load_certificate, mission_certificate
-from drake_codesign.systems.flight_computer import FlightComputer
-from drake_codesign.systems.parameters import (
-    AttitudeLoopGains,
-    ControlTiming,
-    QuadrotorParameters,
-)
-from drake_codesign.systems.quadrotor import QuadrotorPlant
+from drake_codesign.pipeline import mission_certificate
 
-MISSIONS = Path(__file__).resolve().parents[1] / "drake_codesign" / "missions"
+ROOT = Path(__file__).resolve().parents[1]
+MISSIONS = ROOT / "drake_codesign" / "missions"
 
 
 @pytest.mark.xfail(
@@ -56,73 +43,52 @@ def test_min_jerk_plan_is_never_flown_with_a_flat_rate_certificate(tmp_path):
         assert certificate.mode != "flat-rate"
 
 
-def _snap_steps(duration: float, dt: float, snap: float, jerk: float) -> PiecewisePolynomial:
-    """x-axis plan: snap +-snap held for dt-long pieces in the pattern that ramps the jerk
-    to +-jerk and back (|a| stays below 1 m/s^2 for the defaults), y and z at rest."""
-    ramp = jerk / snap  # s to ramp the jerk from 0 to its bound
-    pattern = [(+snap, ramp), (-snap, 2 * ramp), (+snap, ramp)]  # one jerk wave, a back to 0
-    segments, breaks, x, t = [], [0.0], np.zeros(4), 0.0
-    while t < duration:
-        for s, length in pattern:
-            p, v, a, j = x
-            rows = [[Polynomial(np.array([p, v, a / 2, j / 6, s / 24]))],
-                    [Polynomial(np.zeros(1))], [Polynomial(np.zeros(1))]]  # fmt: skip
-            segments.append(np.array(rows, dtype=object))
-            h = length
-            x = np.array([p + v * h + a * h**2 / 2 + j * h**3 / 6 + s * h**4 / 24,
-                          v + a * h + j * h**2 / 2 + s * h**3 / 6, a + j * h + s * h**2 / 2,
-                          j + s * h])  # fmt: skip
-            t += h
-            breaks.append(t)
-    return PiecewisePolynomial(segments, breaks)
+def _audit_script():
+    spec = importlib.util.spec_from_file_location("audit_flat_rate", ROOT / "analysis" /
+                                                  "audit_flat_rate.py")  # fmt: skip
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
-def _fly_from_boundary(period: float) -> float:
-    """max V/eta of flat-rate-map0-calm's 100 Hz (or ``period``) stack flown from a point of
-    its set's boundary (the x block on its ellipsoid, along its worst eigen-direction)."""
-    certificate = load_certificate("flat-rate-map0-calm")
-    parameters = QuadrotorParameters()
-    parts = polynomial_parts(certificate.V)
-    x_part = parts[0]
-    support = np.flatnonzero(x_part.exponents.sum(axis=0) > 0)
-    hessian = np.zeros((len(support), len(support)))
-    for row, coefficient in zip(x_part.exponents, x_part.coefficients, strict=True):
-        i, j = (list(support).index(k) for k in np.repeat(np.arange(10), row))
-        hessian[i, j] += coefficient if i == j else coefficient / 2
-        if i != j:
-            hessian[j, i] += coefficient / 2
-    # The direction of largest ratio-rate error e9 on the ellipsoid (its extent).
-    inverse = np.linalg.inv(hessian)
-    direction = inverse[:, 3] / math.sqrt(inverse[3, 3])
-    e = np.zeros(10)
-    e[support] = direction
-    trajectory = _snap_steps(2.0, 0.0, 40.0, 5.0)
-    zero = np.zeros(3)
-    start = state_from_error(e, zero, zero, zero, zero, 0.0, 0.0, parameters.g)
-    builder = DiagramBuilder()
-    plant = builder.AddSystem(QuadrotorPlant(parameters))
-    computer = builder.AddSystem(
-        FlightComputer(certificate, parameters, AttitudeLoopGains(), ControlTiming(period, period))
+def _fly_counterexample(period: float) -> tuple[float, int, int]:
+    """The audit's counterexample on flat-rate-map1-calm: a point of the set's boundary
+    (block y on its ellipsoid), an admissible reference (bang-bang snap, |a| <= 2, |j| <= 5,
+    |s| <= 40, seed 2), calm; the FlightComputer at ``period``, RK3 at 1e-9.
+    Returns (max V/eta on a 1 ms log, mixer clamps, feedback clips)."""
+    audit_flat_rate = _audit_script()
+    audit = audit_flat_rate.Audit("flat-rate-map1-calm")
+    e = np.array([0.00071, 0.0084, 3e-05, -0.00113, -0.00528, -0.0001, 0.01208, -0.00049,
+                  -0.00188, -0.01945])  # fmt: skip
+    e = e / np.sqrt(audit.values(e).max())
+    a0, j0 = np.array([-1.999, -1.998, 1.999]), np.array([4.996, -5.0, -4.975])
+    rng = np.random.default_rng(2)
+    trajectory = audit_flat_rate.bang_bang_reference(audit.box, 1.2, 0.0301, rng, a0, j0)
+    a = trajectory.derivative(2).value(0.0)[:, 0]
+    j = trajectory.derivative(3).value(0.0)[:, 0]
+    start = audit_flat_rate.state_of(e, a, j, 3.127, 0.0095, audit.params.g)
+    assert abs(audit.values(audit_flat_rate.errors(start, np.zeros(3), np.zeros(3), a, j,
+                                                   audit.params.g)).max() - 1) < 1e-6  # fmt: skip
+    peak, clamps, clips, _ = audit_flat_rate.fly(
+        audit, start, trajectory, 0.37, period, 1.0, np.random.default_rng(2), "python"
     )
-    reference = builder.AddSystem(TrajectorySource(trajectory, output_derivative_order=3))
-    snap = builder.AddSystem(TrajectorySource(trajectory.derivative(4)))
-    calm = builder.AddSystem(ConstantVectorSource(np.zeros(3)))
-    builder.Connect(calm.get_output_port(), plant.GetInputPort("wind"))
-    builder.Connect(computer.GetOutputPort("rotor_speeds"), plant.GetInputPort("rotor_speeds"))
-    builder.Connect(plant.GetOutputPort("state"), computer.GetInputPort("plant_state"))
-    builder.Connect(reference.get_output_port(), computer.GetInputPort("reference"))
-    builder.Connect(snap.get_output_port(), computer.GetInputPort("snap"))
-    log = builder.AddSystem(VectorLogSink(12, 1e-3))
-    builder.Connect(plant.GetOutputPort("state"), log.get_input_port())
-    simulator = Simulator(builder.Build())
-    context = simulator.get_mutable_context()
-    plant.GetMyMutableContextFromRoot(context).SetContinuousState(start)
-    simulator.get_mutable_integrator().set_target_accuracy(1e-9)
-    simulator.get_mutable_integrator().set_maximum_step_size(1e-3)
-    simulator.AdvanceTo(1.0)
-    data = log.FindLog(context)
-    times = data.sample_times()
-    ref = np.vstack([trajectory.derivative(k).vector_values(times) for k in range(4)]).T
-    errors = flat_rate_error(data.data().T, ref[:, 0:3], ref[:, 3:6], ref[:, 6:9], ref[:, 9:12],
-                             parameters.g)  # fmt: skip
-    return float(np.max(certificate.V(errors)) / certificate.eta)
+    return peak, clamps, clips
+
+
+def test_fast_sampled_law_stays_in_its_set_from_the_boundary():
+    """The continuous-time claim, approximated by the law at 1 kHz: the set holds."""
+    peak, clamps, clips = _fly_counterexample(0.001)
+    assert peak <= 1.0 + 1e-6 and clamps == 0 and clips == 0
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="audit: the 100 Hz sample-and-hold of the flat-rate law is not covered "
+    "(notes.soundness: no inter-sample allowance) and it leaves the certified set: "
+    "flat-rate-map1-calm from a boundary point (block y) with an admissible bang-bang-snap "
+    "reference reaches V/eta = 1.291 at t = 0.19 s (zero clamps, zero clips); at 500 Hz "
+    "and 1 kHz it stays <= 1",
+)
+def test_100_hz_law_stays_in_its_set_from_the_boundary():
+    peak, _, _ = _fly_counterexample(0.01)
+    assert peak <= 1.0 + 1e-9
