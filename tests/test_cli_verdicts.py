@@ -8,6 +8,7 @@ import io
 import json
 import logging
 import os
+from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
@@ -19,6 +20,7 @@ from drake_codesign.cli.main import configure_logging, main
 from drake_codesign.cli.progress import ProgressLine
 from drake_codesign.control.certificate import Certificate, shipped_certificates
 from drake_codesign.errors import InputError
+from drake_codesign.mission import builtin_missions
 from drake_codesign.outputs import staged_output
 from drake_codesign.pipeline import CodesignResult, DroneOutcome, RunOptions
 from drake_codesign.stl import required_margin
@@ -78,17 +80,27 @@ def test_the_chain_fails_when_any_one_group_leaves_its_bound(changes, group):
 
 @pytest.fixture(scope="module")
 def slowed_rate_loop_run(tmp_path_factory):
-    """fbl-reach-avoid flown with its default certificate and the rate loop slowed from
-    80 to 16 1/s: positions stay well within delta_position and the spec holds, but the
-    attitude error leaves delta_attitude (measured 0.058 and 0.065 rad > 0.050)."""
+    """fbl-reach-avoid as it was before issue 12 (min-jerk plans, no snap limit), flown with
+    the 8-state certificate improved-map0-calm (its stack has a rate loop; a flat-rate
+    certificate's law has none) and the rate loop slowed from 80 to 16 1/s: positions
+    stay well within delta_position and the spec holds, but the attitude error leaves
+    delta_attitude (measured 0.058 and 0.065 rad > 0.050)."""
     from drake_codesign.systems.parameters import AttitudeLoopGains
 
-    out = tmp_path_factory.mktemp("slowed") / "out"
+    folder = tmp_path_factory.mktemp("slowed")
+    out = folder / "out"
+    text = Path(builtin_missions()["fbl-reach-avoid"]).read_text()
+    text = text.replace("jerk: 5.0, snap: 40.0}", "jerk: 5.0}")
+    text = text.replace(", spline: min-snap}", "}")
+    assert "min-snap" not in text and "snap:" not in text.split("limits:")[1].split("\n")[0]
+    mission = folder / "fbl-reach-avoid.yaml"
+    mission.write_text(text)
     patch = pytest.MonkeyPatch()
     slowed = AttitudeLoopGains(rate_gain=16.0)
     patch.setattr(run_command, "RunOptions", functools.partial(RunOptions, attitude_gains=slowed))
     try:
-        code = main(["-q", "run", "fbl-reach-avoid", "--no-html", "--out", str(out)])
+        code = main(["-q", "run", str(mission), "--controller", "improved-map0-calm",
+                     "--no-html", "--out", str(out)])  # fmt: skip
     finally:
         patch.undo()
     return code, out

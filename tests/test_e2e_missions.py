@@ -72,18 +72,10 @@ def test_plan_holds_on_an_independent_dense_resampling(planned):
     assert dense >= margin - 1e-9
 
 
-#: Flights on the rotor-level plant that leave the certified set (measured; issue 12, the
-#: flight-stack fix, is to make them hold). The chain now checks every error group and
-#: V <= eta (issue 12.1), so these used to PASS on position alone and now FAIL, truthfully.
-LEAVE_THE_CERTIFIED_SET = {
-    ("fbl-multi-mission", "improved-map1-calm", 0.0): (
-        "issue 12: attitude errors 0.036/0.041/0.041/0.034 rad > delta_attitude 0.030, "
-        "V/eta 6.3/8.3/8.5/5.5 (rate loop and mixer clamps below the certified model)"
-    ),
-    ("fbl-multi-mission", "improved-map1", 0.5): (
-        "issue 12: wind 0.5 seed 1, uav3 V/eta 1.07 > 1 with every group inside its delta"
-    ),
-}
+#: Flights on the rotor-level plant that leave the certified set (measured), as strict xfails.
+#: Empty since issue 12: fbl-multi-mission flies flat-rate-map1-calm (the rotor-level model)
+#: calm, and its min-snap plan keeps improved-map1 inside its set in wind 0.5 (seed 1).
+LEAVE_THE_CERTIFIED_SET: dict[tuple[str, str, float], str] = {}
 
 
 def _expect_outside_the_certified_set(request, mission, name, wind):
@@ -157,7 +149,7 @@ def test_wind_beyond_the_assumption_is_flagged(planned):
 ROTOR_LEVEL_WIND = [  # (mission, wind m/s^2, certificate, seeds): per-axis proofs
     ("fbl-reach-avoid", 0.25, "improved-map0-wind025", (1, 2)),  # improved mode
     ("fbl-reach-avoid", 0.5, "improved-map0", (1, 2)),  # flat mode, map0 limits
-    ("fbl-multi-mission", 0.5, "improved-map1", (1,)),  # flat mode, map1 (a 2, jerk 10)
+    ("fbl-multi-mission", 0.5, "improved-map1", (1,)),  # flat mode, map1 (a 2, min-snap j 5)
 ]
 
 
