@@ -764,8 +764,13 @@ def fbl_reach_avoid(n_drones: int = 2) -> Mission:
             "unsafe": {"lower": [-1.0, -1.0, 0.0], "upper": [1.0, 1.0, 1.5]},
         },
         "workspace": {"lower": [-2.0, -2.0, 0.45], "upper": [2.0, 2.0, 2.0]},
-        "limits": {"velocity": 0.75, "acceleration": 1.0, "jerk": 5.0},
-        "planner": {"segment_duration": 1.0, "sample_period": 0.05, "smoothing": 50.0},
+        "limits": {"velocity": 0.75, "acceleration": 1.0, "jerk": 5.0, "snap": 40.0},
+        "planner": {
+            "segment_duration": 1.0,
+            "sample_period": 0.05,
+            "smoothing": 50.0,
+            "spline": "min-snap",
+        },  # fmt: skip
         "horizon": 6.0,
         "spec": "\nand ".join(parts),
     }
@@ -812,8 +817,13 @@ def fbl_multi_mission(n_drones: int = 4) -> Mission:
             "unsafe2": {"lower": [1.0, 1.0, 0.0], "upper": [2.0, 2.0, 4.0]},
         },
         "workspace": {"lower": [-5.0, -5.0, 0.0], "upper": [5.0, 5.0, 5.0]},
-        "limits": {"velocity": 1.0, "acceleration": 2.0, "jerk": 10.0},  # see the YAML
-        "planner": {"segment_duration": 1.0, "sample_period": 0.05, "smoothing": 10.0},
+        "limits": {"velocity": 1.0, "acceleration": 2.0, "jerk": 5.0, "snap": 40.0},  # YAML
+        "planner": {
+            "segment_duration": 1.0,
+            "sample_period": 0.05,
+            "smoothing": 10.0,
+            "spline": "min-snap",
+        },  # fmt: skip
         "horizon": 20.0,
         "spec": "\nand ".join(parts),
     }

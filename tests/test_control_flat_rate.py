@@ -197,4 +197,4 @@ def test_settings_need_a_snap_bound():
     with pytest.raises(InputError, match="snap"):
         settings_from_mapping({"mode": "flat-rate", "snap": None}, "s.yaml")
     settings = settings_from_mapping({"mode": "flat-rate", "wind": 0.25}, "s.yaml")
-    assert settings.snap == PRESETS["flat-rate-map0-wind05"].snap and settings.wind == 0.25
+    assert settings.snap == PRESETS["flat-rate-map0-calm"].snap and settings.wind == 0.25

@@ -37,15 +37,17 @@ def test_builtin_missions_load_with_the_team_limits():
         "fbl-multi-mission",
     }
     expected = {
-        "fbl-reach-avoid": ((0.75, 1.0, 5.0), 50.0, 6.0, 2),
-        "fbl-multi-mission": ((1.0, 2.0, 10.0), 10.0, 20.0, 4),
-        "reach-avoid": ((1.0, 1.0, 5.0), 50.0, 8.0, 2),
-        "multi-mission": ((1.0, 1.0, 5.0), 10.0, 20.0, 4),
+        # issue 12: the Fly-by-Logic missions plan min-snap (the flat-rate certificates)
+        "fbl-reach-avoid": ((0.75, 1.0, 5.0, 40.0), 50.0, 6.0, 2, "min-snap"),
+        "fbl-multi-mission": ((1.0, 2.0, 5.0, 40.0), 10.0, 20.0, 4, "min-snap"),
+        "reach-avoid": ((1.0, 1.0, 5.0, None), 50.0, 8.0, 2, "min-jerk"),
+        "multi-mission": ((1.0, 1.0, 5.0, None), 10.0, 20.0, 4, "min-jerk"),
     }
-    for name, (limits, smoothing, horizon, n_drones) in expected.items():
+    for name, (limits, smoothing, horizon, n_drones, spline) in expected.items():
         mission = load_mission(name)
-        assert (mission.limits.velocity, mission.limits.acceleration, mission.limits.jerk) == limits
-        assert mission.planner == PlannerSettings(1.0, 0.05, smoothing)
+        assert (mission.limits.velocity, mission.limits.acceleration, mission.limits.jerk,
+                mission.limits.snap) == limits  # fmt: skip
+        assert mission.planner == PlannerSettings(1.0, 0.05, smoothing, spline=spline)
         assert mission.horizon == horizon == stl.horizon(mission.spec)
         assert len(mission.drones) == n_drones
         assert mission.source == f"{name}.yaml"

@@ -22,7 +22,14 @@ from drake_codesign.systems.reference import rest_to_rest_min_snap
 
 @pytest.fixture(scope="module")
 def certificate():
-    return synthesize_certificate(PRESETS["flat-rate-map0-wind05"])[0]
+    windy = replace(
+        PRESETS["flat-rate-map0-calm"],
+        wind=0.5,
+        angle_limit=0.2,
+        rate_limit=0.8,
+        thrust_deviation=0.36,
+    )  # the best map0 point in wind 0.5 (0.28 m)
+    return synthesize_certificate(windy)[0]
 
 
 def test_float_law_is_the_certified_law(certificate):

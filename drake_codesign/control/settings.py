@@ -212,20 +212,9 @@ PRESETS: dict[str, SynthesisSettings] = {
     # Flat-rate mode (drake_codesign.control.flat_rate): roll/pitch rates are states, the
     # torques come from the rotors (rotor budget). Needs a min-snap plan (snap bound).
     # angle_limit, rate_limit, thrust_deviation and the pole radius by a grid search for
-    # the smallest delta_position (analysis/search_flat_rate.py).
-    "flat-rate-map0-wind05": SynthesisSettings(
-        mode="flat-rate",
-        acceleration=1.0,
-        jerk=5.0,
-        snap=40.0,
-        wind=0.5,
-        angle_limit=0.2,
-        rate_limit=0.8,
-        thrust_deviation=0.36,
-        model="axes",
-        objective="position",
-        max_pole_radius=20.0,
-    ),
+    # the smallest delta_position (analysis/search_flat_rate.py). In wind 0.5 the best at
+    # map0 (angle 0.2, rate 0.8, thrust 0.36) bounds the position by 0.28 m, more than any
+    # built-in mission carries: not a preset (docs/DESIGN.md); none at map1.
     "flat-rate-map0-calm": SynthesisSettings(
         mode="flat-rate",
         acceleration=1.0,
@@ -261,7 +250,7 @@ MODE_PRESETS = {
     "paper": "paper",
     "improved": "improved-map0-wind025",
     "flat": "improved-map1",
-    "flat-rate": "flat-rate-map0-wind05",
+    "flat-rate": "flat-rate-map0-calm",
 }
 # V of degree 4 is measured by analysis/bench_sos.py --degrees (its controller step alone
 # is over the time budget) but not offered: its V step is not implemented.
