@@ -232,7 +232,8 @@ def test_certificates_lists_every_shipped_one_and_never_calls_hover_a_proof(caps
     for name, path in shipped_certificates().items():
         certificate = Certificate.load(path)
         assert f"{certificate.delta_position:.4f}" in rows[name]
-        claim = "proof (8-state model)" if certificate.proof else "numeric check only"
+        model = "rigid body" if certificate.mode == "flat-rate" else "8-state model"
+        claim = f"proof ({model})" if certificate.proof else "numeric check only"
         assert claim in rows[name]
     assert "proof (8-state model)" in rows["paper"]  # the paper's SOS program, issue 11
     hover = Certificate.load(shipped_certificates()["paper"])

@@ -39,17 +39,20 @@ def certificate_rows() -> list[tuple[str, ...]]:
     for name, path in shipped_certificates().items():
         c = Certificate.load(path)
         a = c.assumptions
-        attitude = f"{c.delta_attitude:.4f}" + (" ratio" if c.mode == "flat" else " rad")
+        ratio = c.mode in ("flat", "flat-rate")
+        attitude = f"{c.delta_attitude:.4f}" + (" ratio" if ratio else " rad")
+        model = "rigid body" if c.mode == "flat-rate" else "8-state model"
+        jerk = _bound(a.jerk) + (f" s{a.snap:g}" if a.snap is not None else "")
         rows.append(
             (
                 name,
                 c.mode,
-                f"{_bound(a.velocity)} {_bound(a.acceleration)} {_bound(a.jerk)}",
+                f"{_bound(a.velocity)} {_bound(a.acceleration)} {jerk}",
                 f"{a.wind:g}",
                 f"{c.delta_position:.4f}",
                 f"{c.delta_velocity:.4f}",
                 attitude,
-                "proof (8-state model)" if c.proof else "numeric check only",
+                f"proof ({model})" if c.proof else "numeric check only",
             )
         )
     return rows
@@ -65,8 +68,10 @@ def run(args: argparse.Namespace) -> int:
     for row in rows:
         print("  ".join(cell.ljust(w) for cell, w in zip(row, widths, strict=True)).rstrip())
     print(
-        "v a j: the per-axis |v| m/s, |a| m/s^2, |j| m/s^3 each assumes (any: not needed); "
-        "proof: for the 8-state model, the rotor-level flight is checked by simulation; "
+        "v a j: the per-axis |v| m/s, |a| m/s^2, |j| m/s^3 each assumes (any: not needed; "
+        "sN: |snap| <= N m/s^4); proof (8-state model): the rotor-level flight is checked by "
+        "simulation; proof (rigid body): flat-rate, the rotor-level model with the 100 Hz "
+        "sampling checked by simulation; "
         "use a name with --controller NAME"
     )
     return 0
