@@ -23,8 +23,14 @@ _LOG = logging.getLogger("drake_codesign.verify")
 def claim_line(certificate: Certificate) -> str:
     """What the certificate claims: a proof or a numerically checked certificate."""
     if certificate.proof:
+        model = (
+            "12-state rigid body under the certificate's rate law (continuous time; the "
+            "100 Hz sampling is not covered)"
+            if certificate.mode == "flat-rate"
+            else "8-state model"
+        )
         return (
-            "claim: a proof for the true dynamics of the 8-state model (notes.proof true); "
+            f"claim: a proof for the true dynamics of the {model} (notes.proof true); "
             "the sampling above re-checks it"
         )
     return (
