@@ -87,7 +87,12 @@ def test_fast_sampled_law_stays_in_its_set_from_the_boundary():
     "(notes.soundness: no inter-sample allowance) and it leaves the certified set: "
     "flat-rate-map1-calm from a boundary point (block y) with an admissible bang-bang-snap "
     "reference reaches V/eta = 1.291 at t = 0.19 s (zero clamps, zero clips); at 500 Hz "
-    "and 1 kHz it stays <= 1",
+    "and 1 kHz it stays <= 1. Mechanism: the reference's snap switches (-40 -> +40 m/s^4) at "
+    "t = 0.1806 s, 0.6 ms after a sample; the law holds the old snap's feed-forward "
+    "d2rho/dt2 for 9.4 ms, so de10/dt is off by about 80/gamma = 6.8 1/s^2 and e10 moves "
+    "by 0.063 1/s (a third of its 0.2 1/s bound) in one hold. Min-snap plans' snap jumps at "
+    "every waypoint too (up to 66.7 m/s^4 at snap 40); only breaks on the sample grid "
+    "(segment_duration a multiple of 10 ms) avoid it",
 )
 def test_100_hz_law_stays_in_its_set_from_the_boundary():
     peak, _, _ = _fly_counterexample(0.01)
