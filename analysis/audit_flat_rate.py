@@ -43,7 +43,7 @@ from pydrake.systems.primitives import TrajectorySource, VectorLogSink
 from pydrake.trajectories import PiecewisePolynomial
 from scipy.optimize import minimize
 
-from drake_codesign.control.certificate import CONTROLLER_OUTPUTS
+from drake_codesign.control.certificate import CONTROLLER_OUTPUTS, Certificate, shipped_certificates
 from drake_codesign.control.polynomial import polynomial_parts
 from drake_codesign.pipeline import load_certificate
 from drake_codesign.systems.attitude_loop import RateLaw
@@ -589,16 +589,25 @@ def fly(audit: Audit, start: np.ndarray, trajectory, wind_switch: float, period:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--certificate", action="append", help="shipped name or path")
+    parser.add_argument(
+        "--certificate",
+        action="append",
+        help="shipped name or path (default: every shipped "
+        "flat-rate certificate; a path to e.g. a synthesized flat-rate-map0-wind05)",
+    )
     parser.add_argument("--random", type=int, default=150, help="random samples per block")
     parser.add_argument("--climb", type=int, default=3, help="Nelder-Mead starts per target")
     parser.add_argument("--iterations", type=int, default=600)
     parser.add_argument("--flights", type=int, default=3, help="flights per certificate")
     parser.add_argument("--duration", type=float, default=3.0, help="flight length, s")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--residual-points", type=int, default=2000, help="chain residual")
     args = parser.parse_args()
-    names = args.certificate or ["flat-rate-map0-calm", "flat-rate-map1-calm",
-                                 "flat-rate-map0-wind05"]  # fmt: skip
+    names = args.certificate or [
+        name
+        for name, path in sorted(shipped_certificates().items())
+        if Certificate.load(path).mode == "flat-rate"
+    ]
     rng = np.random.default_rng(args.seed)
     print(
         "| certificate | samples | worst dV/dt (1/s) | min rotor margin | min feedback "
@@ -629,8 +638,8 @@ def main() -> None:
     print("\n| certificate | points | max residual de/dt (plant - chains) | max abs de/dt |")
     print("|---|---|---|---|")
     for name in names:
-        residual, scale = chain_residual(Audit(name), 2000, rng)
-        print(f"| {name} | 2000 | {residual:.2e} | {scale:.2e} |", flush=True)
+        residual, scale = chain_residual(Audit(name), args.residual_points, rng)
+        print(f"| {name} | {args.residual_points} | {residual:.2e} | {scale:.2e} |", flush=True)
     print("\n| certificate | condition | holds (exact) | detail |")
     print("|---|---|---|---|")
     for name in names:

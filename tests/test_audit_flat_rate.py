@@ -75,6 +75,18 @@ def _fly_counterexample(period: float) -> tuple[float, int, int]:
     return peak, clamps, clips
 
 
+def test_audit_script_smoke(capsys, monkeypatch):
+    audit_flat_rate = _audit_script()
+    monkeypatch.setattr("sys.argv", ["audit_flat_rate.py", "--certificate", "flat-rate-map0-calm",
+                                     "--random", "3", "--climb", "0", "--flights", "1",
+                                     "--duration", "0.1", "--residual-points", "5"])  # fmt: skip
+    audit_flat_rate.main()
+    out = capsys.readouterr().out
+    assert "| flat-rate-map0-calm | block x | True |" in out
+    assert "| flat-rate-map0-calm | rotor budget | True |" in out
+    assert out.count("| flat-rate-map0-calm | 0 |") == 3  # one flight, three stacks
+
+
 def test_fast_sampled_law_stays_in_its_set_from_the_boundary():
     """The continuous-time claim, approximated by the law at 1 kHz: the set holds."""
     peak, clamps, clips = _fly_counterexample(0.001)
