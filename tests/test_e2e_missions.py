@@ -139,8 +139,12 @@ def test_chain_holds_under_bounded_random_wind(planned_for_wind, seed):
 
 def test_wind_beyond_the_assumption_is_flagged(planned):
     mission, name, certificate, margin, plan = planned
-    too_strong = certificate.assumptions.wind + 1.0
-    options = RunOptions(wind=too_strong, seed=7, model="ideal", control_period=CLAIM_PERIOD)
+    # The certificate's own model; the rotor-level one of a flat-rate certificate flips in
+    # wind 1 beyond a calm assumption (its torques are bounded), so it gets wind 0.25 beyond.
+    flat_rate = certificate.mode == "flat-rate"
+    too_strong = certificate.assumptions.wind + (0.25 if flat_rate else 1.0)
+    model = "full" if flat_rate else "ideal"
+    options = RunOptions(wind=too_strong, seed=7, model=model, control_period=CLAIM_PERIOD)
     result = fly_and_check(mission, certificate, name, margin, plan, options)
     assert not result.wind_within_assumption
     assert not result.chain_holds
