@@ -42,7 +42,10 @@ class SynthesisSettings:
         mode: ``"paper"`` (k(e), planned acceleration as disturbance), ``"improved"``
             (exact reference feed-forward, attitude error against the reference attitude)
             or ``"flat"`` (improved, with the attitude error as thrust-direction ratios and
-            a linearizing controller, :mod:`drake_codesign.control.flat`; model ``axes``).
+            a linearizing controller, :mod:`drake_codesign.control.flat`; model ``axes``)
+            or ``"flat-rate"`` (the rigid body with the roll/pitch rates as states and
+            the torques from the rotors, :mod:`drake_codesign.control.flat_rate`; model
+            ``axes``; needs ``snap``).
         velocity: per-axis |v_ref| bound the certificate claims, m/s (the error dynamics do
             not depend on it; recorded so that the planner's limits are checked).
         acceleration: per-axis |a_ref| bound, m/s^2.
