@@ -15,7 +15,7 @@ from test_stl_exact import (
 
 from drake_codesign import stl
 from drake_codesign.errors import InputError
-from drake_codesign.mission import fbl_multi_mission
+from drake_codesign.mission import fbl_multi_mission, fbl_reach_avoid
 from drake_codesign.stl.smooth_atoms import soft_extreme
 
 
@@ -138,3 +138,30 @@ def test_a_long_trace_gives_the_value_and_gradient_of_its_horizon_prefix():
         assert long_value == pytest.approx(short_value, abs=1e-12)
         np.testing.assert_allclose(long_gradient[:, :short], short_gradient, atol=1e-12)
         assert not long_gradient[:, short:].any()
+
+
+def test_nested_windows_of_several_operands_are_one_block_with_the_same_value_and_gradient():
+    """``eventually always (d in goal)`` per drone, batched, is the soft min of each alone."""
+    mission = fbl_reach_avoid(4)
+    n, dt, c = 121, mission.planner.sample_period, 50.0
+    reaches = [stl.parse(f"eventually[0,5] always[0,1] ({d} in goal)") for d in mission.drone_names]
+    mixed = stl.parse("eventually[0,5] always[0,1] (uav1 in goal)")  # another kind in the mix
+    operands = reaches + [stl.parse("always[0,2] eventually[1,3] (uav2 in unsafe)"), mixed]
+    whole = stl.And(*operands)
+    rng = np.random.default_rng(3)
+    states = rng.normal(scale=1.5, size=(4, n, 9))
+
+    def smooth(phi):
+        return stl.SmoothRobustness(phi, mission.drone_names, mission.regions, n, dt, c)
+
+    value, gradient = smooth(whole).value_and_gradient(states)
+    parts = [smooth(phi).value_and_gradient(states) for phi in operands]
+    values = np.array([v for v, _ in parts])
+    expected, weights = soft_extreme(values.copy(), c, -1.0)
+    assert value == pytest.approx(float(expected), abs=1e-12)
+    np.testing.assert_allclose(
+        gradient, sum(w * g for w, (_, g) in zip(weights, parts, strict=True)), atol=1e-12
+    )
+    assert smooth(whole).epsilon_under == pytest.approx(
+        max(smooth(phi).epsilon_under for phi in operands) + np.log(len(operands)) / c
+    )

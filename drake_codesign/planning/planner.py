@@ -48,11 +48,10 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.solvers import IpoptSolver, MathematicalProgram, SnoptSolver, SolverOptions
+from pydrake.solvers import IpoptSolver, SnoptSolver, SolverOptions
 
 from drake_codesign.errors import InputError
 from drake_codesign.mission import Mission
-from drake_codesign.planning.constraints import add_waypoint_constraints
 from drake_codesign.planning.continuous import (
     ContinuousBound,
     aligned_grid_spacing,
@@ -61,6 +60,7 @@ from drake_codesign.planning.continuous import (
 from drake_codesign.planning.initial_guess import Start, starting_points
 from drake_codesign.planning.minjerk import min_jerk_trajectory
 from drake_codesign.planning.problem import PlanningProblem, RobustnessFunction, build_problem
+from drake_codesign.planning.program import WaypointProgram
 from drake_codesign.planning.result import PlanResult, StartOutcome
 
 log = logging.getLogger(__name__)
@@ -100,6 +100,10 @@ class PlannerOptions:
         continuous_density: dense samples per sample period for the continuous bound.
         selection: how stages and starts are ranked, ``"certified"`` or ``"sampled"``
             (see the module docstring).
+        margin_on_demand: the last stage is first solved without the margin
+            constraint, and again with it (from there) only when its smooth
+            robustness misses the bound; False: always with it (Fly-by-Logic's
+            formulation; the same plans on map0, at twice the last stage's time).
     """
 
     solver: str = "snopt"
@@ -115,6 +119,7 @@ class PlannerOptions:
     tolerance: float = 1e-6
     continuous_density: int = 10
     selection: str = "certified"
+    margin_on_demand: bool = True
 
     def __post_init__(self) -> None:
         if self.solver not in SOLVERS:
@@ -254,6 +259,7 @@ def solve_stage(
     required_smooth: float | None,
     options: PlannerOptions,
     iterations: int | None = None,
+    program: WaypointProgram | None = None,
 ) -> StageResult | None:
     """Maximizes the smooth robustness from ``x0`` (flat free waypoints).
 
@@ -265,6 +271,7 @@ def solve_stage(
             constraint), or None for none.
         options: solver settings; ``options.solver`` first, the other as fallback.
         iterations: iteration limit; None for ``options.max_iterations``.
+        program: the problem's program, reused across solves; None builds one.
 
     Returns:
         the first feasible solution, or None when no solver returned one.
@@ -273,31 +280,14 @@ def solve_stage(
         ValueError: the spec's interval ends fit no grid for the continuous bound
             (:func:`plan` checks this first).
     """
+    program = program or WaypointProgram(problem, LIMIT_TIGHTENING)
     order = [options.solver] + [s for s in SOLVERS if s != options.solver]
     for name in order:
         solver, solver_options = _solver(name, options, iterations or options.max_iterations)
         if not (solver.available() and solver.enabled()):
             continue
-        prog = MathematicalProgram()
-        variables = prog.NewContinuousVariables(int(np.prod(problem.variable_shape)), "p")
-        add_waypoint_constraints(
-            prog,
-            variables.reshape(problem.variable_shape),
-            problem.rows,
-            problem.start_positions,
-            problem.start_velocities,
-            problem.workspace_lower,
-            problem.workspace_upper,
-            tightening=LIMIT_TIGHTENING,
-        )
-        prog.AddCost(function.cost, variables, description="minus smooth robustness")
-        if required_smooth is not None:
-            prog.AddConstraint(
-                function.constraint, [required_smooth], [np.inf], variables, description="margin"
-            )
         before = function.evaluations
-        result = solver.Solve(prog, x0, solver_options)
-        x = result.GetSolution(variables)
+        result, x = program.solve(solver, solver_options, function, x0, required_smooth)
         status = str(result.get_solution_result()).removeprefix("SolutionResult.")
         if problem.is_feasible(x):
             return StageResult(
@@ -326,29 +316,57 @@ def solve_from_start(
     options: PlannerOptions,
     iterations: int | None = None,
     constrain_last: bool = True,
+    program: WaypointProgram | None = None,
 ) -> tuple[StartOutcome, StageResult | None, np.ndarray]:
     """Runs the continuation stages ``functions`` from ``x0`` (flat free waypoints).
 
     Each stage starts where the previous one ended; with ``constrain_last`` the last
-    stage carries the margin constraint; ``iterations`` limits each stage (None:
-    ``options.max_iterations``). Returns the outcome, the best stage by
-    :meth:`StageResult.rank` (None when no stage was solved) and the last point.
+    stage carries the margin constraint (with ``options.margin_on_demand``: only in
+    a second solve, when the first one misses it); ``iterations`` limits each stage
+    (None: ``options.max_iterations``); ``program`` is the problem's program (None:
+    one is built). Returns the outcome, the best stage by :meth:`StageResult.rank`
+    (None when no stage was solved) and the last point.
     """
+    program = program or WaypointProgram(problem, LIMIT_TIGHTENING)
     x = x0
     best: StageResult | None = None
     evaluations, status = 0, "not solved"
     for i, function in enumerate(functions):
         last = i == len(functions) - 1
         required = function.epsilon_over + margin if last and constrain_last else None
-        stage = solve_stage(problem, function, x, required, options, iterations)
-        if stage is None:
-            continue
-        evaluations += stage.evaluations
-        x, status = stage.x, stage.status
-        if _better(stage, best, options, margin):
-            best = stage
+        for stage in _margin_solves(problem, function, x, required, options, iterations, program):
+            evaluations += stage.evaluations
+            x, status = stage.x, stage.status
+            if _better(stage, best, options, margin):
+                best = stage
     robustness = best.robustness if best else problem.exact_robustness(x0)
     return StartOutcome(name, robustness, evaluations, status), best, x
+
+
+def _margin_solves(
+    problem: PlanningProblem,
+    function: RobustnessFunction,
+    x0: np.ndarray,
+    required: float | None,
+    options: PlannerOptions,
+    iterations: int | None,
+    program: WaypointProgram,
+):
+    """The solved stages of one continuation stage: one, or two with the margin on demand.
+
+    With ``options.margin_on_demand`` and a ``required`` smooth robustness, the stage
+    is solved without the constraint first; only a solution whose smooth robustness
+    is below ``required`` is solved again with it, from that solution.
+    """
+    first = required if required is not None and not options.margin_on_demand else None
+    stage = solve_stage(problem, function, x0, first, options, iterations, program)
+    if stage is not None:
+        yield stage
+    if required is not None and first is None and (stage is None or stage.smooth < required):
+        x = x0 if stage is None else stage.x
+        again = solve_stage(problem, function, x, required, options, iterations, program)
+        if again is not None:
+            yield again
 
 
 def _screen_score(stage: StageResult | None) -> float:
@@ -391,8 +409,11 @@ def plan(
     starts = initial_starts(problem, options)
     base_c = float(mission.planner.smoothing)
     functions = [RobustnessFunction(problem, f * base_c) for f in options.smoothing_schedule]
-    best, best_start, outcomes = _solve_starts(problem, starts, functions, margin, options, report)
-    best, refinement_evaluations = _refine(problem, best, margin, options, report)
+    program = WaypointProgram(problem, LIMIT_TIGHTENING)
+    best, best_start, outcomes = _solve_starts(
+        problem, starts, functions, margin, options, report, program
+    )
+    best, refinement_evaluations = _refine(problem, best, margin, options, report, program)
     evaluations = refinement_evaluations + sum(o.evaluations for o in outcomes)
     return _result(problem, best, best_start, margin, outcomes, evaluations, started, options)
 
@@ -404,6 +425,7 @@ def _solve_starts(
     margin: float,
     options: PlannerOptions,
     report: Callable[[str], None],
+    program: WaypointProgram,
 ) -> tuple[StageResult, str, list[StartOutcome]]:
     """Screens every start, runs the last stage on the finalists; returns the winner.
 
@@ -421,6 +443,7 @@ def _solve_starts(
             options,
             options.screening_iterations,
             constrain_last=False,
+            program=program,
         )
         for s in starts
     ]
@@ -432,7 +455,7 @@ def _solve_starts(
     for i, (outcome, stage, x) in enumerate(runs):
         if i in finalists:
             more, final_stage, _ = solve_from_start(
-                problem, outcome.name, x, final, margin, options
+                problem, outcome.name, x, final, margin, options, program=program
             )
             outcome = StartOutcome(
                 outcome.name,
@@ -461,6 +484,7 @@ def _refine(
     margin: float,
     options: PlannerOptions,
     report: Callable[[str], None],
+    program: WaypointProgram,
 ) -> tuple[StageResult, int]:
     """Doubles C from the winner while it misses the margin; returns it and the evaluations."""
     base_c = float(problem.mission.planner.smoothing)
@@ -468,7 +492,9 @@ def _refine(
     while best.score <= margin and 2 * factor <= options.max_smoothing_factor * (1 + 1e-12):
         factor *= 2
         function = RobustnessFunction(problem, factor * base_c)
-        stage = solve_stage(problem, function, best.x, function.epsilon_over + margin, options)
+        stage = solve_stage(
+            problem, function, best.x, function.epsilon_over + margin, options, program=program
+        )
         if stage is None:
             break
         evaluations += stage.evaluations

@@ -144,6 +144,21 @@ def _leaf(phi: Formula) -> tuple[Atom, float] | None:
     return None
 
 
+def _window_sign(phi: Always | Eventually) -> float:
+    """-1 for always (soft min), +1 for eventually (soft max)."""
+    return -1.0 if isinstance(phi, Always) else 1.0
+
+
+def _windowed_leaf(phi: Formula, dt: float) -> tuple[float, tuple[Atom, float, int, int]] | None:
+    """(sign, (atom, polarity, lo, hi)) when ``phi`` is always/eventually of a leaf; else None."""
+    if not isinstance(phi, Always | Eventually):
+        return None
+    leaf = _leaf(phi.phi)
+    if leaf is None:
+        return None
+    return _window_sign(phi), (*leaf, *window_offsets(phi.a, phi.b, dt))
+
+
 def _scatter_add(target: np.ndarray, flat_indices: np.ndarray, weights: np.ndarray) -> None:
     """target.ravel()[flat_indices] += weights, with repeated indices summed."""
     sums = np.bincount(flat_indices, weights)
@@ -259,19 +274,31 @@ class _Compiler:
     def _n_ary(self, operands: Sequence[Formula], sign: float, count: int) -> _Block:
         """Soft max (sign=+1: or) / soft min (sign=-1: and) of the operands, per sample."""
         leaves, windows, blocks = [], {-1.0: [], 1.0: []}, []
+        nested: dict[tuple[float, int, int, float], list] = {}
         for operand in operands:
             leaf = _leaf(operand)
-            inner = _leaf(operand.phi) if isinstance(operand, Always | Eventually) else None
+            windowed = isinstance(operand, Always | Eventually)
+            inner = _leaf(operand.phi) if windowed else None
+            innermost = _windowed_leaf(operand.phi, self._dt) if windowed else None
             if leaf is not None:
                 leaves.append(leaf)
             elif inner is not None:
                 lo, hi = window_offsets(operand.a, operand.b, self._dt)
-                windows[-1.0 if isinstance(operand, Always) else 1.0].append((*inner, lo, hi))
+                windows[_window_sign(operand)].append((*inner, lo, hi))
+            elif innermost is not None:
+                # e.g. eventually[0,5] always[0,1] (uav_i in goal) for every UAV: one
+                # block of rows, windowed twice, instead of a block per operand
+                lo, hi = window_offsets(operand.a, operand.b, self._dt)
+                key = (_window_sign(operand), lo, hi, innermost[0])
+                nested.setdefault(key, []).append(innermost[1])
             else:
                 blocks.append(self.block(operand, count))
         if leaves:
             blocks.append(self._leaves(leaves, count))
         blocks += [self._leaf_windows(m, s, count) for s, m in windows.items() if m]
+        for (outer_sign, lo, hi, inner_sign), members in nested.items():
+            child = self._leaf_windows(members, inner_sign, min(count + hi, self._n))
+            blocks.append(self._window(child, lo, hi, outer_sign, count))
         sizes = np.cumsum([b.size for b in blocks])[:-1]
         c = self._c
 
@@ -305,31 +332,32 @@ class _Compiler:
         return np.minimum(raw, self._n - 1), valid
 
     def _window(self, child: _Block, lo: int, hi: int, sign: float, count: int) -> _Block:
-        """Soft min (always) / max (eventually) of a one-row child over [t+lo, t+hi]."""
+        """Soft min (always) / max (eventually) over [t+lo, t+hi] of every row of ``child``."""
         lo, hi = min(lo, self._n - 1), min(hi, self._n - 1)
         indices, valid = self._window_indices(count, lo, hi)
         padding = None if valid.all() else np.where(valid, 0.0, -sign * np.inf)
-        flat, c, child_count = indices.ravel(), self._c, child.count
+        c, rows, child_count = self._c, child.size, child.count
+        # flat indices into the child's (rows, child_count) values, row by row
+        flat = (np.arange(rows)[:, None] * child_count + indices.ravel()[None, :]).ravel()
 
         def forward(atom_values: np.ndarray) -> tuple[np.ndarray, Backward]:
             child_values, child_backward = child.forward(atom_values)
-            terms = child_values[0][indices]
+            terms = child_values[:, indices]  # (rows, count, w), fresh
             if padding is not None:
                 terms = terms + padding
             values, weights = soft_extreme(terms, c, sign)
 
             def backward(adjoint: np.ndarray, atom_adjoint: np.ndarray) -> None:
-                weighted = (adjoint[0][:, None] * weights).ravel()
-                child_backward(
-                    np.bincount(flat, weighted, minlength=child_count)[None, :], atom_adjoint
-                )
+                weighted = (adjoint[:, :, None] * weights).ravel()
+                child_adjoint = np.bincount(flat, weighted, minlength=rows * child_count)
+                child_backward(child_adjoint.reshape(rows, child_count), atom_adjoint)
 
-            return values[None, :], backward
+            return values, backward
 
         soft = soft_error(int(valid.sum(axis=1).max()), c)
         over = child.over + (soft if sign > 0 else 0.0)
         under = child.under + (soft if sign < 0 else 0.0)
-        return _Block(1, count, over, under, forward)
+        return _Block(rows, count, over, under, forward)
 
     def _until(self, phi: Until, count: int) -> _Block:
         """Soft max over t' of soft min(right(t'), left over [t, t']); cost count*w*(hi+2)."""
