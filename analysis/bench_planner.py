@@ -6,11 +6,15 @@ plan, for our planner and for a baseline written with the paper's toolchain:
 the same formulation (waypoint variables, the same continuous-time kinematic
 rows and workspace bounds, the same smooth robustness, the same continuation
 on C with the margin constraint in the last stage, the same screening of the
-starts) built as a CasADi SX graph and solved by IPOPT (MUMPS, L-BFGS Hessian,
-tol 1e-6, as Fly-by-Logic), from the same starting points. Both are measured
-in the same run; the baseline's time includes building its NLPs but not
-computing the starts (which it gets from our planner), so the ratio is
-conservative.
+starts and iteration limits) built as a CasADi SX graph and solved by IPOPT
+(MUMPS, L-BFGS Hessian, tol 1e-6, as Fly-by-Logic), from the same starting
+points (``base``), and from the first start only (``1-start``: Fly-by-Logic's
+single initial guess through the same continuation). Our planner adds the
+margin constraint only when a last stage misses it; the baseline always has it
+(Fly-by-Logic's formulation). All are measured in the same run, the runs of a
+case interleaved; the baseline's time includes building its NLPs but not
+computing the starts (which it gets from our planner), so the ratios are
+conservative. ``speedup`` is base / ours; ``ours/1`` is ours / 1-start.
 
 Cases are ``MAP:UAVS`` (Fly-by-Logic map0 / map1) or a mission file, optionally
 ``FILE@DT`` to plan it at sample period DT s. ``--set stlpy`` adds our
@@ -26,6 +30,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import functools
 import statistics
 import time
 from pathlib import Path
@@ -137,8 +142,16 @@ def _casadi_robustness(phi, signals, regions, n, dt, smoothing):
     return values(phi, 1)[0]
 
 
-def _baseline(problem, starts, schedule, finalists, margin, max_iterations, density, selection):
-    """CasADi + IPOPT, same formulation, starts and ranking; returns (exact, continuous), m."""
+def _baseline(problem, starts, options, margin):
+    """CasADi + IPOPT, same formulation, starts, schedule and ranking as ``options``.
+
+    Every start gets ``options.screening_iterations`` on the screening stages, the
+    ``options.finalists`` best by smooth robustness ``options.finalist_iterations``
+    more on the last screening stage and then the last stage, which always carries
+    the margin constraint (Fly-by-Logic's formulation). With one start (the
+    single-start baseline) the screening stages run ``screening_iterations +
+    finalist_iterations`` at once. Returns (exact, continuous) robustness, m.
+    """
     mission = problem.mission
     tm = problem.trajectory_map
     n_drones, n_segments, _ = problem.variable_shape
@@ -162,16 +175,8 @@ def _baseline(problem, starts, schedule, finalists, margin, max_iterations, dens
         signals[name] = ca.horzcat(*[m @ z for m in matrices for z in columns])
     lbx = np.tile(problem.workspace_lower, n_drones * n_segments)
     ubx = np.tile(problem.workspace_upper, n_drones * n_segments)
-    options = {
-        "ipopt.hessian_approximation": "limited-memory",
-        "ipopt.tol": 1e-6,
-        "ipopt.max_iter": max_iterations,
-        "ipopt.print_level": 0,
-        "ipopt.sb": "yes",
-        "ipopt.linear_solver": "mumps",
-        "print_time": False,
-    }
-    solvers = []
+    schedule = options.smoothing_schedule
+    nlps = []
     for i, factor in enumerate(schedule):
         smoothing = factor * mission.planner.smoothing
         rob = _casadi_robustness(
@@ -183,9 +188,26 @@ def _baseline(problem, starts, schedule, finalists, margin, max_iterations, dens
             g.append(rob)
             low.append([required])
             high.append([np.inf])
-        nlp = {"x": x, "f": -rob, "g": ca.vertcat(*g)}
-        solvers.append((ca.nlpsol(f"fbl{i}", "ipopt", nlp, options), np.concatenate(low),
-                        np.concatenate(high)))  # fmt: skip
+        nlps.append(({"x": x, "f": -rob, "g": ca.vertcat(*g)}, np.concatenate(low),
+                     np.concatenate(high)))  # fmt: skip
+    built = {}
+
+    def solve(stage, guess, iterations):  # IPOPT's options are fixed per nlpsol: one per limit
+        if (stage, iterations) not in built:
+            settings = {
+                "ipopt.hessian_approximation": "limited-memory",
+                "ipopt.tol": options.tolerance,
+                "ipopt.max_iter": iterations,
+                "ipopt.print_level": 0,
+                "ipopt.sb": "yes",
+                "ipopt.linear_solver": "mumps",
+                "print_time": False,
+            }
+            built[stage, iterations] = ca.nlpsol(f"fbl{stage}_{iterations}", "ipopt",
+                                                 nlps[stage][0], settings)  # fmt: skip
+        _, low, high = nlps[stage]
+        solution = built[stage, iterations](x0=guess, lbx=lbx, ubx=ubx, lbg=low, ubg=high)
+        return np.array(solution["x"]).ravel(), -float(solution["f"])
 
     def figures(plan):  # (rank key, exact, continuous lower bound), ranked as our planner does
         exact = problem.exact_robustness(plan)
@@ -197,27 +219,29 @@ def _baseline(problem, starts, schedule, finalists, margin, max_iterations, dens
             problem.waypoints(plan),
             problem.start_velocities,
             problem.sample_period,
-            density,
+            options.continuous_density,
         ).lower_bound
-        if selection == "sampled":
+        if options.selection == "sampled":
             return (exact > margin, continuous > margin, exact), exact, continuous
         return (min(exact, continuous),), exact, continuous
 
-    # as our planner: every start runs the screening stages, the best by smooth
-    # robustness runs the last stage (with the margin constraint)
+    single = len(starts) == 1
+    screen = options.screening_iterations + (options.finalist_iterations if single else 0)
     screened, best = [], ((-np.inf,), -np.inf, -np.inf)
     for start in starts:
         guess, smooth = start.waypoints.reshape(-1), -np.inf
-        for solver, low, high in solvers[:-1]:
-            solution = solver(x0=guess, lbx=lbx, ubx=ubx, lbg=low, ubg=high)
-            guess, smooth = np.array(solution["x"]).ravel(), -float(solution["f"])
+        for stage in range(len(schedule) - 1):
+            guess, smooth = solve(stage, guess, screen)
             best = max(best, figures(guess))
         screened.append((smooth, guess))
     screened.sort(key=lambda run: run[0], reverse=True)
-    solver, low, high = solvers[-1]
-    for _, guess in screened[:finalists] if len(solvers) > 1 else screened:
-        solution = solver(x0=guess, lbx=lbx, ubx=ubx, lbg=low, ubg=high)
-        best = max(best, figures(np.array(solution["x"]).ravel()))
+    last = len(schedule) - 1
+    for _, guess in screened[: options.finalists] if last else screened:
+        if last and not single and options.finalist_iterations > 0:
+            guess, _ = solve(last - 1, guess, options.finalist_iterations)
+            best = max(best, figures(guess))
+        guess, _ = solve(last, guess, options.max_iterations)
+        best = max(best, figures(guess))
     return best[1], best[2]
 
 
@@ -274,55 +298,52 @@ def main() -> None:
     header = (
         f"{'case':<20}{'ours s':>9}{'rho':>9}{'cont':>9}"
         f"{'base s':>9}{'rho':>9}{'cont':>9}{'speedup':>9}"
+        f"{'1-start s':>10}{'rho':>9}{'cont':>9}{'ours/1':>8}"
     )
     print(f"planner options: {options}")
     print("rho: exact sampled robustness (m); cont: certified continuous-time lower bound (m)")
+    print("base: CasADi+IPOPT from the same starts; 1-start: from the first start only")
     print(header)
     for case in cases:
         mission = case_mission(case)
-        times, exact, continuous = [], [], []
-        for _ in range(args.repeats):
-            started = time.perf_counter()
-            result = plan(mission, 0.0, options, progress=lambda line: None)
-            times.append(time.perf_counter() - started)
-            exact.append(result.robustness)
-            continuous.append(result.robustness_continuous)
-        ours_s = statistics.median(times)
-        line = (
-            f"{case_name(case):<20}{ours_s:>9.3f}{statistics.median(exact):>9.4f}"
-            f"{statistics.median(continuous):>9.4f}"
-        )
         problem = build_problem(mission)
+        starts = initial_starts(problem, options)
         too_big = any(isinstance(n, Until) for n in _nodes(mission.spec)) and (
             problem.trajectory_map.n_samples > BASELINE_UNTIL_SAMPLES
         )
+        runs = {"ours": functools.partial(_ours, mission, options)}
+        if not (args.no_baseline or too_big):
+            runs["base"] = functools.partial(_baseline, problem, starts, options, 0.0)
+            runs["single"] = functools.partial(_baseline, problem, starts[:1], options, 0.0)
+        # interleaved, so that the load of the machine weighs on every column alike
+        measured = {key: ([], [], []) for key in runs}
+        for _ in range(args.repeats):
+            for key, run in runs.items():
+                started = time.perf_counter()
+                rho, cont = run()
+                measured[key][0].append(time.perf_counter() - started)
+                measured[key][1].append(rho)
+                measured[key][2].append(cont)
+        medians = {key: [statistics.median(v) for v in values] for key, values in measured.items()}
+        ours_s, rho, cont = medians["ours"]
+        line = f"{case_name(case):<20}{ours_s:>9.3f}{rho:>9.4f}{cont:>9.4f}"
         if too_big and not args.no_baseline:
             samples = problem.trajectory_map.n_samples
             line += f"   (baseline skipped: until over {samples} samples)"
-        if not args.no_baseline and not too_big:
-            starts = initial_starts(problem, options)
-            times, exact, continuous = [], [], []
-            for _ in range(args.repeats):
-                started = time.perf_counter()
-                rho, cont = _baseline(
-                    problem,
-                    starts,
-                    options.smoothing_schedule,
-                    options.finalists,
-                    0.0,
-                    options.max_iterations,
-                    options.continuous_density,
-                    options.selection,
-                )
-                times.append(time.perf_counter() - started)
-                exact.append(rho)
-                continuous.append(cont)
-            base_s = statistics.median(times)
+        if "base" in medians:
+            base_s, base_rho, base_cont = medians["base"]
+            single_s, single_rho, single_cont = medians["single"]
             line += (
-                f"{base_s:>9.3f}{statistics.median(exact):>9.4f}"
-                f"{statistics.median(continuous):>9.4f}{base_s / ours_s:>8.1f}x"
+                f"{base_s:>9.3f}{base_rho:>9.4f}{base_cont:>9.4f}{base_s / ours_s:>8.1f}x"
+                f"{single_s:>10.3f}{single_rho:>9.4f}{single_cont:>9.4f}{ours_s / single_s:>8.2f}"
             )
         print(line, flush=True)
+
+
+def _ours(mission, options):
+    """Our planner on ``mission``; returns (exact, continuous) robustness, m."""
+    result = plan(mission, 0.0, options, progress=lambda line: None)
+    return result.robustness, result.robustness_continuous
 
 
 if __name__ == "__main__":

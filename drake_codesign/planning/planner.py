@@ -94,8 +94,11 @@ class PlannerOptions:
             axis' own workspace extent.
         routes_per_tour: routes of distinct homotopy classes per tour (each a start).
         max_iterations: major iterations (SNOPT) / iterations (IPOPT) per stage.
-        screening_iterations: the same for the screening stages (enough to rank
-            the starts; the finalists continue from there).
+        screening_iterations: the same for the screening stages, a cheap screen
+            (enough to rank the starts).
+        finalist_iterations: a finalist that the screen left unconverged continues
+            its last screening stage from there for up to this many iterations more,
+            before the last stage.
         tolerance: optimality tolerance of the solver.
         continuous_density: dense samples per sample period for the continuous bound.
         selection: how stages and starts are ranked, ``"certified"`` or ``"sampled"``
@@ -115,7 +118,8 @@ class PlannerOptions:
     start_noise: float = 0.1
     routes_per_tour: int = 2
     max_iterations: int = 300
-    screening_iterations: int = 200
+    screening_iterations: int = 30
+    finalist_iterations: int = 170
     tolerance: float = 1e-6
     continuous_density: int = 10
     selection: str = "certified"
@@ -454,17 +458,9 @@ def _solve_starts(
     best_start = ""
     for i, (outcome, stage, x) in enumerate(runs):
         if i in finalists:
-            more, final_stage, _ = solve_from_start(
-                problem, outcome.name, x, final, margin, options, program=program
+            outcome, stage = _finish(
+                problem, outcome, stage, x, screening, final, margin, options, program
             )
-            outcome = StartOutcome(
-                outcome.name,
-                max(outcome.robustness, more.robustness),
-                outcome.evaluations + more.evaluations,
-                more.status,
-            )
-            if _better(final_stage, stage, options, margin):
-                stage = final_stage
         outcomes.append(outcome)
         report(
             f"start {outcome.name}: exact robustness {outcome.robustness:.4f} "
@@ -476,6 +472,50 @@ def _solve_starts(
     if best is None:
         raise InputError(problem.mission.source, "", "no solver returned a feasible plan")
     return best, best_start, outcomes
+
+
+def _finish(
+    problem: PlanningProblem,
+    outcome: StartOutcome,
+    stage: StageResult | None,
+    x: np.ndarray,
+    screening: list[RobustnessFunction],
+    final: list[RobustnessFunction],
+    margin: float,
+    options: PlannerOptions,
+    program: WaypointProgram,
+) -> tuple[StartOutcome, StageResult | None]:
+    """A finalist: its last screening stage continued (if unconverged), then the last stage.
+
+    Returns its outcome over all its stages and its best stage.
+    """
+    runs = []
+    if screening and outcome.status != "kSolutionFound" and options.finalist_iterations > 0:
+        runs.append(
+            solve_from_start(
+                problem,
+                outcome.name,
+                x,
+                screening[-1:],
+                margin,
+                options,
+                options.finalist_iterations,
+                constrain_last=False,
+                program=program,
+            )
+        )
+        x = runs[-1][2]
+    runs.append(solve_from_start(problem, outcome.name, x, final, margin, options, program=program))
+    for more, more_stage, _ in runs:
+        outcome = StartOutcome(
+            outcome.name,
+            max(outcome.robustness, more.robustness),
+            outcome.evaluations + more.evaluations,
+            more.status,
+        )
+        if _better(more_stage, stage, options, margin):
+            stage = more_stage
+    return outcome, stage
 
 
 def _refine(
