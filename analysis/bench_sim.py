@@ -58,7 +58,8 @@ def main() -> None:
     if args.controller:
         name, certificate = args.controller, Certificate.load(args.controller)
     else:
-        name, certificate = select_certificate(fbl_reach_avoid(2).limits)
+        # the tours below are min-jerk, so no flat-rate (min-snap only) certificate
+        name, certificate = select_certificate(fbl_reach_avoid(2).limits, spline="min-jerk")
     segment = 2.0
     n_segments = int(np.ceil(args.duration / segment))
     tour = np.array([[0, 0, 0], [0.6, 0, 0], [0.6, 0.6, -0.3], [0, 0.6, -0.3]])

@@ -56,7 +56,9 @@ def certificate_for(mission, mode: str, wind: float) -> tuple[str, Certificate] 
     """The tightest shipped certificate of ``mode`` covering the mission's limits and the
     wind, or None."""
     try:
-        return select_certificate(mission.limits, wind=wind, mode=mode)
+        return select_certificate(
+            mission.limits, wind=wind, mode=mode, spline=mission.planner.spline
+        )
     except InputError:
         return None
 

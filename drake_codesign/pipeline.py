@@ -241,13 +241,17 @@ def mission_certificate(mission: Mission, wind: float = 0.0) -> tuple[str, Certi
     # pitch rates as states, torques the rotors can give); the others about the 8-state model.
     for mode in ("flat-rate", None):
         try:
-            return select_certificate(mission.limits, wind=wind, mode=mode)
+            return select_certificate(
+                mission.limits, wind=wind, mode=mode, spline=mission.planner.spline
+            )
         except InputError:
             pass
     limits = mission.limits
     asked = f"|v| <= {limits.velocity:g}, |a| <= {limits.acceleration:g}, |j| <= {limits.jerk:g}"
     shipped = [Certificate.load(path) for path in shipped_certificates().values()]
-    covering = [c.assumptions.wind for c in shipped if c.covers(limits)]
+    covering = [
+        c.assumptions.wind for c in shipped if c.covers(limits, spline=mission.planner.spline)
+    ]
     if covering:
         what = (
             f"no shipped certificate covers wind {wind:g} m/s^2 at the mission's limits "
@@ -303,7 +307,7 @@ def plan_for_certificate(
     """
     from drake_codesign.planning import plan
 
-    certificate.check_covers(mission.limits, source=certificate_name)
+    certificate.check_covers(mission.limits, source=certificate_name, spline=mission.planner.spline)
     margin = required_margin(mission.spec, certificate.delta_position, certificate.delta_velocity)
     log.info(
         "certificate %s: delta_position %.3f m -> required robustness margin %.3f m",

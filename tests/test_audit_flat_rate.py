@@ -20,14 +20,6 @@ ROOT = Path(__file__).resolve().parents[1]
 MISSIONS = ROOT / "drake_codesign" / "missions"
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="audit: a min-jerk mission that gives limits.snap is covered by a flat-rate "
-    "certificate (check_covers compares the snap number only), but a min-jerk plan's jerk "
-    "jumps at every waypoint (up to 22.5 |dp|/T^3), so the ratio-rate errors e9, e10 jump "
-    "out of the certified set; fbl-reach-avoid with spline min-jerk and snap 40 picks "
-    "flat-rate-map0-calm / flat-rate-map0-wind05",
-)
 def test_min_jerk_plan_is_never_flown_with_a_flat_rate_certificate(tmp_path):
     text = (MISSIONS / "fbl-reach-avoid.yaml").read_text()
     assert "spline: min-snap" in text and "snap: 40.0" in text
@@ -41,6 +33,8 @@ def test_min_jerk_plan_is_never_flown_with_a_flat_rate_certificate(tmp_path):
         except Exception:  # refusing the mission is a fix too
             continue
         assert certificate.mode != "flat-rate"
+    _, certificate = mission_certificate(load_mission(str(MISSIONS / "fbl-reach-avoid.yaml")))
+    assert certificate.mode == "flat-rate"  # the min-snap mission itself keeps it
 
 
 def _audit_script():

@@ -186,6 +186,15 @@ def test_verify_accepts_the_certificate_and_refutes_broken_ones(certificate):
     assert not report.checks[1].passed  # the rotors clamp
 
 
+def test_coverage_needs_a_jerk_continuous_plan(certificate):
+    limits = Limits(velocity=0.75, acceleration=1.0, jerk=5.0, snap=20.0)
+    assert certificate.covers(limits, spline="min-snap")
+    for spline in ("min-jerk", None):  # a min-jerk plan's jerk jumps, whatever its snap limit
+        assert not certificate.covers(limits, spline=spline)
+    with pytest.raises(InputError, match="min-snap plans only"):
+        certificate.check_covers(limits, spline="min-jerk")
+
+
 def test_coverage_needs_a_snap_bound(certificate):
     limits = Limits(velocity=0.75, acceleration=1.0, jerk=5.0)
     assert not certificate.covers(limits, wind=0.5)  # a min-jerk plan bounds no snap

@@ -102,9 +102,10 @@ def _certificate(args: argparse.Namespace, mission: Mission) -> tuple[str, Certi
     """
     if args.controller:
         name, certificate = resolve_certificate(args.controller)
-        if not certificate.covers(mission.limits):
-            certificate.check_covers(mission.limits, source=name)  # raises: exit 2
-        if not certificate.covers(mission.limits, wind=args.wind):
+        spline = mission.planner.spline
+        if not certificate.covers(mission.limits, spline=spline):
+            certificate.check_covers(mission.limits, source=name, spline=spline)  # exit 2
+        if not certificate.covers(mission.limits, wind=args.wind, spline=spline):
             log.warning(
                 "warning: %s assumes wind <= %g m/s^2, the flight has %g: the chain's wind "
                 "link fails (exit 4); add --synthesize to synthesize a certificate for it",
@@ -116,7 +117,9 @@ def _certificate(args: argparse.Namespace, mission: Mission) -> tuple[str, Certi
     if args.synthesize:
         return _synthesize(mission, args.wind)
     name, certificate = mission_certificate(mission, wind=args.wind)
-    if not certificate.covers(mission.limits, wind=args.wind):  # a mission's `controller` key
+    if not certificate.covers(  # a mission's `controller` key
+        mission.limits, wind=args.wind, spline=mission.planner.spline
+    ):
         log.warning(
             "warning: the mission's certificate %s assumes wind <= %g m/s^2, the flight has "
             "%g: the chain's wind link fails (exit 4)",
@@ -147,7 +150,7 @@ def _synthesize(mission: Mission, wind: float) -> tuple[str, Certificate, float]
         covering = [
             (c.assumptions.wind, -c.delta_position, stem)
             for c, stem in covering
-            if c.covers(mission.limits)
+            if c.covers(mission.limits, spline=mission.planner.spline)
         ]
         if not covering:
             raise InputError(

@@ -154,15 +154,32 @@ class Certificate:
             ) from None
         return certificate_from_json(data, str(path))
 
-    def check_covers(self, limits, source: str = "certificate", wind: float | None = None) -> None:
+    def check_covers(
+        self,
+        limits,
+        source: str = "certificate",
+        wind: float | None = None,
+        spline: str | None = None,
+    ) -> None:
         """Raises InputError unless the certificate's assumptions cover the mission's limits.
 
         Args:
             limits: a :class:`drake_codesign.mission.Limits` (per-axis v, a, j bounds).
             source: the certificate's name for the message.
             wind: the wind bound the flight will see, m/s^2; None: not checked.
+            spline: the plan's spline family (``"min-jerk"``, ``"min-snap"``); a certificate
+                with a snap assumption needs a jerk-continuous plan, so it covers
+                ``"min-snap"`` only (None, unknown: not covered).
         """
         assumed = self.assumptions
+        if assumed.snap is not None and spline != "min-snap":
+            raise InputError(
+                source,
+                "assumptions.snap",
+                f"certificate assumes a jerk-continuous reference with |snap| <= "
+                f"{assumed.snap:g} per axis: it covers min-snap plans only, the mission plans "
+                f"{spline or 'an unnamed spline family'} (whose jerk jumps at every waypoint)",
+            )
         for name in ("velocity", "acceleration", "jerk", "snap"):
             bound = getattr(assumed, name)
             needed = getattr(limits, name, None)
@@ -187,10 +204,10 @@ class Certificate:
                 f"certificate assumes wind <= {assumed.wind:g} m/s^2, asked for {wind:g}",
             )
 
-    def covers(self, limits, wind: float | None = None) -> bool:
+    def covers(self, limits, wind: float | None = None, spline: str | None = None) -> bool:
         """True when :meth:`check_covers` would not raise."""
         try:
-            self.check_covers(limits, wind=wind)
+            self.check_covers(limits, wind=wind, spline=spline)
         except InputError:
             return False
         return True
@@ -338,7 +355,7 @@ def shipped_certificates() -> dict[str, Path]:
 
 
 def select_certificate(
-    limits, wind: float = 0.0, mode: str | None = None
+    limits, wind: float = 0.0, mode: str | None = None, spline: str | None = None
 ) -> tuple[str, Certificate]:
     """The shipped certificate with the smallest delta_position that covers ``limits``.
 
@@ -346,6 +363,7 @@ def select_certificate(
         limits: the mission's :class:`~drake_codesign.mission.Limits`.
         wind: the wind bound it must also cover, m/s^2.
         mode: only certificates of this mode (``"paper"``, ``"improved"``); None: any.
+        spline: the plan's spline family (see :meth:`Certificate.check_covers`).
 
     Raises InputError when no shipped certificate covers them.
     """
@@ -354,7 +372,7 @@ def select_certificate(
         certificate = Certificate.load(path)
         if mode not in (None, certificate.mode):
             continue
-        if certificate.covers(limits, wind=wind):
+        if certificate.covers(limits, wind=wind, spline=spline):
             candidates.append((certificate.delta_position, name, certificate))
     if not candidates:
         raise InputError(
