@@ -8,7 +8,8 @@ Drake Diagram, check the specification on the flight) for:
   (the paper's controller structure) and once with the improved one;
 - Fly-by-Logic's original map0 reach-avoid and map1 multi-mission
   (``fbl-reach-avoid``, ``fbl-multi-mission``) with the improved certificate --
-  with the paper's delta these cannot be certified at all, and the table says so --
+  with the paper's delta these cannot be certified at all, and the table says so --,
+  with the flat-rate certificates (the rotor-level model; these missions plan min-snap)
   and with the flat-mode certificates in random wind 0.5 m/s^2.
 
 It prints one table with the paper's numbers beside ours and writes each run's
@@ -46,6 +47,8 @@ RUNS = [  # (mission, certificate mode, random wind bound m/s^2 on the rotor-lev
     ("fbl-reach-avoid", "improved", 0.0),
     ("fbl-multi-mission", "paper", 0.0),
     ("fbl-multi-mission", "improved", 0.0),
+    ("fbl-reach-avoid", "flat-rate", 0.0),
+    ("fbl-multi-mission", "flat-rate", 0.0),
     ("fbl-reach-avoid", "flat", 0.5),
     ("fbl-multi-mission", "flat", 0.5),
 ]
