@@ -53,17 +53,12 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 from pydrake.solvers import MathematicalProgram
+from pydrake.symbolic import Polynomial, Variables
 
-from drake_codesign.control import flat
-from drake_codesign.control.engine import describe_status
+from drake_codesign.control import engine, flat
+from drake_codesign.control.engine import StepReport, SynthesisError, describe_status
 from drake_codesign.control.lmi import golden_section_argmax, refined_multipliers
 from drake_codesign.control.settings import SynthesisSettings
-from drake_codesign.control.synthesis import (
-    StepReport,
-    SynthesisError,
-    choose_solvers,
-    peak_memory_mib,
-)
 from drake_codesign.control.uncertain_model import (
     InconsistentLimitsError,
     improved_feedback_limits,
@@ -71,6 +66,10 @@ from drake_codesign.control.uncertain_model import (
 
 _TIGHTEN = 1e-5  # relative tightening of the input/attitude limits inside the solver
 _LAMBDA_GRID = tuple(np.geomspace(0.1, 60.0, 16))
+# Clarabel's default gap tolerance: the blocks are tiny and their optimum sits on the
+# boundary the numpy re-check tests, so they are solved tighter than the engine's 1e-7.
+_GAP_TOLERANCE = 1e-8
+_SHRINK = (1e-4, 1e-3)  # relative shrinks of a set that misses the re-check (_shrunk_to_pass)
 
 
 @dataclass(frozen=True)
@@ -301,71 +300,152 @@ def recheck(block: AxisBlock, P: np.ndarray, K: np.ndarray) -> float:
     return float(min(margins))
 
 
-def _solve_block(block: AxisBlock, lam: float, settings: SynthesisSettings, solver):
-    """The convex (Q, Y) program of one block for multiplier lam: (P, K, status)."""
+def pole_margin(block: AxisBlock, K: np.ndarray, radius: float | None) -> float:
+    """r (1 + 1e-6) - max |eigenvalue of A + B K| over the gain vertices (numpy; >= 0: the
+    closed-loop poles of every vertex lie in the disk |s| <= r, up to a relative 1e-6 for
+    the solver's tolerance on the active constraint); inf without a radius."""
+    if radius is None:
+        return math.inf
+    worst = max(
+        float(np.abs(np.linalg.eigvals(A + B @ K[None, :])).max())
+        for A, B in block.vertex_matrices()
+    )
+    return radius * (1.0 + 1e-6) - worst
+
+
+def _closed_loop_dynamics(block: AxisBlock, A, B, Q, Y, z, d: np.ndarray) -> np.ndarray:
+    """de/dt at e = Q z for one gain vertex, symbolic: (A Q + B Y) z + d, shape (n,).
+
+    With P = Q^-1 and K = Y P the block's error e = Q z obeys de/dt = (A + B K) e + d, so
+    the conditions below are polynomials in the indeterminates z whose coefficients are
+    affine in the decision variables (Q, Y): convex for a fixed multiplier.
+    """
+    return (A @ Q + B @ Y) @ z + d
+
+
+def _solve_block(block: AxisBlock, lam: float, settings: SynthesisSettings, solvers):
+    """The convex (Q, Y) SOS program of one block for multiplier lam.
+
+    Conditions, each stated through :func:`~drake_codesign.control.engine.add_sos`
+    (polynomials in Drake indeterminates, native SOS constraints):
+
+    * invariance, per gain vertex: with V = z'Qz (= e'Pe) and f the closed-loop dynamics
+      of :func:`_closed_loop_dynamics` at the disturbance vertex,
+      ``-dV/dt - lam (V - 1) = -2 z'f - lam (z'Qz - 1)`` is SOS in z (basis [1, z]), with
+      the engine's margin ``settings.lmi_margin``. The disturbance box is symmetric and
+      the condition at -d is the one at d under z -> -z, so one vertex suffices;
+    * pole radius r, per gain vertex: ``r z'Qz + 2 z'(AQ + BY) y + r y'Qy`` is SOS in
+      (z, y) (a form: basis of degree 1);
+    * the ellipsoid in the slab |K e| <= c: ``[[c^2, Y], [Y', Q]] >= 0``, a genuine matrix
+      inequality (AddPositiveSemidefiniteConstraint), and |e_att| <= alpha: Q_aa <= alpha^2.
+
+    Returns:
+        (P, K, status, solver name, SOS re-check): P (n, n), K (n,), None when the solve
+        failed; the re-check is the smallest eigenvalue over the invariance conditions'
+        Gram matrices recomputed in numpy from the numeric solution
+        (:func:`~drake_codesign.control.engine.recheck_sos`; > 0: each is SOS). The pole
+        condition has no margin (it is active at the optimum) and is re-checked on the
+        closed-loop matrices instead (:func:`pole_margin`).
+    """
     n = block.size
     prog = MathematicalProgram()
     # Symbolic numpy arithmetic re-reads floating-point flags a solver may leave set.
     with np.errstate(invalid="ignore"):
+        z = prog.NewIndeterminates(n, "z")
         Q = prog.NewSymmetricContinuousVariables(n, "Q")
         Y = prog.NewContinuousVariables(1, n, "Y")
         tau = prog.NewContinuousVariables(1, "tau")[0]
         d = block.disturbance_vector()
-        margin = settings.lmi_margin
+        V = z @ Q @ z
+        invariance = []
         for A, B in block.vertex_matrices():
-            closed = A @ Q + B @ Y
-            top = -(closed + closed.T) - lam * Q
-            M = np.block([[top, -d[:, None]], [-d[None, :], np.array([[lam]])]])
-            prog.AddPositiveSemidefiniteConstraint(M - margin * np.eye(n + 1))
+            f = _closed_loop_dynamics(block, A, B, Q, Y, z, d)
+            p = Polynomial(-2.0 * (z @ f) - lam * (V - 1.0), Variables(z))
+            invariance.append((p, engine.add_sos(prog, p, list(z), 1, margin=settings.lmi_margin,
+                                                 name="invariance")))  # fmt: skip
             if settings.max_pole_radius is not None:
                 r = settings.max_pole_radius
-                prog.AddPositiveSemidefiniteConstraint(
-                    np.block([[r * Q, closed], [closed.T, r * Q]])
-                )
+                y = prog.NewIndeterminates(n, "y")
+                form = r * (z @ Q @ z) + 2.0 * (z @ (A @ Q + B @ Y) @ y) + r * (y @ Q @ y)
+                p = Polynomial(form, Variables(np.concatenate([z, y])))
+                engine.add_sos(prog, p, [*z, *y], 1, min_degree=1, name="poles")
         c = block.feedback_limit * (1.0 - _TIGHTEN)
+        # Ellipsoid in the slab |K e| <= c: a genuine matrix inequality.
         prog.AddPositiveSemidefiniteConstraint(np.block([[np.array([[c * c]]), Y], [Y.T, Q]]))
         if block.angle_limit is not None:
             prog.AddLinearConstraint(Q[2, 2] <= (block.angle_limit * (1.0 - _TIGHTEN)) ** 2)
         prog.AddLinearConstraint(Q[0, 0] <= tau)
         prog.AddLinearCost(tau)
-    result = solver.Solve(prog)
+    result, used = engine.solve(prog, solvers, gap_tolerance=_GAP_TOLERANCE)
     status = result.get_solution_result().name
     if not result.is_success():
-        return None, None, status
+        return None, None, status, used, -math.inf
+    with np.errstate(invalid="ignore"):
+        sos_margin = min(
+            engine.recheck_sos(engine.numeric_polynomial(result, p), constraint, result)
+            for p, constraint in invariance
+        )
     Q_value = result.GetSolution(Q)
     P = np.linalg.inv((Q_value + Q_value.T) / 2.0)
     P = (P + P.T) / 2.0
-    return P, (result.GetSolution(Y) @ P).reshape(n), status
+    return P, (result.GetSolution(Y) @ P).reshape(n), status, used, sos_margin
+
+
+def _shrunk_to_pass(block: AxisBlock, P: np.ndarray, K: np.ndarray) -> tuple[np.ndarray, float]:
+    """(P, its :func:`recheck` margin), or the first of (1 + eps) P, eps in _SHRINK, that
+    passes when P itself fails.
+
+    The solver meets the ellipsoid-in-slab inequality only to its feasibility tolerance,
+    which inverting an ill-conditioned Q can magnify to a 1e-5 violation of |K e| <= c;
+    the slightly smaller set (1 + eps) P has reach sqrt(K P^-1 K') / sqrt(1 + eps) and
+    smaller extents. Whatever is returned, the numpy re-check of every condition decides.
+    """
+    margin = -1.0
+    for eps in (0.0, *_SHRINK):
+        candidate = P * (1.0 + eps)
+        try:
+            margin = recheck(block, candidate, K)
+        except np.linalg.LinAlgError:
+            margin = -1.0
+        if margin >= 0:
+            return candidate, margin
+    return P, margin
 
 
 def solve_axis(
-    block: AxisBlock, settings: SynthesisSettings, solver, progress=None
+    block: AxisBlock, settings: SynthesisSettings, solvers: list, progress=None
 ) -> AxisSolution | None:
     """The smallest position extent of one block over a multiplier grid, refined.
 
     Args:
-        progress: called as progress(lam, extent or NaN, status, accepted, seconds).
-    Returns None when no multiplier gives a candidate that passes :func:`recheck`.
+        solvers: the engine's solvers in fallback order
+            (:func:`~drake_codesign.control.engine.choose_solvers`).
+        progress: called as progress(lam, extent or NaN, status, accepted, seconds, solver).
+    Returns None when no multiplier gives a candidate that passes both numpy re-checks:
+    the engine's SOS re-check of every stated condition and :func:`recheck` of (P, K).
     """
     began = time.perf_counter()
     best: dict = {}
 
     def attempt(lam: float) -> float:
         start = time.perf_counter()
-        P, K, status = _solve_block(block, lam, settings, solver)
+        P, K, status, used, sos_margin = _solve_block(block, lam, settings, solvers)
         accepted, margin_ok, extent = False, False, math.nan
         if P is not None and np.all(np.isfinite(P)) and np.all(np.isfinite(K)):
-            try:
-                margin = recheck(block, P, K)
-            except np.linalg.LinAlgError:
-                margin = -1.0
+            P, margin = _shrunk_to_pass(block, P, K)
             extent = float(math.sqrt(np.linalg.inv(P)[0, 0]))
-            margin_ok = margin >= 0
+            margin_ok = (
+                margin >= 0
+                and sos_margin > 0
+                and pole_margin(block, K, settings.max_pole_radius) >= 0
+            )
             if margin_ok and (not best or extent < best["extent"]):
                 best.update(P=P, K=K, lam=lam, margin=margin, status=status, extent=extent)
                 accepted = True
+            if not margin_ok:
+                status = "rejected"
         if progress is not None:
-            progress(lam, extent, status, accepted, time.perf_counter() - start)
+            progress(lam, extent, status, accepted, time.perf_counter() - start, used)
         return extent if margin_ok else math.inf
 
     values = [attempt(lam) for lam in _LAMBDA_GRID]
@@ -420,30 +500,31 @@ def synthesize_axes(settings: SynthesisSettings, progress=None) -> AxesSynthesis
         SynthesisError: a block has no valid certificate (message: block, statuses).
     """
     start = time.perf_counter()
-    solver = choose_solvers(settings.solver)[0]
-    solver_name = solver.solver_id().name()
+    solvers = engine.choose_solvers(settings.solver)
+    used_solvers: set[str] = set()
     steps: list[StepReport] = []
     solutions = []
     for block in axis_blocks(settings):
         statuses: list[str] = []
 
-        def report(lam, extent, status, accepted, seconds, block=block, statuses=statuses):
+        def report(lam, extent, status, accepted, seconds, used, block=block, statuses=statuses):
             statuses.append(status)
+            used_solvers.add(used)
             step = StepReport(
                 f"axis-{block.name}",
                 0,
                 extent,
                 f"{status} (lam={lam:.3g})",
-                solver_name,
+                used,
                 accepted,
                 seconds,
-                peak_memory_mib(),
+                engine.peak_memory_mib(),
             )
             steps.append(step)
             if progress is not None:
                 progress(step)
 
-        solution = solve_axis(block, settings, solver, report)
+        solution = solve_axis(block, settings, solvers, report)
         if solution is None:
             raise SynthesisError(
                 f"axis {block.name}: no valid certificate (disturbance "
@@ -459,7 +540,7 @@ def synthesize_axes(settings: SynthesisSettings, progress=None) -> AxesSynthesis
         tuple(solutions),
         K,
         tuple(steps),
-        solver_name,
+        "+".join(sorted(used_solvers)),
         time.perf_counter() - start,
     )
 

@@ -216,15 +216,17 @@ def add_sos(
     flips: Sequence[Sequence[int]] = (),
     margin: float | Variable = 0.0,
     name: str = "sos",
+    min_degree: int = 0,
 ) -> SosConstraint:
     """States ``p - margin * sum(m^2) = sum of per-parity-block SOS`` for p invariant under
-    ``flips``; the basis is every monomial of degree <= half_degree in ``variables``.
+    ``flips``; the basis is every monomial of degree min_degree..half_degree in
+    ``variables`` (min_degree = half_degree for a form: a quadratic form is SOS iff PSD).
     """
     classes = sorted(set(itertools.product((0, 1), repeat=len(flips))))
     total = Polynomial()
     blocks = []
     for parity in classes:
-        basis = monomials(variables, half_degree, 0, flips, parity)
+        basis = monomials(variables, half_degree, min_degree, flips, parity)
         if not basis:
             continue
         sigma, gram = prog.NewSosPolynomial(np.array(basis), gram_name=f"{name}{parity}")
