@@ -40,9 +40,17 @@ is re-checked with numpy (own multipliers) before it is accepted.
 ``max_pole_radius`` bounds the closed-loop poles of every block: x and y act through
 the attitude loop, and all three are sampled by a 100 Hz controller in the Diagram.
 
+Each block is one SOS program through :mod:`drake_codesign.control.engine` (see
+:func:`_solve_block`): the block's closed-loop dynamics are written with Drake symbolic
+types in indeterminates z (e = Q z, Q = P^-1, Y = K Q, so the coefficients are affine in
+the decision variables for a fixed S-procedure multiplier lam, searched on a grid and
+refined), the invariance condition is a native SOS constraint (``engine.add_sos``), the
+solvers are the engine's (Clarabel, then SCS, then CSDP) and every candidate passes the
+engine's numpy SOS re-check and :func:`recheck` before it is kept.
+
 Why per axis: one ellipsoid over three independently disturbed axes pays a factor of
 about sqrt(3) in every extent, and the 8-dimensional polytopic model has 2^7 vertex
-models; three 3x3 problems are small enough that the synthesis takes about a second.
+models; three 3-state problems are small enough that the synthesis takes a few seconds.
 """
 
 from __future__ import annotations
