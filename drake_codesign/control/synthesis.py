@@ -17,13 +17,10 @@ re-checked with :func:`drake_codesign.control.lmi.check_conditions` (numpy, own
 multipliers) before it replaces the last valid one, so a solver failure or an
 inaccurate solution never reaches a certificate.
 
-Every vertex condition is a degree-2 polynomial in Drake indeterminates stated as a
-native SOS constraint through :mod:`drake_codesign.control.engine` (``add_sos``; the
-solvers are the engine's, Clarabel, then SCS, then CSDP); only the ellipsoid-in-slab
-bounds are written as matrix inequalities (Schur complements), which they genuinely are.
-The vertex split replaces multipliers in the disturbance and sector variables
-(:mod:`drake_codesign.control.uncertain_model`), so the programs stay small: 8
-indeterminates, one 9-monomial SOS per vertex.
+The degree-2 SOS conditions are passed to the solver as their Gram-matrix LMIs
+(``AddLinearMatrixInequalityConstraint``); the vertex split replaces multipliers in the
+disturbance and sector variables (:mod:`drake_codesign.control.uncertain_model`), so the
+programs stay small: 8 indeterminates, 9x9 Gram matrices, one per vertex.
 """
 
 from __future__ import annotations
@@ -36,7 +33,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.solvers import MathematicalProgram, MathematicalProgramResult
-from pydrake.symbolic import Polynomial, Variables
 
 from drake_codesign.control import engine
 from drake_codesign.control.engine import (
@@ -45,7 +41,12 @@ from drake_codesign.control.engine import (
     choose_solvers,
     peak_memory_mib,
 )
-from drake_codesign.control.lmi import ConditionCheck, check_conditions, refined_multipliers
+from drake_codesign.control.lmi import (
+    ConditionCheck,
+    check_conditions,
+    refined_multipliers,
+    vertex_matrices,
+)
 from drake_codesign.control.settings import SynthesisSettings
 from drake_codesign.control.uncertain_model import UncertainLinearModel, build_model
 
@@ -90,84 +91,113 @@ def objective_value(P: np.ndarray, objective: str) -> float:
     return float(bounds[list(_POSITION)].max() if objective == "position" else bounds.max())
 
 
+def _symmetric_basis(n: int) -> list[np.ndarray]:
+    basis = []
+    for i in range(n):
+        for j in range(i, n):
+            E = np.zeros((n, n))
+            E[i, j] = E[j, i] = 1.0
+            basis.append(E)
+    return basis
+
+
+def _add_affine_lmis(prog: MathematicalProgram, matrices_of, x, n_x: int) -> None:
+    """Adds matrices_of(x) >= 0 for an affine map x -> (n, s, s) of decision variables x."""
+    base = matrices_of(np.zeros(n_x))
+    slopes = []
+    for k in range(n_x):
+        unit = np.zeros(n_x)
+        unit[k] = 1.0
+        slopes.append(matrices_of(unit) - base)
+    slopes = np.array(slopes)  # (n_x, n, s, s)
+    used = np.abs(slopes).reshape(n_x, base.shape[0], -1).max(axis=2) > 0  # (n_x, n)
+    for i in range(base.shape[0]):
+        active = np.flatnonzero(used[:, i])
+        prog.AddLinearMatrixInequalityConstraint(
+            [base[i]] + [slopes[k, i] for k in active], [x[k] for k in active]
+        )
+
+
 def _solve(prog: MathematicalProgram, solvers: list) -> tuple[MathematicalProgramResult, str]:
     """The engine's solve (:func:`drake_codesign.control.engine.solve`) at Clarabel's
     default gap tolerance, which this path has always used."""
     return engine.solve(prog, solvers, gap_tolerance=_GAP_TOLERANCE)
 
 
-def _invariance(x, S, g, W, lam) -> Polynomial:
-    """-dV/dt - lam (V - 1) with V = x'Wx and dV/dt = 2 x'(S x + g), in indeterminates x.
-
-    In P-coordinates x = e, W = P, S = P Acl, g = P d; in Q-coordinates e = Q x,
-    W = Q, S = A Q + B Y, g = d (congruent: the same condition).
-    """
-    with np.errstate(invalid="ignore"):
-        expression = -2.0 * (x @ S @ x + x @ g) - lam * (x @ W @ x - 1.0)
-    return Polynomial(expression, Variables(x))
-
-
-def _add_poles(prog: MathematicalProgram, x, W, S, radius: float) -> None:
-    """The closed-loop poles in |s| <= r: the form r x'Wx - 2 y'S x + r y'Wy is SOS in
-    (x, y) (W = P, S = P Acl or W = Q, S = Acl Q): an engine SOS of a quadratic form."""
-    y = prog.NewIndeterminates(len(x), "y")
-    with np.errstate(invalid="ignore"):
-        form = radius * (x @ W @ x) - 2.0 * (y @ S @ x) + radius * (y @ W @ y)
-    engine.add_sos(prog, Polynomial(form, Variables(np.concatenate([x, y]))), [*x, *y], 1,
-                   min_degree=1, name="poles")  # fmt: skip
-
-
-def _schur(W, row, bound_sq) -> np.ndarray:
-    """[[W, row'], [row, bound_sq]] (9, 9): >= 0 iff row W^-1 row' <= bound_sq (W > 0),
-    i.e. |row x| <= sqrt(bound_sq) on {x' W x <= 1} (or on {z' W z <= 1} with row = Y_k,
-    W = Q); a genuine matrix inequality."""
-    row = np.asarray(row).reshape(1, -1)
-    return np.block([[W, row.T], [row, np.array([[bound_sq]])]])
+def _bound_lmi(n: int, index: int, bound_sq: float) -> np.ndarray:
+    """[[P, e_i], [e_i', bound_sq]] with P = 0: the constant part of a Schur bound."""
+    M = np.zeros((n + 1, n + 1))
+    M[index, n] = M[n, index] = 1.0
+    M[n, n] = bound_sq
+    return M
 
 
 def initial_step(
     model: UncertainLinearModel, settings: SynthesisSettings, lam: float, solvers: list
 ) -> tuple[np.ndarray, np.ndarray, float, str, str]:
-    """Convex (Q, Y) program for one common multiplier lam, through the engine.
-
-    Every vertex condition is the SOS polynomial :func:`_invariance` in Q-coordinates
-    (indeterminates z, e = Q z; basis [1, z]; margin ``settings.lmi_margin``); the input
-    bounds [[c_k^2, Y_k], [Y_k', Q]] >= 0 and Q_ii <= alpha^2 for e7, e8.
+    """Convex (Q, Y) program for one common multiplier lam.
 
     Returns (P, K, tau, status, solver); P, K are NaN when the solver failed. tau is the
     largest Q_ii over the objective's components (position, or all for delta/volume).
     """
     prog = MathematicalProgram()
-    z = prog.NewIndeterminates(8, "z")
-    with np.errstate(invalid="ignore"):
-        Q = prog.NewSymmetricContinuousVariables(8, "Q")
-        Y = prog.NewContinuousVariables(3, 8, "Y")
-        tau = prog.NewContinuousVariables(1, "tau")[0]
-        for A, B in zip(model.A, model.B, strict=True):
-            S = A @ Q + B @ Y
-            for d in model.disturbances:
-                engine.add_sos(prog, _invariance(z, S, d, Q, lam), list(z), 1,
-                               margin=settings.lmi_margin, name="invariance")  # fmt: skip
-            if settings.max_pole_radius is not None:
-                _add_poles(prog, z, Q, S, settings.max_pole_radius)
+    basis = _symmetric_basis(8)
+    q = prog.NewContinuousVariables(len(basis), "q")
+    y = prog.NewContinuousVariables(24, "y")
+    tau = prog.NewContinuousVariables(1, "tau")[0]
+    n_q = len(basis)
+
+    def unpack(x):
+        Q = np.tensordot(x[:n_q], basis, axes=1)
+        return Q, x[n_q:].reshape(3, 8)
+
+    def vertex_lmis(x):
+        Q, Y = unpack(x)
+        closed = model.A @ Q + model.B @ Y  # (n_models, 8, 8)
+        top = -(closed + np.swapaxes(closed, 1, 2)) - lam * Q
+        n_models, n_dist = top.shape[0], model.disturbances.shape[0]
+        M = np.zeros((n_models, n_dist, 9, 9))
+        M[:, :, :8, :8] = top[:, None]
+        M[:, :, :8, 8] = -model.disturbances[None]
+        M[:, :, 8, :8] = -model.disturbances[None]
+        M[:, :, 8, 8] = lam
+        M[:, :, range(9), range(9)] -= settings.lmi_margin
+        return M.reshape(-1, 9, 9)
+
+    def input_lmis(x):
+        Q, Y = unpack(x)
         c = model.feedback_limits * (1.0 - _TIGHTEN)
+        M = np.zeros((3, 9, 9))
         for k in range(3):
-            prog.AddPositiveSemidefiniteConstraint(_schur(Q, Y[k], c[k] ** 2))
-        alpha_sq = (model.angle_limit * (1.0 - _TIGHTEN)) ** 2
-        for i in (6, 7):
-            prog.AddLinearConstraint(Q[i, i] <= alpha_sq)
-        components = _POSITION if settings.objective == "position" else range(8)
-        for i in components:
-            prog.AddLinearConstraint(Q[i, i] <= tau)
-        prog.AddLinearCost(tau)
+            M[k, 0, 0] = c[k] ** 2
+            M[k, 0, 1:] = M[k, 1:, 0] = Y[k]
+            M[k, 1:, 1:] = Q
+        return M
+
+    def pole_lmis(x):
+        Q, Y = unpack(x)
+        return _disk_matrices(Q, model.A @ Q + model.B @ Y, settings.max_pole_radius)
+
+    x = np.concatenate([q, y])
+    _add_affine_lmis(prog, vertex_lmis, x, len(x))
+    _add_affine_lmis(prog, input_lmis, x, len(x))
+    if settings.max_pole_radius is not None:
+        _add_affine_lmis(prog, pole_lmis, x, len(x))
+    index = {(i, j): k for k, (i, j) in enumerate((i, j) for i in range(8) for j in range(i, 8))}
+    alpha_sq = (model.angle_limit * (1.0 - _TIGHTEN)) ** 2
+    for i in (6, 7):
+        prog.AddLinearConstraint(q[index[(i, i)]] <= alpha_sq)
+    components = _POSITION if settings.objective == "position" else range(8)
+    for i in components:
+        prog.AddLinearConstraint(q[index[(i, i)]] <= tau)
+    prog.AddLinearCost(tau)
     result, solver_name = _solve(prog, solvers)
     status = result.get_solution_result().name
     if not result.is_success():
         return np.full((8, 8), np.nan), np.full((3, 8), np.nan), math.nan, status, solver_name
-    Q_value = result.GetSolution(Q)
-    P = np.linalg.inv((Q_value + Q_value.T) / 2.0)
-    P = (P + P.T) / 2.0
-    return P, result.GetSolution(Y) @ P, float(result.GetSolution(tau)), status, solver_name
+    Q, Y = unpack(result.GetSolution(x))
+    P = np.linalg.inv(Q)
+    return (P + P.T) / 2.0, Y @ P, float(result.GetSolution(tau)), status, solver_name
 
 
 def controller_step(
@@ -175,29 +205,39 @@ def controller_step(
 ) -> tuple[np.ndarray, np.ndarray, float, str, str]:
     """V fixed: K and one multiplier per vertex maximizing the worst slack t.
 
-    Each vertex condition is :func:`_invariance` in P-coordinates (indeterminates e) with
-    the engine's margin t, a decision variable: ``-dV/dt - lam_v (V - 1) - t (1 + |e|^2)``
-    is SOS. Returns (K, multipliers (n_vertices,), t, status, solver); NaN on failure.
+    Returns (K, multipliers (n_vertices,), t, status, solver); NaN on solver failure.
     """
     prog = MathematicalProgram()
-    e = prog.NewIndeterminates(8, "e")
     n_v = model.n_vertices
-    with np.errstate(invalid="ignore"):
-        K = prog.NewContinuousVariables(3, 8, "K")
-        lam = prog.NewContinuousVariables(n_v, "lam")
-        t = prog.NewContinuousVariables(1, "t")[0]
-        vertex = 0
-        for A, B in zip(model.A, model.B, strict=True):
-            S = P @ (A + B @ K)
-            for d in model.disturbances:
-                engine.add_sos(prog, _invariance(e, S, P @ d, P, lam[vertex]), list(e), 1,
-                               margin=t, name="invariance")  # fmt: skip
-                vertex += 1
-            if settings.max_pole_radius is not None:
-                _add_poles(prog, e, P, S, settings.max_pole_radius)
-        c = model.feedback_limits * (1.0 - _TIGHTEN)
-        for k in range(3):
-            prog.AddPositiveSemidefiniteConstraint(_schur(P, K[k], c[k] ** 2))
+    k = prog.NewContinuousVariables(24, "k")
+    lam = prog.NewContinuousVariables(n_v, "lam")
+    t = prog.NewContinuousVariables(1, "t")[0]
+    x = np.concatenate([k, lam, [t]])
+
+    def vertex_lmis(values):
+        M = vertex_matrices(P, values[:24].reshape(3, 8), values[24 : 24 + n_v], model)
+        M[:, range(9), range(9)] -= values[-1]
+        return M
+
+    c = model.feedback_limits * (1.0 - _TIGHTEN)
+
+    def input_lmis(values):
+        K = values[:24].reshape(3, 8)
+        M = np.zeros((3, 9, 9))
+        for i in range(3):
+            M[i, :8, :8] = P
+            M[i, 8, :8] = M[i, :8, 8] = K[i]
+            M[i, 8, 8] = c[i] ** 2
+        return M
+
+    def pole_lmis(values):
+        closed = model.A + model.B @ values[:24].reshape(3, 8)
+        return _disk_matrices(P, P @ closed, settings.max_pole_radius)
+
+    _add_affine_lmis(prog, vertex_lmis, x, len(x))
+    _add_affine_lmis(prog, input_lmis, x[:24], 24)
+    if settings.max_pole_radius is not None:
+        _add_affine_lmis(prog, pole_lmis, x[:24], 24)
     prog.AddBoundingBoxConstraint(0.0, np.inf, lam)
     prog.AddBoundingBoxConstraint(-np.inf, 1e3, t)
     prog.AddLinearCost(-t)
@@ -206,7 +246,7 @@ def controller_step(
     if not result.is_success():
         return np.full((3, 8), np.nan), np.full(n_v, np.nan), math.nan, status, solver_name
     return (
-        result.GetSolution(K),
+        result.GetSolution(k).reshape(3, 8),
         result.GetSolution(lam),
         float(result.GetSolution(t)),
         status,
@@ -221,46 +261,92 @@ def lyapunov_step(
     settings: SynthesisSettings,
     solvers: list,
 ) -> tuple[np.ndarray, str, str]:
-    """K and the multipliers fixed: the V minimizing the objective, through the engine.
+    """K and the multipliers fixed: the V minimizing the objective.
 
-    Vertex conditions as in :func:`controller_step` with margin ``settings.lmi_margin``;
-    the input and attitude bounds and the objective's bounds are Schur complements
-    (genuine matrix inequalities). Returns (P, status, solver); P is NaN on failure.
+    Returns (P, status, solver); P is NaN when the solver failed.
     """
     prog = MathematicalProgram()
-    e = prog.NewIndeterminates(8, "e")
+    P_var = prog.NewSymmetricContinuousVariables(8, "P")
+    basis = _symmetric_basis(8)
+    p = np.array([P_var[i, j] for i in range(8) for j in range(i, 8)])
+
+    def unpack(values):
+        return np.tensordot(values, basis, axes=1)
+
+    def vertex_lmis(values):
+        M = vertex_matrices(unpack(values), K, multipliers, model)
+        M[:, range(9), range(9)] -= settings.lmi_margin
+        return M
+
     c = model.feedback_limits * (1.0 - _TIGHTEN)
     alpha_sq = (model.angle_limit * (1.0 - _TIGHTEN)) ** 2
-    unit = np.eye(8)
-    with np.errstate(invalid="ignore"):
-        P = prog.NewSymmetricContinuousVariables(8, "P")
-        vertex = 0
-        for A, B in zip(model.A, model.B, strict=True):
-            S = P @ (A + B @ K)
-            for d in model.disturbances:
-                engine.add_sos(prog, _invariance(e, S, P @ d, P, multipliers[vertex]), list(e),
-                               1, margin=settings.lmi_margin, name="invariance")  # fmt: skip
-                vertex += 1
-            if settings.max_pole_radius is not None:
-                _add_poles(prog, e, P, S, settings.max_pole_radius)
-        for k in range(3):
-            prog.AddPositiveSemidefiniteConstraint(_schur(P, K[k], c[k] ** 2))
+
+    def bound_lmis(values):
+        P = unpack(values)
+        rows = []
+        for i in range(3):
+            M = np.zeros((9, 9))
+            M[:8, :8] = P
+            M[8, :8] = M[:8, 8] = K[i]
+            M[8, 8] = c[i] ** 2
+            rows.append(M)
         for i in (6, 7):
-            prog.AddPositiveSemidefiniteConstraint(_schur(P, unit[i], alpha_sq))
-        if settings.objective == "volume":
-            prog.AddMaximizeLogDeterminantCost(P)
-        else:
-            tau = prog.NewContinuousVariables(1, "tau")[0]
-            components = _POSITION if settings.objective == "position" else range(8)
-            for i in components:
-                prog.AddPositiveSemidefiniteConstraint(_schur(P, unit[i], tau))
-            prog.AddLinearCost(tau)
+            M = _bound_lmi(8, i, alpha_sq)
+            M[:8, :8] = P
+            rows.append(M)
+        return np.array(rows)
+
+    def pole_lmis(values):
+        P = unpack(values)
+        return _disk_matrices(P, P @ (model.A + model.B @ K), settings.max_pole_radius)
+
+    _add_affine_lmis(prog, vertex_lmis, p, len(p))
+    _add_affine_lmis(prog, bound_lmis, p, len(p))
+    if settings.max_pole_radius is not None:
+        _add_affine_lmis(prog, pole_lmis, p, len(p))
+    if settings.objective == "volume":
+        prog.AddMaximizeLogDeterminantCost(P_var)
+    else:
+        tau = prog.NewContinuousVariables(1, "tau")[0]
+        components = _POSITION if settings.objective == "position" else range(8)
+        for i in components:
+            constant = _bound_lmi(8, i, 0.0)
+            prog.AddLinearMatrixInequalityConstraint(
+                [constant] + [_embed(E) for E in basis] + [_corner(8)], list(p) + [tau]
+            )
+        prog.AddLinearCost(tau)
     result, solver_name = _solve(prog, solvers)
     status = result.get_solution_result().name
     if not result.is_success():
         return np.full((8, 8), np.nan), status, solver_name
-    P_value = result.GetSolution(P)
-    return (P_value + P_value.T) / 2.0, status, solver_name
+    P = result.GetSolution(P_var)
+    return (P + P.T) / 2.0, status, solver_name
+
+
+def _disk_matrices(W: np.ndarray, WA: np.ndarray, radius: float) -> np.ndarray:
+    """[[r W, -WA'], [-WA, r W]] per vertex model, (n_models, 16, 16): >= 0 puts the poles
+    of every A in |s| <= r (W = P and WA = P Acl, or W = Q and WA' = Acl Q).
+
+    The two forms are congruent (diag(Q, Q)); the block order keeps both affine.
+    """
+    blocks = np.zeros((WA.shape[0], 16, 16))
+    blocks[:, :8, :8] = radius * W
+    blocks[:, 8:, 8:] = radius * W
+    blocks[:, :8, 8:] = -np.swapaxes(WA, 1, 2)
+    blocks[:, 8:, :8] = -WA
+    return blocks
+
+
+def _embed(E: np.ndarray) -> np.ndarray:
+    M = np.zeros((9, 9))
+    M[:8, :8] = E
+    return M
+
+
+def _corner(n: int) -> np.ndarray:
+    M = np.zeros((n + 1, n + 1))
+    M[n, n] = 1.0
+    return M
 
 
 ProgressCallback = Callable[[StepReport], None]
