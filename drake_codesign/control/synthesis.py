@@ -32,17 +32,15 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.solvers import (
-    ClarabelSolver,
-    CsdpSolver,
-    MathematicalProgram,
-    MathematicalProgramResult,
-    ScsSolver,
-    SolutionResult,
-    SolverOptions,
-)
+from pydrake.solvers import MathematicalProgram, MathematicalProgramResult
 
-from drake_codesign.control.engine import StepReport, SynthesisError, peak_memory_mib
+from drake_codesign.control import engine
+from drake_codesign.control.engine import (
+    StepReport,
+    SynthesisError,
+    choose_solvers,
+    peak_memory_mib,
+)
 from drake_codesign.control.lmi import (
     ConditionCheck,
     check_conditions,
@@ -55,9 +53,7 @@ from drake_codesign.control.uncertain_model import UncertainLinearModel, build_m
 _LOG = logging.getLogger(__name__)
 _POSITION = (0, 1, 2)
 _TIGHTEN = 1e-5  # relative tightening of the input/attitude limits inside the solver
-_SCS_TIME_LIMIT_S = 20.0  # the fallback must not stall the synthesis
-_DEFINITE_FAILURES = (SolutionResult.kInfeasibleConstraints, SolutionResult.kDualInfeasible)
-_SOLVER_CLASSES = {"Clarabel": ClarabelSolver, "SCS": ScsSolver, "CSDP": CsdpSolver}
+_GAP_TOLERANCE = 1e-8  # Clarabel's default
 
 
 @dataclass(frozen=True)
@@ -85,16 +81,6 @@ class SynthesisResult:
     steps: tuple[StepReport, ...]
     solver: str
     wall_time_s: float
-
-
-def choose_solvers(name: str) -> list:
-    """The solver to use and its fallback: ``auto`` is Clarabel, then SCS."""
-    names = ["Clarabel", "SCS"] if name == "auto" else [name]
-    solvers = [_SOLVER_CLASSES[n]() for n in names]
-    available = [s for s in solvers if s.available() and s.enabled()]
-    if not available:
-        raise SynthesisError(f"no usable SDP solver among {names}")
-    return available
 
 
 def objective_value(P: np.ndarray, objective: str) -> float:
@@ -133,21 +119,9 @@ def _add_affine_lmis(prog: MathematicalProgram, matrices_of, x, n_x: int) -> Non
 
 
 def _solve(prog: MathematicalProgram, solvers: list) -> tuple[MathematicalProgramResult, str]:
-    """Solves with the first solver; on failure retries with the fallback."""
-    result = None
-    for solver in solvers:
-        options = SolverOptions()
-        if solver.solver_id() == ScsSolver.id():
-            options.SetOption(ScsSolver.id(), "time_limit_secs", _SCS_TIME_LIMIT_S)
-        result = solver.Solve(prog, None, options)
-        if result.is_success() or result.get_solution_result() in _DEFINITE_FAILURES:
-            return result, solver.solver_id().name()
-        _LOG.info(
-            "  %s: %s, trying the next solver",
-            solver.solver_id().name(),
-            result.get_solution_result().name,
-        )
-    return result, solvers[-1].solver_id().name()
+    """The engine's solve (:func:`drake_codesign.control.engine.solve`) at Clarabel's
+    default gap tolerance, which this path has always used."""
+    return engine.solve(prog, solvers, gap_tolerance=_GAP_TOLERANCE)
 
 
 def _bound_lmi(n: int, index: int, bound_sq: float) -> np.ndarray:
