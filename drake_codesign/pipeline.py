@@ -43,9 +43,18 @@ log = logging.getLogger(__name__)
 
 SAMPLED_ONLY = ("velocity", "attitude", "V")
 """What the tracking link checks at the dense log's samples only (no between-samples
-allowance is claimed for them); the position error is bounded in continuous time."""
+allowance is claimed for them); the position error is bounded in continuous time.
+Flat-rate certificates add ``yaw_rate`` (:func:`sampled_only`)."""
+
+
+def sampled_only(certificate: Certificate) -> tuple[str, ...]:
+    """The groups the tracking link checks at the dense samples only for ``certificate``:
+    :data:`SAMPLED_ONLY`, plus ``yaw_rate`` (|w_z| <= Omega) for a flat-rate one."""
+    return SAMPLED_ONLY + (("yaw_rate",) if certificate.mode == "flat-rate" else ())
+
 
 _RATIO_TOLERANCE = 1e-9
+_SEGMENT_GRID_TOLERANCE = 1e-9
 
 
 @dataclass(frozen=True)
@@ -92,6 +101,8 @@ class DroneOutcome:
         max_V_ratio: max over the dense log of V(z) / eta, the certificate's Lyapunov
             function at the controller's variables (no unit; <= 1: inside the certified set
             at every dense sample); NaN when not recorded.
+        max_yaw_rate: max over the dense log of the body yaw rate |w_z|, rad/s (checked
+            against a flat-rate certificate's Omega); NaN when not recorded.
     """
 
     position_error: float
@@ -101,17 +112,63 @@ class DroneOutcome:
     saturation_events: int
     mixer_clamps: int
     max_V_ratio: float = math.nan
+    max_yaw_rate: float = math.nan
 
     def within(self, certificate: Certificate) -> dict[str, bool]:
         """group -> within its bound: ``position`` (the continuous-time bound against
-        delta_position), ``velocity``, ``attitude`` (dense maxima against their deltas)
-        and ``V`` (max_V_ratio <= 1; False when not recorded)."""
-        return {
+        delta_position), ``velocity``, ``attitude`` (dense maxima against their deltas),
+        ``V`` (max_V_ratio <= 1; False when not recorded) and, for a flat-rate certificate,
+        ``yaw_rate`` (max |w_z| <= Omega, :func:`yaw_rate_limit`; False when not recorded)."""
+        checks = {
             "position": self.position_error_bound <= certificate.delta_position,
             "velocity": self.velocity_error <= certificate.delta_velocity,
             "attitude": self.attitude_error <= certificate.delta_attitude,
             "V": self.max_V_ratio <= 1.0 + _RATIO_TOLERANCE,
         }
+        omega = yaw_rate_limit(certificate)
+        if omega is not None:
+            checks["yaw_rate"] = self.max_yaw_rate <= omega * (1.0 + _RATIO_TOLERANCE)
+        return checks
+
+
+def yaw_rate_limit(certificate: Certificate) -> float | None:
+    """Omega, rad/s: the body yaw rate bound |w_z| <= Omega a flat-rate certificate's set
+    assumes (``notes.rate_law.yaw_rate_limit``); None for the other modes.
+
+    Raises:
+        InputError: a flat-rate certificate without a valid ``notes.rate_law``.
+    """
+    if certificate.mode != "flat-rate":
+        return None
+    from drake_codesign.control.flat_rate import law_from_certificate
+
+    return float(law_from_certificate(certificate, "certificate").yaw_rate_limit)
+
+
+def check_segment_grid(mission: Mission, certificate: Certificate, control_period: float) -> None:
+    """Refuses a flat-rate flight whose segment breaks are off the control sample grid.
+
+    A min-snap plan's snap jumps at every segment break (every ``segment_duration`` s from
+    t = 0); the flight computer holds the law's snap feed-forward from the last sample, so
+    the flown law is the certified one between samples only when every break is a sample
+    time: ``segment_duration`` an integer multiple of ``control_period`` (relative
+    tolerance 1e-9). Other modes: no check.
+
+    Raises:
+        InputError: (mission file, ``planner.segment_duration``) off the grid.
+    """
+    if certificate.mode != "flat-rate":
+        return
+    duration = float(mission.planner.segment_duration)
+    ratio = duration / control_period
+    if abs(ratio - round(ratio)) > _SEGMENT_GRID_TOLERANCE * ratio:
+        raise InputError(
+            mission.source,
+            "planner.segment_duration",
+            f"{duration:g} s is not a whole number of control periods ({control_period:g} s): "
+            "a flat-rate certificate needs every segment break (where the planned snap "
+            "jumps) on the control sample grid",
+        )
 
 
 @dataclass(frozen=True)
@@ -160,7 +217,7 @@ class CodesignResult:
     def tracking_within_bound(self) -> bool:
         """Every UAV stayed in the certified set: V <= eta and every error group within its
         delta (position in continuous time, the others at the dense samples, see
-        :data:`SAMPLED_ONLY`)."""
+        :func:`sampled_only`)."""
         return all(all(checks.values()) for checks in self.tracking_checks.values())
 
     @property
@@ -282,6 +339,7 @@ def run_codesign(
     Raises:
         InputError: the certificate does not cover the mission's limits.
     """
+    check_segment_grid(mission, certificate, control_period(options))
     margin, planned, planning_s = plan_for_certificate(
         mission, certificate, certificate_name, options.planner_options
     )
@@ -295,6 +353,16 @@ def run_codesign(
         times_s={"synthesis": synthesis_time_s, "planning": planning_s},
         progress=progress,
     )
+
+
+def control_period(options: RunOptions) -> float:
+    """The flight computer's period, s, under ``options`` (the flat-rate law runs at one
+    period: the attitude loop's)."""
+    from drake_codesign.systems.parameters import ControlTiming
+
+    if options.control_period is not None:
+        return float(options.control_period)
+    return float(ControlTiming().attitude_period)
 
 
 def plan_for_certificate(
@@ -347,6 +415,7 @@ def fly_and_check(
     """
     from drake_codesign.sim import simulate
 
+    check_segment_grid(mission, certificate, control_period(options))
     started = time.perf_counter()
     from drake_codesign.systems.parameters import ControlTiming
 
@@ -372,6 +441,7 @@ def fly_and_check(
     log.info("simulated in %.2f s: flown robustness %.3f m", simulation_s, simulated)
     errors, bounds = flown.max_tracking_error(), flown.position_error_bound()
     ratios = flown.max_lyapunov_ratio(certificate.eta)
+    yaw_rates = flown.max_yaw_rate()
     drones = {
         name: DroneOutcome(
             position_error=errors[name]["position"],
@@ -381,6 +451,7 @@ def fly_and_check(
             saturation_events=int(flown.saturation_events[name]),
             mixer_clamps=int(flown.mixer_clamps[name]),
             max_V_ratio=ratios.get(name, math.nan),
+            max_yaw_rate=yaw_rates.get(name, math.nan),
         )
         for name in mission.drone_names
     }

@@ -7,7 +7,7 @@ from importlib.metadata import PackageNotFoundError, version
 from typing import Any
 
 from drake_codesign import __version__
-from drake_codesign.pipeline import SAMPLED_ONLY, CodesignResult
+from drake_codesign.pipeline import CodesignResult, sampled_only, yaw_rate_limit
 
 
 def versions() -> dict[str, str]:
@@ -22,9 +22,15 @@ def versions() -> dict[str, str]:
     return {"drake": installed("drake"), "numpy": installed("numpy"), "drake_codesign": __version__}
 
 
+def _number(value: float) -> float | None:
+    """``value``, or None when NaN (JSON has no NaN)."""
+    return None if math.isnan(value) else value
+
+
 def build_report(result: CodesignResult) -> dict[str, Any]:
     """The report.json object: DESIGN.md's fields first, then documented extensions."""
     certificate = result.certificate
+    omega = yaw_rate_limit(certificate)  # flat-rate: the set assumes |w_z| <= Omega
     planning = result.plan.report_fields()
     report: dict[str, Any] = {
         "mission": result.mission.name,
@@ -67,9 +73,15 @@ def build_report(result: CodesignResult) -> dict[str, Any]:
             "velocity": certificate.delta_velocity,
             "attitude": certificate.delta_attitude,
             "V_ratio": 1.0,
+            **({} if omega is None else {"yaw_rate": omega}),
         },
+        **(
+            {}
+            if omega is None
+            else {"max_yaw_rate": {n: _number(o.max_yaw_rate) for n, o in result.drones.items()}}
+        ),
         "tracking_checks": result.tracking_checks,
-        "checked_at_samples_only": list(SAMPLED_ONLY),
+        "checked_at_samples_only": list(sampled_only(certificate)),
         "wind": {
             "max": result.wind,
             "assumed": certificate.assumptions.wind,

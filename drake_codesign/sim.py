@@ -54,7 +54,7 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from drake_codesign.control.certificate import Certificate
 from drake_codesign.control.error_coordinates import controller_variables
-from drake_codesign.control.flat_rate import flat_rate_error
+from drake_codesign.control.flat_rate import body_rates, flat_rate_error
 from drake_codesign.errors import InputError
 from drake_codesign.systems.diagram import Fleet, FleetLog, FlightStack, make_fleet_diagram
 from drake_codesign.systems.parameters import (
@@ -151,6 +151,9 @@ class SimulationResult:
             not recorded (a result built by hand).
         cpu_time_s: this process's CPU time during the integration, s (NaN: not measured); on
             a shared machine less disturbed by other processes than ``wall_time_s``.
+        dense_yaw_rate: drone -> (m,) |w_z|, the body yaw rate at dense_trace.t, rad/s (the
+            flat-rate certificates assume |w_z| <= Omega); empty when the log has no full
+            plant state.
     """
 
     trace: Trace
@@ -166,6 +169,7 @@ class SimulationResult:
     wind: WindSettings = field(default_factory=WindSettings)
     dense_lyapunov: dict[str, np.ndarray] = field(default_factory=dict)
     cpu_time_s: float = math.nan
+    dense_yaw_rate: dict[str, np.ndarray] = field(default_factory=dict)
 
     def max_tracking_error(self) -> dict[str, dict[str, float]]:
         """drone -> max inf-norm of the position, velocity and attitude errors (m, m/s, rad).
@@ -204,6 +208,11 @@ class SimulationResult:
         certified set at every dense sample). Checked at the samples only: no between-samples
         allowance is claimed for V."""
         return {name: float(np.max(values) / eta) for name, values in self.dense_lyapunov.items()}
+
+    def max_yaw_rate(self) -> dict[str, float]:
+        """drone -> max over the dense log of the body yaw rate |w_z|, rad/s (at the samples
+        only); drones without a logged plant state are left out."""
+        return {name: float(np.max(values)) for name, values in self.dense_yaw_rate.items()}
 
 
 def log_period(sample_period: float, timing: ControlTiming) -> float:
@@ -437,11 +446,11 @@ def _result(
     as the trace, the dense log's (``stride`` per sample period) up to the same time as the
     dense trace."""
     names = tuple(fleet.uavs)
-    sampled, errors, commands, _ = _log_trace(
+    sampled, errors, commands, _, _ = _log_trace(
         fleet.sampled, context, certificate, n_samples, sample_period
     )
     n_dense = (n_samples - 1) * stride + 1
-    dense, dense_errors, _, dense_lyapunov = _log_trace(
+    dense, dense_errors, _, dense_lyapunov, dense_yaw_rate = _log_trace(
         fleet.dense, context, certificate, n_dense, sample_period / stride
     )
     saturations, clamps = {}, {}
@@ -466,22 +475,25 @@ def _result(
         error_acceleration_bound=acceleration_bound,
         wind=wind,
         dense_lyapunov=dense_lyapunov,
+        dense_yaw_rate=dense_yaw_rate,
     )
 
 
 def _log_trace(
     log: FleetLog, context, certificate: Certificate, n: int, period: float
-) -> tuple[Trace, dict[str, np.ndarray], dict[str, np.ndarray], dict[str, np.ndarray]]:
+) -> tuple[Trace, dict[str, np.ndarray], dict[str, np.ndarray], dict[str, np.ndarray],
+           dict[str, np.ndarray]]:  # fmt: skip
     """The first ``n`` samples (every ``period`` s) of a fleet log as a Trace (accelerations
     NaN, i.e. absent, when the log has none), tracking errors (n, 8), when logged, commands
-    (n, 3), and the certificate's V at the controller's variables (n,)."""
+    (n, 3), the certificate's V at the controller's variables (n,) and, when the full plant
+    state is logged, the body yaw rate |w_z| (n,), rad/s."""
     t = period * np.arange(n)
     times, logged = log.read(context)
     if times.shape[0] < n or not np.allclose(times[:n], t, atol=1e-9):
         raise RuntimeError(f"logger sampled at {times[:5]}..., expected {t[:5]}...")
     names = tuple(logged)
     states = np.full((len(names), n, 9), np.nan)
-    extra, errors, commands, lyapunov = {}, {}, {}, {}
+    extra, errors, commands, lyapunov, yaw_rate = {}, {}, {}, {}, {}
     for i, name in enumerate(names):
         logs = {port: values[:, :n].T for port, values in logged[name].items()}
         state8, reference = logs["state8"], logs["reference"]
@@ -506,5 +518,7 @@ def _log_trace(
         lyapunov[name] = np.asarray(certificate.V(variables), dtype=float).reshape(n)
         if "command" in logs:
             commands[name] = logs["command"]
+        if "state" in logs and logs["state"].shape[-1] == 12:
+            yaw_rate[name] = np.abs(body_rates(logs["state"])[:, 2])
     trace = Trace(t=t, drone_names=names, states=states, extra=extra)
-    return trace, errors, commands, lyapunov
+    return trace, errors, commands, lyapunov, yaw_rate

@@ -26,11 +26,14 @@ from drake_codesign.errors import ChainFailedError, InputError, NoSolutionError
 from drake_codesign.mission import Mission, load_mission
 from drake_codesign.outputs import staged_output
 from drake_codesign.pipeline import (
-    SAMPLED_ONLY,
     CodesignResult,
     RunOptions,
+    check_segment_grid,
+    control_period,
     mission_certificate,
     run_codesign,
+    sampled_only,
+    yaw_rate_limit,
 )
 from drake_codesign.report import build_report
 from drake_codesign.sim import SimulationDiverged
@@ -59,6 +62,8 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else Path("runs") / mission.name
     progress = ProgressLine(enabled=not args.quiet)
     chosen = None if args.synthesize else _certificate(args, mission)  # cheap: check first
+    if chosen is not None:  # a flat-rate law needs the segment breaks on its sample grid
+        check_segment_grid(mission, chosen[1], control_period(RunOptions()))
     with staged_output(out, owned=owned_by_run) as staging:
         name, certificate, synthesis_s = chosen or _certificate(args, mission)
         try:
@@ -265,8 +270,14 @@ def summary_table(result: CodesignResult) -> str:
         )
     lines.append(
         f"  (max over the {period:g} s log; cont: position bound between its samples, checked;"
-        f" {', '.join(SAMPLED_ONLY)}: checked at the samples only; ! above its bound)"
+        f" {', '.join(sampled_only(c))}: checked at the samples only; ! above its bound)"
     )
+    omega = yaw_rate_limit(c)
+    if omega is not None:  # the flat-rate set assumes |w_z| <= Omega
+        flown = ", ".join(
+            f"{n} {_cell(o.max_yaw_rate, omega).strip()}" for n, o in result.drones.items()
+        )
+        lines.append(f"  body yaw rate |w_z| rad/s (bound {omega:.4f}, at the samples): {flown}")
     tracking = ok[result.tracking_within_bound]
     lines.append(
         f"  chain: wind {ok[result.wind_within_assumption]}, margin {ok[result.planned_margin_met]}"
