@@ -57,17 +57,23 @@ def test_report_has_every_group_against_its_bound_and_max_V_ratio(run_folder):
     says which are checked at the dense samples only."""
     report = json.loads((run_folder / "report.json").read_text())
     certificate = Certificate.load(shipped_certificates()[report["certificate"]["name"]])
+    assert certificate.mode == "flat-rate"  # its set also assumes |w_z| <= Omega
+    omega = certificate.notes["rate_law"]["yaw_rate_limit"]
     assert report["error_bounds"] == {
         "position": certificate.delta_position,
         "velocity": certificate.delta_velocity,
         "attitude": certificate.delta_attitude,
         "V_ratio": 1.0,
+        "yaw_rate": omega,
     }
-    assert set(report["checked_at_samples_only"]) == {"velocity", "attitude", "V"}
+    assert set(report["checked_at_samples_only"]) == {"velocity", "attitude", "V", "yaw_rate"}
     for name, errors in report["max_tracking_error"].items():
         assert 0.0 < report["max_V_ratio"][name] <= 1.0
+        assert 0.0 < report["max_yaw_rate"][name] <= omega
         checks = report["tracking_checks"][name]
-        assert checks == {"position": True, "velocity": True, "attitude": True, "V": True}
+        assert checks == {
+            "position": True, "velocity": True, "attitude": True, "V": True, "yaw_rate": True
+        }  # fmt: skip
         assert errors["attitude"] <= certificate.delta_attitude
         assert errors["velocity"] <= certificate.delta_velocity
 
