@@ -213,7 +213,7 @@ def test_synthesize_sweep_caches_certificates_by_settings(cluster, tmp_path, mon
         controller: synthesize
         wind: 0.3
         seeds: 1
-        sweep: [{jerk: 5.0}, {jerk: 3.0}]
+        sweep: [{acceleration: 1.0}, {acceleration: 0.5}]
         """,
     )
     out = tmp_path / "out"
@@ -224,11 +224,13 @@ def test_synthesize_sweep_caches_certificates_by_settings(cluster, tmp_path, mon
     assert len(names) == 2 and all(n.startswith("synthesized-improved-map0-") for n in names)
     saved = sorted(p.name for p in (out / "certificates").glob("*.json"))
     assert len(saved) == 4  # two certificates, each with its settings
-    deltas = {r.jerk: r.delta_position for r in table}
-    assert deltas[3.0] < deltas[5.0]  # a smaller jerk bound certifies a tighter tube
+    # A smaller acceleration bound certifies a tighter tube (the jerk bound used to be swept
+    # here, but it does not bind delta_position: jerk 3 and 5 differ by solver noise, 6e-6).
+    deltas = {r.acceleration: r.delta_position for r in table}
+    assert deltas[0.5] < 0.9 * deltas[1.0]
     summary = json.loads((out / "summary.json").read_text())
     best = max(table, key=lambda r: r.certified_slack)
-    assert summary["best_sweep_point"]["hop"]["jerk"] == best.jerk
+    assert summary["best_sweep_point"]["hop"]["acceleration"] == best.acceleration
     # Resumed, the certificates come from certificates/ instead of a new synthesis.
     results = out / "results.csv"
     results.write_text(results.read_text().splitlines(keepends=True)[0])
