@@ -37,6 +37,9 @@ SAMPLING_ONLY = VerifyOptions(
     n_boundary=1000, n_interior=500, n_adversarial=8, climb_steps=20, n_optimized=0
 )
 SHIPPED = sorted(shipped_certificates())
+#: The certificates of the 8-state model (flat-rate ones are about the rigid body: their
+#: closed-loop and hover checks are in test_control_flat_rate.py, test_audit_flat_rate.py).
+SHIPPED_8_STATE = [n for n in SHIPPED if not n.startswith("flat-rate-")]
 
 
 def _load(name: str) -> Certificate:
@@ -112,7 +115,7 @@ def _worst_inputs(certificate, error, a, j):
     return evaluate_controller(certificate, z)
 
 
-@pytest.mark.parametrize("name", SHIPPED)
+@pytest.mark.parametrize("name", SHIPPED_8_STATE)
 def test_closed_loop_with_bang_bang_disturbances_stays_in_the_set(name):
     """RK4 from random set points; the disturbance maximizes dV/dt at every step."""
     c = _load(name)
@@ -153,7 +156,7 @@ def test_closed_loop_with_bang_bang_disturbances_stays_in_the_set(name):
     assert np.abs(error[:, :3]).max() <= c.delta_position
 
 
-@pytest.mark.parametrize("name", SHIPPED)
+@pytest.mark.parametrize("name", SHIPPED_8_STATE)
 def test_zero_error_on_a_hover_reference_gives_hover_inputs(name):
     c = _load(name)
     state = np.array([1.0, 2.0, 3.0, 0.1, -0.2, 0.3, 0.0, 0.0])

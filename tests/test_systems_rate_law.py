@@ -10,6 +10,7 @@ import pytest
 
 from drake_codesign.control import flat_rate as fr
 from drake_codesign.control.assemble import synthesize_certificate
+from drake_codesign.control.certificate import Certificate, shipped_certificates
 from drake_codesign.control.error_coordinates import evaluate_controller
 from drake_codesign.control.settings import PRESETS
 from drake_codesign.errors import InputError
@@ -81,3 +82,18 @@ def test_flies_a_min_snap_reference_in_wind_inside_its_set_without_clamps(certif
     assert np.abs(error[:, 0:3]).max() <= certificate.delta_position
     assert np.abs(error[:, 3:6]).max() <= certificate.delta_velocity
     assert np.abs(error[:, 6:8]).max() <= certificate.delta_attitude
+
+
+@pytest.mark.parametrize("name", ["flat-rate-map0-calm", "flat-rate-map1-calm"])
+def test_zero_error_on_a_hover_reference_gives_the_hover_wrench(name):
+    """On a hover reference with zero errors (any position, yaw 0) the shipped certificate's
+    law asks exactly the hover wrench [m g, 0, 0, 0], unclipped."""
+    certificate = Certificate.load(shipped_certificates()[name])
+    parameters = QuadrotorParameters()
+    law = RateLaw(certificate, parameters)
+    state = [1.0, 2.0, 3.0] + [0.0] * 9
+    reference = [1.0, 2.0, 3.0] + [0.0] * 9
+    feedback, clipped, wrench = law(state, reference, [0.0, 0.0, 0.0])
+    assert not clipped
+    np.testing.assert_allclose(feedback, 0.0, atol=1e-12)
+    np.testing.assert_allclose(wrench, [parameters.mass * parameters.g, 0, 0, 0], atol=1e-12)
