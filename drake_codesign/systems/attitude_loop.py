@@ -27,12 +27,6 @@ import math
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_codesign.systems.parameters import AttitudeLoopGains, QuadrotorParameters
-from drake_codesign.systems.quadrotor import (
-    Trigonometry,
-    body_rates,
-    cross,
-    euler_rate_bias,
-)
 
 
 def attitude_wrench(
@@ -48,21 +42,30 @@ def attitude_wrench(
     phi_ddot = gains.rate_gain * (u_x / parameters.Ix - phi_dot)
     theta_ddot = gains.rate_gain * (u_y / parameters.Iy - theta_dot)
     psi_ddot = -gains.yaw_gain * psi - gains.yaw_rate_gain * psi_dot
-    trig = Trigonometry.of(phi, theta, psi, sin=math.sin, cos=math.cos)
-    bias = euler_rate_bias(trig, phi_dot, theta_dot, psi_dot)
-    w_dot = (  # E(phi, theta) rpy_ddot + bias
-        phi_ddot - trig.s_theta * psi_ddot + bias[0],
-        trig.c_phi * theta_ddot + trig.s_phi * trig.c_theta * psi_ddot + bias[1],
-        -trig.s_phi * theta_ddot + trig.c_phi * trig.c_theta * psi_ddot + bias[2],
+    # body_rates, euler_rate_bias and cross of .quadrotor written out with the same
+    # expressions (the same floats; the calls and tuples were a fifth of this function).
+    c_phi, s_phi, c_theta, s_theta = math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta)
+    bias_0 = -psi_dot * theta_dot * c_theta
+    bias_1 = -theta_dot * phi_dot * s_phi + psi_dot * (
+        phi_dot * c_phi * c_theta - theta_dot * s_phi * s_theta
     )
+    bias_2 = -theta_dot * phi_dot * c_phi - psi_dot * (
+        phi_dot * s_phi * c_theta + theta_dot * c_phi * s_theta
+    )
+    # E(phi, theta) rpy_ddot + bias
+    w_dot_0 = phi_ddot - s_theta * psi_ddot + bias_0
+    w_dot_1 = c_phi * theta_ddot + s_phi * c_theta * psi_ddot + bias_1
+    w_dot_2 = -s_phi * theta_ddot + c_phi * c_theta * psi_ddot + bias_2
     Ix, Iy, Iz = parameters.Ix, parameters.Iy, parameters.Iz
-    w = body_rates(trig, phi_dot, theta_dot, psi_dot)
-    gyroscopic = cross(w, (Ix * w[0], Iy * w[1], Iz * w[2]))
+    w_0 = phi_dot - s_theta * psi_dot  # w_B = E(phi, theta) rpy_dot
+    w_1 = c_phi * theta_dot + s_phi * c_theta * psi_dot
+    w_2 = -s_phi * theta_dot + c_phi * c_theta * psi_dot
+    h_0, h_1, h_2 = Ix * w_0, Iy * w_1, Iz * w_2  # I w_B; gyroscopic = w_B x (I w_B)
     return [
         thrust,
-        Ix * w_dot[0] + gyroscopic[0],
-        Iy * w_dot[1] + gyroscopic[1],
-        Iz * w_dot[2] + gyroscopic[2],
+        Ix * w_dot_0 + (w_1 * h_2 - w_2 * h_1),
+        Iy * w_dot_1 + (w_2 * h_0 - w_0 * h_2),
+        Iz * w_dot_2 + (w_0 * h_1 - w_1 * h_0),
     ]
 
 

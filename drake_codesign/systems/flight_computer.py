@@ -28,7 +28,6 @@ from pydrake.systems.framework import EventStatus, LeafSystem
 
 from drake_codesign.control.certificate import Certificate
 from drake_codesign.systems.attitude_loop import RateLaw, attitude_wrench
-from drake_codesign.systems.counters import count_event
 from drake_codesign.systems.mixer import mix
 from drake_codesign.systems.parameters import (
     AttitudeLoopGains,
@@ -40,6 +39,15 @@ from drake_codesign.systems.tracking_controller import ClippedController
 
 _select_state8 = itemgetter(*FULL_TO_IDEAL)
 """Plant state (12,) -> the 8-state [p, v, phi, theta] (a tuple)."""
+
+
+def _count(discrete_state, index: int) -> None:
+    """Adds one to the (1,) counter in discrete-state group ``index`` (inside an update).
+
+    Through the group's mutable numpy view: one pybind crossing instead of the three of
+    :func:`~drake_codesign.systems.counters.count_event` (this runs in every clipped sample).
+    """
+    discrete_state.get_mutable_value(index)[0] += 1.0
 
 
 class FlightComputer(LeafSystem):
@@ -124,13 +132,13 @@ class FlightComputer(LeafSystem):
             self._reference_port.Eval(context).tolist(),
             self._snap_port.Eval(context).tolist(),
         )
-        discrete_state.set_value(self._command, np.array(feedback))
+        discrete_state.get_mutable_value(self._command)[:] = feedback
         speeds, clamped = mix(wrench, self._parameters)
-        discrete_state.set_value(self._rotor_speeds, np.array(speeds))
+        discrete_state.get_mutable_value(self._rotor_speeds)[:] = speeds
         if clipped:
-            count_event(discrete_state, self._saturations)
+            _count(discrete_state, self._saturations)
         if clamped:
-            count_event(discrete_state, self._clamps)
+            _count(discrete_state, self._clamps)
         return EventStatus.Succeeded()
 
     def _hold_command(self, state: list[float], context, discrete_state) -> bool:
@@ -138,7 +146,7 @@ class FlightComputer(LeafSystem):
         command, clipped = self._law(
             _select_state8(state), self._reference_port.Eval(context).tolist()
         )
-        discrete_state.set_value(self._command, np.array(command))
+        discrete_state.get_mutable_value(self._command)[:] = command
         return clipped
 
     def _hold_rotor_speeds(self, state: list[float], command: list[float], discrete_state) -> bool:
@@ -148,7 +156,7 @@ class FlightComputer(LeafSystem):
         """
         wrench = attitude_wrench(state, command, self._parameters, self._gains)
         speeds, clamped = mix(wrench, self._parameters)
-        discrete_state.set_value(self._rotor_speeds, np.array(speeds))
+        discrete_state.get_mutable_value(self._rotor_speeds)[:] = speeds
         return clamped
 
     def _initialize(self, context, discrete_state) -> EventStatus:
@@ -160,14 +168,14 @@ class FlightComputer(LeafSystem):
         state = self._state_port.Eval(context).tolist()
         held_command = discrete_state.value(self._command).tolist()  # read before it is replaced
         if self._hold_rotor_speeds(state, held_command, discrete_state):
-            count_event(discrete_state, self._clamps)
+            _count(discrete_state, self._clamps)
         if self._hold_command(state, context, discrete_state):
-            count_event(discrete_state, self._saturations)
+            _count(discrete_state, self._saturations)
         return EventStatus.Succeeded()
 
     def _sample_controller(self, context, discrete_state) -> EventStatus:
         if self._hold_command(self._state_port.Eval(context).tolist(), context, discrete_state):
-            count_event(discrete_state, self._saturations)
+            _count(discrete_state, self._saturations)
         return EventStatus.Succeeded()
 
     def _sample_mixer(self, context, discrete_state) -> EventStatus:
@@ -176,5 +184,5 @@ class FlightComputer(LeafSystem):
         held_command = context.get_discrete_state(self._command).value().tolist()
         state = self._state_port.Eval(context).tolist()
         if self._hold_rotor_speeds(state, held_command, discrete_state):
-            count_event(discrete_state, self._clamps)
+            _count(discrete_state, self._clamps)
         return EventStatus.Succeeded()

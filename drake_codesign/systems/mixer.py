@@ -58,8 +58,10 @@ def mix(wrench, parameters: QuadrotorParameters) -> tuple[list[float], bool]:
     """
     limit = parameters.max_rotor_speed**2
     exact = squared_rotor_speeds(wrench, parameters)
-    if all(0.0 <= value <= limit for value in exact):  # the usual case: no clamp
-        return [math.sqrt(value) for value in exact], False
+    s1, s2, s3, s4 = exact
+    # The usual case, no clamp; written out: a generator in all() costs more than the solve.
+    if 0.0 <= s1 <= limit and 0.0 <= s2 <= limit and 0.0 <= s3 <= limit and 0.0 <= s4 <= limit:
+        return [math.sqrt(s1), math.sqrt(s2), math.sqrt(s3), math.sqrt(s4)], False
     thrust, torque_x, torque_y, torque_z = wrench
     max_thrust = 4.0 * parameters.thrust_coefficient * limit
     # Clips and minima written as comparisons: the min/max builtins cost more than the rest.
