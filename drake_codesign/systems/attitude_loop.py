@@ -119,7 +119,7 @@ class RateLaw:
         from drake_codesign.control.certificate import CONTROLLER_OUTPUTS
         from drake_codesign.control.flat_rate import law_from_certificate
         from drake_codesign.errors import InputError
-        from drake_codesign.systems.tracking_controller import CompiledPolynomials
+        from drake_codesign.systems.tracking_controller import CompiledPolynomials, clip3
 
         law = law_from_certificate(certificate, "certificate")
         for name in (
@@ -139,6 +139,7 @@ class RateLaw:
         )
         assumed = certificate.assumptions
         self._bounds = tuple(zip(assumed.input_lower, assumed.input_upper, strict=True))
+        self._clip = clip3
 
     def __call__(self, state, reference, snap) -> tuple[list[float], bool, list[float]]:
         """(clipped feedback (3,), whether clipped, wrench [f_t, T_x, T_y, T_z] (4,)).
@@ -175,9 +176,7 @@ class RateLaw:
         error = [state[i] - reference[i] for i in range(3)]
         error += [state[6 + i] - reference[3 + i] for i in range(3)]
         error += [ay / G - ry, rx - ax / G, rdx - rate_x, rate_y - rdy]
-        raw = self._polynomials(error)
-        feedback = [low if u < low else high if u > high else u
-                    for u, (low, high) in zip(raw, self._bounds, strict=True)]  # fmt: skip
+        feedback, clipped = self._clip(self._polynomials(error), self._bounds)
         k_t, v_x, v_y = feedback
         thrust = (law.mass * G + k_t) / c
         scale = 2.0 * c_dot / c
@@ -196,4 +195,4 @@ class RateLaw:
             Iy * dwy + (Ix - Iz) * wz * wx,
             Iz * dwz + (Iy - Ix) * wx * wy,
         ]
-        return feedback, feedback != raw, wrench
+        return feedback, clipped, wrench

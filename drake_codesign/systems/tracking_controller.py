@@ -127,6 +127,22 @@ def _flat_scalar_variables(assumptions, state8, reference) -> list[float]:
     ]
 
 
+def clip3(raw: list[float], bounds) -> tuple[list[float], bool]:
+    """``raw`` (3,) clipped to ``bounds`` ((low, high),) * 3, and whether any entry was clipped.
+
+    min(max(u, low), high) written out, without the builtins' or a comprehension's call cost
+    (most of a clip at every sample); NaN passes unclipped.
+    """
+    (low_0, high_0), (low_1, high_1), (low_2, high_2) = bounds
+    u_0, u_1, u_2 = raw
+    clipped = [
+        low_0 if u_0 < low_0 else high_0 if u_0 > high_0 else u_0,
+        low_1 if u_1 < low_1 else high_1 if u_1 > high_1 else u_1,
+        low_2 if u_2 < low_2 else high_2 if u_2 > high_2 else u_2,
+    ]
+    return clipped, clipped != raw
+
+
 class ClippedController:
     """The certificate's controller on floats: k(z), clipped to the certificate's input bounds.
 
@@ -158,10 +174,7 @@ class ClippedController:
         For the UAV ``state8`` (8,) [p, v, phi, theta] and the reference [p, v, a, j] (12,).
         """
         raw = self._polynomials(scalar_controller_variables(self._certificate, state8, reference))
-        # min(max(u, low), high), without the builtins' call cost (most of a clip); NaN passes.
-        command = [low if u < low else high if u > high else u
-                   for u, (low, high) in zip(raw, self._bounds, strict=True)]  # fmt: skip
-        return command, command != raw
+        return clip3(raw, self._bounds)
 
 
 class TrackingController(LeafSystem):
