@@ -245,10 +245,15 @@ def summary_table(result: CodesignResult) -> str:
     """The closing table: per UAV every error group against its bound, then the chain."""
     c = result.certificate
     ok = {True: "ok", False: "FAIL"}
-    model = "rigid body under the rate law" if c.mode == "flat-rate" else "8-state model"
+    period = result.simulation.dense_trace.sample_period  # the control period, s
+    model = (
+        f"rigid body under the continuous-time rate law; flown sampled every {period:g} s, "
+        "which is checked, not proven"
+        if c.mode == "flat-rate"
+        else "8-state model"
+    )
     claim = f"proof for the {model}" if c.proof else "numerically checked, not a proof"
     attitude_unit = "ratio" if c.mode in ("flat", "flat-rate") else "rad"
-    period = result.simulation.dense_trace.sample_period
     lines = [
         f"mission {result.mission.name}: certificate {result.certificate_name} "
         f"({c.mode}, {claim}), wind {result.wind:g} m/s^2 (assumed <= {c.assumptions.wind:g})",
