@@ -508,41 +508,14 @@ def synthesize_axes(settings: SynthesisSettings, progress=None) -> AxesSynthesis
         SynthesisError: a block has no valid certificate (message: block, statuses).
     """
     start = time.perf_counter()
-    solvers = engine.choose_solvers(settings.solver)
-    used_solvers: set[str] = set()
-    steps: list[StepReport] = []
-    solutions = []
-    for block in axis_blocks(settings):
-        statuses: list[str] = []
-
-        def report(lam, extent, status, accepted, seconds, used, block=block, statuses=statuses):
-            statuses.append(status)
-            used_solvers.add(used)
-            step = StepReport(
-                f"axis-{block.name}",
-                0,
-                extent,
-                f"{status} (lam={lam:.3g})",
-                used,
-                accepted,
-                seconds,
-                engine.peak_memory_mib(),
-            )
-            steps.append(step)
-            if progress is not None:
-                progress(step)
-
-        solution = solve_axis(block, settings, solvers, report)
-        if solution is None:
-            raise SynthesisError(
-                f"axis {block.name}: no valid certificate (disturbance "
-                f"{block.disturbance:.3g} m/s^2; solver: "
-                f"{', '.join(describe_status(s) for s in sorted(set(statuses)))})"
-            )
-        solutions.append(solution)
-    K = np.zeros((3, 8))
-    for solution in solutions:
-        K[solution.block.output, list(solution.block.indices)] = solution.K
+    solutions, K, steps, used_solvers = solve_blocks(
+        axis_blocks(settings),
+        lambda block, solvers, report: solve_axis(block, settings, solvers, report),
+        settings,
+        8,
+        lambda block: f"disturbance {block.disturbance:.3g} m/s^2",
+        progress,
+    )
     return AxesSynthesisResult(
         settings,
         tuple(solutions),
@@ -578,3 +551,54 @@ def search_axes(
             if best is None or bound < best[0]:
                 best = (bound, candidate, result)
     return None if best is None else (best[1], best[2])
+
+
+def solve_blocks(blocks, solve, settings: SynthesisSettings, n_variables: int, detail, progress):
+    """Solves each per-axis block with ``solve(block, solvers, report)`` (None: no valid
+    certificate) and assembles the feedback.
+
+    ``report(lam, extent, status, accepted, seconds, solver)`` records one solver call as a
+    :class:`StepReport` (and passes it to ``progress``); ``detail(block)`` is the block's
+    part of the error message.
+
+    Returns:
+        (solutions, K (3, n_variables), steps, the names of the solvers used).
+
+    Raises:
+        SynthesisError: a block has no valid certificate (message: block, detail, statuses).
+    """
+    solvers = engine.choose_solvers(settings.solver)
+    used_solvers: set[str] = set()
+    steps: list[StepReport] = []
+    solutions = []
+    for block in blocks:
+        statuses: list[str] = []
+
+        def report(lam, extent, status, accepted, seconds, used, block=block, statuses=statuses):
+            statuses.append(status)
+            used_solvers.add(used)
+            step = StepReport(
+                f"axis-{block.name}",
+                0,
+                extent,
+                f"{status} (lam={lam:.3g})",
+                used,
+                accepted,
+                seconds,
+                engine.peak_memory_mib(),
+            )
+            steps.append(step)
+            if progress is not None:
+                progress(step)
+
+        solution = solve(block, solvers, report)
+        if solution is None:
+            raise SynthesisError(
+                f"axis {block.name}: no valid certificate ({detail(block)}; solver: "
+                f"{', '.join(describe_status(s) for s in sorted(set(statuses)))})"
+            )
+        solutions.append(solution)
+    K = np.zeros((3, n_variables))
+    for solution in solutions:
+        K[solution.block.output, list(solution.block.indices)] = solution.K
+    return solutions, K, steps, used_solvers

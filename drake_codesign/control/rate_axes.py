@@ -35,7 +35,8 @@ from pydrake.solvers import MathematicalProgram
 from pydrake.symbolic import Polynomial, Variables
 
 from drake_codesign.control import engine
-from drake_codesign.control.engine import StepReport, SynthesisError, describe_status
+from drake_codesign.control.axes import solve_blocks
+from drake_codesign.control.engine import StepReport
 from drake_codesign.control.flat_rate import RateLawParameters, RotorBudget, rotor_budget
 from drake_codesign.control.lmi import golden_section_argmax, refined_multipliers
 from drake_codesign.control.settings import SynthesisSettings
@@ -321,34 +322,17 @@ def synthesize_rate_axes(settings: SynthesisSettings, progress=None) -> RateSynt
         SynthesisError: a block has no valid certificate (message: block, statuses).
     """
     start = time.perf_counter()
-    solvers = engine.choose_solvers(settings.solver)
     rotors = budget(settings)
-    steps: list[StepReport] = []
-    used_solvers: set[str] = set()
-    solutions = []
-    for block in rate_blocks(settings):
-        statuses: list[str] = []
-
-        def report(lam, extent, status, accepted, seconds, used, block=block, statuses=statuses):
-            statuses.append(status)
-            used_solvers.add(used)
-            step = StepReport(f"axis-{block.name}", 0, extent, f"{status} (lam={lam:.3g})",
-                              used, accepted, seconds, engine.peak_memory_mib())  # fmt: skip
-            steps.append(step)
-            if progress is not None:
-                progress(step)
-
-        solution = solve_block(block, settings, solvers, report)
-        if solution is None:
-            raise SynthesisError(
-                f"axis {block.name}: no valid certificate (disturbance {block.disturbance:.3g} "
-                f"m/s^2, feedback limit {block.feedback_limit:.3g}; solver: "
-                f"{', '.join(describe_status(s) for s in sorted(set(statuses)))})"
-            )
-        solutions.append(solution)
-    K = np.zeros((3, 10))
-    for solution in solutions:
-        K[solution.block.output, list(solution.block.indices)] = solution.K
+    solutions, K, steps, used_solvers = solve_blocks(
+        rate_blocks(settings),
+        lambda block, solvers, report: solve_block(block, settings, solvers, report),
+        settings,
+        10,
+        lambda block: (
+            f"disturbance {block.disturbance:.3g} m/s^2, feedback limit {block.feedback_limit:.3g}"
+        ),
+        progress,
+    )
     return RateSynthesisResult(settings, rotors, tuple(solutions), K, tuple(steps),
                                ", ".join(sorted(used_solvers)),
                                time.perf_counter() - start)  # fmt: skip
