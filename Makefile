@@ -23,14 +23,15 @@ $(TEST_STAMP): $(STAMP)
 demo: $(STAMP)
 	$(BIN)/drake-codesign run fbl-reach-avoid --out out/fbl-reach-avoid
 
-## The default test suite (slow tests deselected).
+## The default test suite (slow tests deselected), one pytest worker per core (pytest-xdist;
+## a file's tests stay on one worker, so its module fixtures are built once).
 test: $(TEST_STAMP)
 	$(BIN)/ruff check drake_codesign tests analysis notebooks_export
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n auto --dist loadfile
 
 ## Everything, including slow tests.
 test-all: $(TEST_STAMP)
-	$(BIN)/python -m pytest -q -m ''
+	$(BIN)/python -m pytest -q -n auto --dist loadfile -m ''
 
 lint: $(TEST_STAMP)
 	$(BIN)/ruff check drake_codesign tests analysis notebooks_export

@@ -143,6 +143,10 @@ def test_replay_renders_and_animates_offline_in_chromium(replay):
                 " return [d.textContent, d.style.display, r.left, r.top]; })"
             )
             duration = page.evaluate("() => viewer.animator.duration")
+            autoplayed = page.evaluate("() => viewer.animator.mixer.time")
+            # The replay autoplays once; on a loaded machine it may have played to its end
+            # (and paused) before this line, so rewind it and play it from the start.
+            page.evaluate("() => { viewer.animator.reset(); viewer.animator.play(); }")
             start = page.evaluate("() => viewer.animator.mixer.time")
             page.wait_for_timeout(1500)
             later = page.evaluate("() => viewer.animator.mixer.time")
@@ -156,6 +160,7 @@ def test_replay_renders_and_animates_offline_in_chromium(replay):
     for text, display, left, top in placed:  # every label shown inside the 800 x 600 view
         assert display == "block" and 0 <= left <= 800 and 0 <= top <= 600, (text, left, top)
     assert duration == pytest.approx(MISSION.horizon, abs=0.2)
+    assert autoplayed > 0  # it plays on its own when opened
     assert later > start
     pixels = np.asarray(Image.open(io.BytesIO(screenshot)).convert("L"), dtype=float)
     assert pixels.std() > 5.0  # not a blank page
