@@ -299,7 +299,11 @@ def mission_certificate(mission: Mission, wind: float = 0.0) -> tuple[str, Certi
     for mode in ("flat-rate", None):
         try:
             return select_certificate(
-                mission.limits, wind=wind, mode=mode, spline=mission.planner.spline
+                mission.limits,
+                wind=wind,
+                mode=mode,
+                spline=mission.planner.spline,
+                segment_duration=mission.planner.segment_duration,
             )
         except InputError:
             pass
@@ -307,7 +311,11 @@ def mission_certificate(mission: Mission, wind: float = 0.0) -> tuple[str, Certi
     asked = f"|v| <= {limits.velocity:g}, |a| <= {limits.acceleration:g}, |j| <= {limits.jerk:g}"
     shipped = [Certificate.load(path) for path in shipped_certificates().values()]
     covering = [
-        c.assumptions.wind for c in shipped if c.covers(limits, spline=mission.planner.spline)
+        c.assumptions.wind
+        for c in shipped
+        if c.covers(
+            limits, spline=mission.planner.spline, segment_duration=mission.planner.segment_duration
+        )  # fmt: skip
     ]
     if covering:
         what = (
@@ -375,7 +383,8 @@ def plan_for_certificate(
     """
     from drake_codesign.planning import plan
 
-    certificate.check_covers(mission.limits, source=certificate_name, spline=mission.planner.spline)
+    certificate.check_covers(mission.limits, source=certificate_name, spline=mission.planner.spline,
+                             segment_duration=mission.planner.segment_duration)  # fmt: skip
     margin = required_margin(mission.spec, certificate.delta_position, certificate.delta_velocity)
     log.info(
         "certificate %s: delta_position %.3f m -> required robustness margin %.3f m",

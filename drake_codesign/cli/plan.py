@@ -102,7 +102,8 @@ def _margin(
     else:
         name, certificate = mission_certificate(mission)
         source = f"the mission's default certificate {name}; --delta 0 plans without a margin"
-    certificate.check_covers(mission.limits, source=name, spline=mission.planner.spline)
+    certificate.check_covers(mission.limits, source=name, spline=mission.planner.spline,
+                             segment_duration=mission.planner.segment_duration)  # fmt: skip
     deltas = {
         "delta": certificate.delta,
         "delta_position": certificate.delta_position,

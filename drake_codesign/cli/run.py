@@ -108,9 +108,12 @@ def _certificate(args: argparse.Namespace, mission: Mission) -> tuple[str, Certi
     if args.controller:
         name, certificate = resolve_certificate(args.controller)
         spline = mission.planner.spline
-        if not certificate.covers(mission.limits, spline=spline):
-            certificate.check_covers(mission.limits, source=name, spline=spline)  # exit 2
-        if not certificate.covers(mission.limits, wind=args.wind, spline=spline):
+        segment = mission.planner.segment_duration
+        if not certificate.covers(mission.limits, spline=spline, segment_duration=segment):
+            certificate.check_covers(mission.limits, source=name, spline=spline,
+                                     segment_duration=segment)  # exit 2  # fmt: skip
+        if not certificate.covers(mission.limits, wind=args.wind, spline=spline,
+                                  segment_duration=segment):  # fmt: skip
             log.warning(
                 "warning: %s assumes wind <= %g m/s^2, the flight has %g: the chain's wind "
                 "link fails (exit 4); add --synthesize to synthesize a certificate for it",
@@ -123,7 +126,10 @@ def _certificate(args: argparse.Namespace, mission: Mission) -> tuple[str, Certi
         return _synthesize(mission, args.wind)
     name, certificate = mission_certificate(mission, wind=args.wind)
     if not certificate.covers(  # a mission's `controller` key
-        mission.limits, wind=args.wind, spline=mission.planner.spline
+        mission.limits,
+        wind=args.wind,
+        spline=mission.planner.spline,
+        segment_duration=mission.planner.segment_duration,
     ):
         log.warning(
             "warning: the mission's certificate %s assumes wind <= %g m/s^2, the flight has "
@@ -155,7 +161,11 @@ def _synthesize(mission: Mission, wind: float) -> tuple[str, Certificate, float]
         covering = [
             (c.assumptions.wind, -c.delta_position, stem)
             for c, stem in covering
-            if c.covers(mission.limits, spline=mission.planner.spline)
+            if c.covers(
+                mission.limits,
+                spline=mission.planner.spline,
+                segment_duration=mission.planner.segment_duration,
+            )  # fmt: skip
         ]
         if not covering:
             raise InputError(

@@ -47,6 +47,12 @@ class Assumptions:
         wind: per-axis bound on the wind acceleration, m/s^2 (0: no wind assumed).
         snap: per-axis |s_hat| bound, m/s^4 (flat-rate certificates); None: not assumed
             (then not written to the file).
+        hold_period: the law's wrench is held for at most this long, s (flat-rate
+            certificates that prove the sample-and-hold,
+            :mod:`drake_codesign.control.hold_allowance`); None: the continuous-time law
+            only, the hold is not covered (not written to the file).
+        crackle: with hold_period: per-axis bound of |d snap / dt| between samples, m/s^5;
+            the snap may jump only at sample instants (not written when None).
     """
 
     velocity: float | None
@@ -60,6 +66,8 @@ class Assumptions:
     g: float = 9.81
     wind: float = 0.0
     snap: float | None = None
+    hold_period: float | None = None
+    crackle: float | None = None
 
 
 @dataclass(frozen=True)
@@ -111,8 +119,9 @@ class Certificate:
         assumptions = asdict(self.assumptions)
         assumptions["input_lower"] = list(self.assumptions.input_lower)
         assumptions["input_upper"] = list(self.assumptions.input_upper)
-        if assumptions["snap"] is None:
-            del assumptions["snap"]
+        for key in ("snap", "hold_period", "crackle"):
+            if assumptions[key] is None:
+                del assumptions[key]
         return {
             "format": FORMAT,
             "mode": self.mode,
@@ -160,6 +169,8 @@ class Certificate:
         source: str = "certificate",
         wind: float | None = None,
         spline: str | None = None,
+        segment_duration: float | None = None,
+        control_period: float | None = None,
     ) -> None:
         """Raises InputError unless the certificate's assumptions cover the mission's limits.
 
@@ -170,8 +181,19 @@ class Certificate:
             spline: the plan's spline family (``"min-jerk"``, ``"min-snap"``); a certificate
                 with a snap assumption needs a jerk-continuous plan, so it covers
                 ``"min-snap"`` only (None, unknown: not covered).
+            segment_duration: the plan's segment duration, s; control_period: the flight
+                computer's sample period, s (None: the default flight computer's,
+                ``ControlTiming().attitude_period``). A certificate with
+                ``assumptions.hold_period`` (a proven sample-and-hold) covers a flight only
+                when the segment duration is given, the period is at most hold_period,
+                every segment break (where a min-snap plan's snap jumps) is a sample
+                instant (segment_duration a whole number of periods) and the plan's
+                crackle bound 7 snap / segment_duration is within ``assumptions.crackle``.
+                Without hold_period they are not checked.
         """
         assumed = self.assumptions
+        if assumed.hold_period is not None:
+            _check_hold(assumed, limits, source, segment_duration, control_period)
         if assumed.snap is not None and spline != "min-snap":
             raise InputError(
                 source,
@@ -204,13 +226,65 @@ class Certificate:
                 f"certificate assumes wind <= {assumed.wind:g} m/s^2, asked for {wind:g}",
             )
 
-    def covers(self, limits, wind: float | None = None, spline: str | None = None) -> bool:
+    def covers(
+        self,
+        limits,
+        wind: float | None = None,
+        spline: str | None = None,
+        segment_duration: float | None = None,
+        control_period: float | None = None,
+    ) -> bool:
         """True when :meth:`check_covers` would not raise."""
         try:
-            self.check_covers(limits, wind=wind, spline=spline)
+            self.check_covers(limits, wind=wind, spline=spline,
+                              segment_duration=segment_duration,
+                              control_period=control_period)  # fmt: skip
         except InputError:
             return False
         return True
+
+
+def _check_hold(assumed: Assumptions, limits, source, segment_duration, control_period) -> None:
+    """The hold assumption of :meth:`Certificate.check_covers` (raises InputError)."""
+    from drake_codesign.control.hold_allowance import min_snap_crackle
+
+    h = assumed.hold_period
+    if control_period is None:
+        from drake_codesign.systems.parameters import ControlTiming
+
+        control_period = float(ControlTiming().attitude_period)
+    if segment_duration is None:
+        raise InputError(
+            source,
+            "assumptions.hold_period",
+            f"certificate proves a wrench held for at most {h:g} s with snap jumps on the "
+            f"sample grid only: the plan's segment duration must be given to check it",
+        )
+    if control_period > h * (1.0 + _LIMIT_TOLERANCE):
+        raise InputError(
+            source,
+            "assumptions.hold_period",
+            f"certificate proves a hold of at most {h:g} s, the flight holds for "
+            f"{control_period:g} s",
+        )
+    ratio = segment_duration / control_period
+    if abs(ratio - round(ratio)) > 1e-9 * max(ratio, 1.0) or round(ratio) < 1:
+        raise InputError(
+            source,
+            "assumptions.hold_period",
+            f"the plan's snap jumps every {segment_duration:g} s, off the {control_period:g} s "
+            f"sample grid: certificate assumes snap jumps only at sample instants",
+        )
+    snap = getattr(limits, "snap", None)
+    crackle = None if snap is None else min_snap_crackle(snap, segment_duration)
+    if crackle is None or crackle > assumed.crackle * (1.0 + _LIMIT_TOLERANCE):
+        raise InputError(
+            source,
+            "assumptions.crackle",
+            f"certificate assumes |d snap/dt| <= {assumed.crackle:g} m/s^5 per axis between "
+            f"samples, the plan allows "
+            + ("an unbounded snap" if crackle is None else f"{crackle:g} (7 snap / segment)"),
+        )
 
 
 def write_json_atomically(path: Path, data: Any) -> None:
@@ -345,6 +419,8 @@ def _assumptions_from_json(data: Any, source: str, number) -> Assumptions:
         g=number("assumptions.g", data.get("g", defaults.g)),
         wind=number("assumptions.wind", data.get("wind", defaults.wind), minimum=0.0),
         snap=optional("snap"),
+        hold_period=optional("hold_period"),
+        crackle=optional("crackle"),
     )
 
 
@@ -355,7 +431,12 @@ def shipped_certificates() -> dict[str, Path]:
 
 
 def select_certificate(
-    limits, wind: float = 0.0, mode: str | None = None, spline: str | None = None
+    limits,
+    wind: float = 0.0,
+    mode: str | None = None,
+    spline: str | None = None,
+    segment_duration: float | None = None,
+    control_period: float | None = None,
 ) -> tuple[str, Certificate]:
     """The shipped certificate with the smallest delta_position that covers ``limits``.
 
@@ -363,7 +444,8 @@ def select_certificate(
         limits: the mission's :class:`~drake_codesign.mission.Limits`.
         wind: the wind bound it must also cover, m/s^2.
         mode: only certificates of this mode (``"paper"``, ``"improved"``); None: any.
-        spline: the plan's spline family (see :meth:`Certificate.check_covers`).
+        spline, segment_duration, control_period: the plan's spline family, segment
+            duration and the flight's control period (see :meth:`Certificate.check_covers`).
 
     Raises InputError when no shipped certificate covers them.
     """
@@ -372,7 +454,9 @@ def select_certificate(
         certificate = Certificate.load(path)
         if mode not in (None, certificate.mode):
             continue
-        if certificate.covers(limits, wind=wind, spline=spline):
+        if certificate.covers(limits, wind=wind, spline=spline,
+                              segment_duration=segment_duration,
+                              control_period=control_period):  # fmt: skip
             candidates.append((certificate.delta_position, name, certificate))
     if not candidates:
         raise InputError(

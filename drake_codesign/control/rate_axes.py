@@ -10,6 +10,14 @@ the inputs)::
 with gamma in [g - a, g + a], |d| <= wind + kappa T / m, |d_z| <= wind. Each block gets a
 quadratic V_k = e' P e and a linear feedback K e; the set is {max(V_x, V_y, V_z) <= 1}.
 
+With ``settings.hold_period`` the blocks also carry the proven inter-sample allowance of
+the sample-and-hold (:mod:`drake_codesign.control.hold_allowance`): |d| grows by tilt *
+thrust_drift, |d_z| by thrust_drift, and the x/y chains get a second disturbance
+|w| <= ratio_drift in their last row (de9 = v_y + w). The allowance depends on the solved
+(P, K) through their feedback rates, so :func:`synthesize_rate_axes` iterates: solve with
+an allowance, recompute it from the solution, keep the solution when the recomputed one
+is within what the blocks carried, else solve again with the larger one.
+
 The conditions, in the variables Q = P^-1 and Y = K Q (convex for a fixed S-procedure
 multiplier lam, searched on a grid as in :mod:`drake_codesign.control.axes`), are
 polynomial SOS conditions in Drake indeterminates (:func:`drake_codesign.control.engine.
@@ -17,7 +25,8 @@ add_sos`): for every gain vertex the quadratic form in (z, s)
 
     -2 z' (A Q + B Y) z - lam z' Q z - 2 s d' z + lam s^2
 
-is SOS (the S-procedure form of dV/dt <= 0 on {V = 1} for every |d| <= d_max), and with a
+is SOS for every disturbance vertex d (the S-procedure form of dV/dt <= 0 on {V = 1} for
+every d in the box; z -> -z maps d to -d, so (d_v, +-d_u) are the vertices), and with a
 pole radius r the form (z, y) -> r z'Qz + 2 z'(A Q + B Y) y + r y'Qy is SOS. The
 ellipsoid-in-slab conditions |K e| <= V and |e_i| <= limit on {V_k <= 1} are genuine
 matrix inequalities ([[V^2, Y], [Y', Q]] >= 0) and linear bounds on Q_ii. Every solution
@@ -28,22 +37,31 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from pydrake.solvers import MathematicalProgram
 from pydrake.symbolic import Polynomial, Variables
 
 from drake_codesign.control import engine
-from drake_codesign.control.axes import solve_blocks
-from drake_codesign.control.engine import StepReport
+from drake_codesign.control.axes import pole_margin, solve_blocks
+from drake_codesign.control.engine import StepReport, SynthesisError
 from drake_codesign.control.flat_rate import RateLawParameters, RotorBudget, rotor_budget
+from drake_codesign.control.hold_allowance import (
+    BlockRates,
+    HoldAllowance,
+    HoldInfeasibleError,
+    hold_allowance,
+)
 from drake_codesign.control.lmi import golden_section_argmax, refined_multipliers
 from drake_codesign.control.settings import SynthesisSettings
 from drake_codesign.control.uncertain_model import InconsistentLimitsError
 
 _TIGHTEN = 1e-5
 _LAMBDA_GRID = tuple(np.geomspace(0.05, 60.0, 16))
+_SHRINK = (1e-4, 1e-3)  # relative shrinks of a near-miss candidate (axes._shrunk_to_pass)
+_HOLD_ITERATIONS = 8  # allowance fixed-point rounds (synthesize_rate_axes)
+_HOLD_INFLATION = 1.1  # each round carries the recomputed allowance raised by this factor
 
 
 @dataclass(frozen=True)
@@ -60,6 +78,8 @@ class RateBlock:
         disturbance: bound of the additive term in the velocity row, m/s^2.
         feedback_limit: |K e| must stay below this on the block's ellipsoid (N or 1/s^2).
         state_limits: (index in the block, bound) pairs: |e_i| <= bound on the ellipsoid.
+        input_disturbance: x/y: bound of the additive term in the last row (the hold's
+            ratio drift, 1/s^2); 0: none.
     """
 
     name: str
@@ -69,6 +89,7 @@ class RateBlock:
     disturbance: float
     feedback_limit: float
     state_limits: tuple[tuple[int, float], ...]
+    input_disturbance: float = 0.0
 
     @property
     def size(self) -> int:
@@ -91,11 +112,19 @@ class RateBlock:
             vertices.append((A, B))
         return vertices
 
-    def disturbance_vector(self) -> np.ndarray:
-        """(n,) the disturbance vertex (velocity row)."""
+    def disturbance_vertices(self) -> list[np.ndarray]:
+        """(n,) vertices of the disturbance box up to sign: velocity row d_v and, with an
+        input disturbance d_u, (d_v, +d_u) and (d_v, -d_u) in (velocity, last) rows."""
         d = np.zeros(self.size)
         d[1] = self.disturbance
-        return d
+        if self.input_disturbance == 0.0 or self.size < 4:
+            return [d]
+        vertices = []
+        for sign in (1.0, -1.0):
+            v = d.copy()
+            v[3] = sign * self.input_disturbance
+            vertices.append(v)
+        return vertices
 
 
 def law_parameters(settings: SynthesisSettings) -> RateLawParameters:
@@ -131,18 +160,53 @@ def budget(settings: SynthesisSettings) -> RotorBudget:
     return result
 
 
-def rate_blocks(settings: SynthesisSettings) -> tuple[RateBlock, RateBlock, RateBlock]:
-    """The x, y, z blocks of ``settings`` (module docstring)."""
+def rate_blocks(
+    settings: SynthesisSettings, allowance: HoldAllowance | None = None
+) -> tuple[RateBlock, RateBlock, RateBlock]:
+    """The x, y, z blocks of ``settings`` (module docstring), carrying ``allowance``."""
     s = settings
     rotors = budget(s)
     low, high = s.g - s.acceleration, s.g + s.acceleration
     leak = s.thrust_deviation * rotors.tilt / s.mass
     V = rotors.feedback_limit
     limits = ((2, s.angle_limit), (3, s.rate_limit))
-    x = RateBlock("x", (0, 3, 7, 8), 2, (low, high), s.wind + leak, V, limits)
-    y = RateBlock("y", (1, 4, 6, 9), 1, (-high, -low), s.wind + leak, V, limits)
-    z = RateBlock("z", (2, 5), 0, (1.0 / s.mass, 1.0 / s.mass), s.wind, s.thrust_deviation, ())
+    d_xy, d_z, d_u = s.wind + leak, s.wind, 0.0
+    if allowance is not None:
+        d_xy = max(d_xy, allowance.velocity_disturbance)
+        d_z = s.wind + allowance.thrust_drift
+        d_u = allowance.ratio_drift
+    x = RateBlock("x", (0, 3, 7, 8), 2, (low, high), d_xy, V, limits, d_u)
+    y = RateBlock("y", (1, 4, 6, 9), 1, (-high, -low), d_xy, V, limits, d_u)
+    z = RateBlock("z", (2, 5), 0, (1.0 / s.mass, 1.0 / s.mass), d_z, s.thrust_deviation, ())
     return x, y, z
+
+
+def allowance_of(
+    settings: SynthesisSettings,
+    blocks: tuple[RateBlock, RateBlock, RateBlock],
+    P,
+    K,
+    rates: tuple[BlockRates, BlockRates, BlockRates] | None = None,
+) -> HoldAllowance:
+    """The hold allowance of solved blocks (P, K: one (n, n) and (n,) per block), or of
+    given ``rates`` (x, y, z).
+
+    Raises:
+        HoldInfeasibleError: the drift outgrows its bound at this hold period.
+    """
+    s = settings
+    if rates is None:
+        rates = tuple(BlockRates.of(b, p, k) for b, p, k in zip(blocks, P, K, strict=True))
+    x, y, z = rates
+    xy = BlockRates(*(max(a, b) for a, b in zip(
+        (x.feedback_rate, x.velocity_gain, x.input_gain),
+        (y.feedback_rate, y.velocity_gain, y.input_gain), strict=True)))  # fmt: skip
+    return hold_allowance(
+        hold_period=s.hold_period, crackle=s.crackle, acceleration=s.acceleration,
+        jerk=s.jerk, snap=s.snap, rate_limit=s.rate_limit,
+        thrust_deviation=s.thrust_deviation, wind=s.wind, law=law_parameters(s),
+        budget=budget(s), xy=xy, z=z,
+    )  # fmt: skip
 
 
 def vertex_gram(P, K, lam, A, B, d) -> np.ndarray:
@@ -167,14 +231,30 @@ def recheck(block: RateBlock, P: np.ndarray, K: np.ndarray) -> float:
     P_inv = np.linalg.inv(P)
     margins = [block.feedback_limit - math.sqrt(max(K @ P_inv @ K, 0.0))]
     margins += [bound - math.sqrt(P_inv[i, i]) for i, bound in block.state_limits]
-    d = block.disturbance_vector()
     for A, B in block.vertex_matrices():
+        for d in block.disturbance_vertices():
 
-        def min_eig(lam, A=A, B=B):
-            return np.linalg.eigvalsh(vertex_gram(P, K, lam, A, B, d))[0]
+            def min_eig(lam, A=A, B=B, d=d):
+                return np.linalg.eigvalsh(vertex_gram(P, K, lam, A, B, d))[0]
 
-        margins.append(min_eig(golden_section_argmax(min_eig, 0.0, 1e3, 100)))
+            margins.append(min_eig(golden_section_argmax(min_eig, 0.0, 1e3, 100)))
     return float(min(margins))
+
+
+def _shrunk_to_pass(block: RateBlock, P: np.ndarray, K: np.ndarray) -> tuple[np.ndarray, float]:
+    """(P, its :func:`recheck` margin), or the first (1 + eps) P, eps in _SHRINK, that
+    passes when P misses (the solver meets the slab inequality to its tolerance only, see
+    :func:`drake_codesign.control.axes._shrunk_to_pass`); the re-check decides."""
+    margin = -1.0
+    for eps in (0.0, *_SHRINK):
+        candidate = P * (1.0 + eps)
+        try:
+            margin = recheck(block, candidate, K)
+        except np.linalg.LinAlgError:
+            margin = -1.0
+        if margin >= 0:
+            return candidate, margin
+    return P, margin
 
 
 def _quadratic_form(prog: MathematicalProgram, matrix: np.ndarray, name: str):
@@ -193,14 +273,14 @@ def _solve_block(block: RateBlock, lam: float, settings: SynthesisSettings, solv
         Q = prog.NewSymmetricContinuousVariables(n, "Q")
         Y = prog.NewContinuousVariables(1, n, "Y")
         tau = prog.NewContinuousVariables(1, "tau")[0]
-        d = block.disturbance_vector()
         for A, B in block.vertex_matrices():
             closed = A @ Q + B @ Y
             top = -(closed + closed.T) - lam * Q
-            M = np.block([[top, -d[:, None]], [-d[None, :], np.array([[lam]])]])
-            p, u = _quadratic_form(prog, M, "zs")
-            engine.add_sos(prog, p, list(u), 1, margin=settings.lmi_margin, min_degree=1,
-                           name="invariance")  # fmt: skip
+            for d in block.disturbance_vertices():
+                M = np.block([[top, -d[:, None]], [-d[None, :], np.array([[lam]])]])
+                p, u = _quadratic_form(prog, M, "zs")
+                engine.add_sos(prog, p, list(u), 1, margin=settings.lmi_margin, min_degree=1,
+                               name="invariance")  # fmt: skip
             if settings.max_pole_radius is not None:
                 r = settings.max_pole_radius
                 N = np.block([[r * Q, closed], [closed.T, r * Q]])
@@ -263,11 +343,8 @@ def solve_block(block: RateBlock, settings: SynthesisSettings, solvers, progress
         ok, extent = False, math.nan
         accepted = False
         if P is not None and np.all(np.isfinite(P)) and np.all(np.isfinite(K)):
-            try:
-                margin = recheck(block, P, K)
-            except np.linalg.LinAlgError:
-                margin = -1.0
-            ok = margin >= 0
+            P, margin = _shrunk_to_pass(block, P, K)
+            ok = margin >= 0 and pole_margin(block, K, settings.max_pole_radius) >= 0
             if ok:
                 extent = float(math.sqrt(np.linalg.inv(P)[0, 0]))
             if ok and (not best or extent < best["extent"]):
@@ -296,6 +373,9 @@ class RateSynthesisResult:
         settings: what was synthesized.  budget: the rotor budget the blocks were sized by.
         blocks: (x, y, z).  K: (3, 10) feedback [k_t, v_x, v_y] = K e.
         steps: one report per solver call.  solver: solver(s) used.  wall_time_s: s.
+        allowance: with ``settings.hold_period``: the allowance the blocks carry (None
+            without).  required: the allowance recomputed from the solution (within
+            ``allowance``: the hold is proven).
     """
 
     settings: SynthesisSettings
@@ -305,6 +385,8 @@ class RateSynthesisResult:
     steps: tuple[StepReport, ...]
     solver: str
     wall_time_s: float
+    allowance: HoldAllowance | None = None
+    required: HoldAllowance | None = None
 
     def error_bounds(self) -> np.ndarray:
         """(10,) max |e_i| over the product set."""
@@ -314,25 +396,80 @@ class RateSynthesisResult:
         return bounds
 
 
-def synthesize_rate_axes(settings: SynthesisSettings, progress=None) -> RateSynthesisResult:
-    """Solves the x, y and z blocks of a flat-rate ``settings``.
-
-    Raises:
-        InconsistentLimitsError: the limits leave no room for a controller.
-        SynthesisError: a block has no valid certificate (message: block, statuses).
-    """
-    start = time.perf_counter()
-    rotors = budget(settings)
-    solutions, K, steps, used_solvers = solve_blocks(
-        rate_blocks(settings),
+def _solve_blocks(settings: SynthesisSettings, blocks, progress):
+    return solve_blocks(
+        blocks,
         lambda block, solvers, report: solve_block(block, settings, solvers, report),
         settings,
         10,
         lambda block: (
             f"disturbance {block.disturbance:.3g} m/s^2, feedback limit {block.feedback_limit:.3g}"
-        ),
+            + (
+                f", ratio drift {block.input_disturbance:.3g} 1/s^2"
+                if block.input_disturbance
+                else ""
+            )
+        ),  # fmt: skip
         progress,
     )
+
+
+def synthesize_rate_axes(settings: SynthesisSettings, progress=None) -> RateSynthesisResult:
+    """Solves the x, y and z blocks of a flat-rate ``settings``.
+
+    With ``settings.hold_period``: rounds of (solve with an allowance, recompute it from
+    the solution with :func:`allowance_of`) from the allowance of zero feedback rates, each
+    carrying the last recomputed one raised by _HOLD_INFLATION, until the recomputed
+    allowance is within the carried one (at most _HOLD_ITERATIONS rounds).
+
+    Raises:
+        InconsistentLimitsError: the limits leave no room for a controller.
+        SynthesisError: a block has no valid certificate (message: block, statuses), or
+            the hold allowance has no fixed point at this hold period.
+    """
+    start = time.perf_counter()
+    rotors = budget(settings)
+    allowance = required = None
+    if settings.hold_period is None:
+        solutions, K, steps, used_solvers = _solve_blocks(settings, rate_blocks(settings), progress)
+    else:
+        zero = BlockRates(0.0, 0.0, 0.0)
+        steps, used_solvers = [], set()
+        try:
+            required = allowance_of(settings, rate_blocks(settings), [None] * 3, [None] * 3,
+                                    rates=(zero, zero, zero))  # fmt: skip
+        except HoldInfeasibleError as error:
+            raise SynthesisError(f"hold allowance: {error}") from None
+        for _ in range(_HOLD_ITERATIONS):
+            allowance = required
+            blocks = rate_blocks(settings, allowance)
+            solutions, K, round_steps, round_solvers = _solve_blocks(settings, blocks, progress)
+            steps += round_steps
+            used_solvers |= round_solvers
+            try:
+                required = allowance_of(settings, blocks, [b.P for b in solutions],
+                                        [b.K for b in solutions])  # fmt: skip
+            except HoldInfeasibleError as error:
+                raise SynthesisError(f"hold allowance: {error}") from None
+            if allowance.covers(required):
+                break
+            required = replace(
+                required,
+                thrust_drift=max(required.thrust_drift, allowance.thrust_drift) * _HOLD_INFLATION,
+                ratio_drift=max(required.ratio_drift, allowance.ratio_drift) * _HOLD_INFLATION,
+                velocity_disturbance=max(
+                    required.velocity_disturbance, allowance.velocity_disturbance
+                )
+                * _HOLD_INFLATION,
+            )
+        else:
+            raise SynthesisError(
+                f"hold allowance: no fixed point in {_HOLD_ITERATIONS} rounds at hold "
+                f"{settings.hold_period:g} s (last carried ratio drift "
+                f"{allowance.ratio_drift:.3g} 1/s^2, thrust drift {allowance.thrust_drift:.3g} "
+                f"m/s^2; the solution needs {required.ratio_drift:.3g}, "
+                f"{required.thrust_drift:.3g})"
+            )
     return RateSynthesisResult(settings, rotors, tuple(solutions), K, tuple(steps),
                                ", ".join(sorted(used_solvers)),
-                               time.perf_counter() - start)  # fmt: skip
+                               time.perf_counter() - start, allowance, required)  # fmt: skip

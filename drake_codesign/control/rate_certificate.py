@@ -23,26 +23,53 @@ from drake_codesign.control.flat_rate import FLAT_RATE_VARIABLES
 from drake_codesign.control.polynomial import MaxOfPolynomials, SparsePolynomial
 from drake_codesign.control.rate_axes import RateSynthesisResult, law_parameters
 
-SOUNDNESS = (
+_COMMON = (
     "proof for the true rigid-body dynamics (12 states, Newton-Euler, any yaw) under the "
-    "flat-rate law in continuous time, with the wrench realized exactly: the law makes "
-    "every axis an exact linear chain (x: e1, e4, e8, e9; y: e2, e5, e7, e10; z: e3, e6) "
-    "with one gain interval and a proven bound on the thrust feedback leaking through the "
-    "tilt (drake_codesign.control.flat_rate); the rotor budget proves that on the set every "
+    "flat-rate law, with the wrench realized exactly: the law makes every axis an exact "
+    "linear chain (x: e1, e4, e8, e9; y: e2, e5, e7, e10; z: e3, e6) with one gain interval "
+    "and a proven bound on the thrust feedback leaking through the tilt "
+    "(drake_codesign.control.flat_rate); the rotor budget proves that on the set every "
     "squared rotor speed stays in [0, w_max^2], so the mixer reproduces the wrench exactly "
     "(no clamp); |w_z| <= Omega holds for Ix = Iy because dw_z = k_r (c - w_z) with |c| <= "
     "Omega (for Ix != Iy it is checked by simulation only; run checks it on the flight "
     "at the dense samples). Per-axis vertex conditions "
-    "stated as SOS conditions through Drake's native SOS, re-checked with numpy. Not "
-    "covered by the proof (checked by simulation only): the 100 Hz sample-and-hold of "
-    "the law (the wrench is held for 10 ms; no inter-sample allowance is proven; the "
-    "planned snap, which jumps at every segment break, is held from the last sample, "
-    "exact only with every break on the sample grid: run refuses a segment_duration that "
-    "is not a whole number of control periods) and the "
-    "reference's snap, which must be bounded (a min-snap plan; min-jerk plans' jerk jumps "
-    "make the reference ratio rates jump). Rotor speeds are set instantly in the plant "
-    "(no rotor dynamics is simulated, so none is neglected)."
+    "stated as SOS conditions through Drake's native SOS, re-checked with numpy. "
 )
+_SIMULATION = (
+    "The simulated plant is integrated by fixed-step second-order Runge-Kutta at the "
+    "inner-loop period (10 ms by default; drake_codesign.sim): its integration error is "
+    "not bounded by the proof (the proof is for the exact rigid body), only measured "
+    "against finer steps. Rotor speeds are set instantly in the plant (no rotor dynamics "
+    "is simulated, so none is neglected)."
+)
+
+SOUNDNESS = (
+    _COMMON + "The law is proven in continuous time. Not covered by the proof (checked by "
+    "simulation only): the 100 Hz sample-and-hold of the law (the wrench is held for 10 "
+    "ms; this certificate has no assumptions.hold_period, so no inter-sample allowance is "
+    "proven: the proven allowance of drake_codesign.control.hold_allowance has no fixed "
+    "point at 100 Hz at these limits, see docs/DESIGN.md; the planned snap, which jumps at "
+    "every segment break, is held from the last sample, exact only with every break on the "
+    "sample grid: run refuses a segment_duration that is not a whole number of control "
+    "periods) and the reference's snap, which must be bounded (a min-snap plan; min-jerk "
+    "plans' jerk jumps make the reference ratio rates jump). " + _SIMULATION
+)
+
+
+def hold_soundness(hold_period: float, crackle: float) -> str:
+    """notes.soundness of a certificate that proves the sample-and-hold."""
+    return (
+        _COMMON + f"The sample-and-hold is proven: with the wrench held for at most "
+        f"{hold_period:g} s (assumptions.hold_period) and a reference whose snap jumps only "
+        f"at sample instants and changes by at most {crackle:g} m/s^5 per axis in between "
+        "(assumptions.crackle; a min-snap plan with every segment break on the sample grid "
+        "and 7 snap / segment_duration within it), every block carries the proven "
+        "inter-sample allowance (notes.hold_allowance, drake_codesign.control."
+        "hold_allowance: the held thrust's and torque's drift against the law's, bounded "
+        "on the set by analytic bounds, not by sampling) as a bounded disturbance, and the "
+        "allowance recomputed from the solved blocks is within the one they carry. The "
+        "reference's snap must be bounded (a min-snap plan). " + _SIMULATION
+    )
 
 
 def quadratic_form(P: np.ndarray, indices: tuple[int, ...], n_vars: int) -> SparsePolynomial:
@@ -84,7 +111,9 @@ def certificate_from_rate_axes(result: RateSynthesisResult) -> Certificate:
         "v_y (1/s^2)] (drake_codesign.control.flat_rate)",
         "set": "{V <= eta}, V = max(V_x, V_y, V_z): one ellipsoid per axis (x: e1, e4, e8, "
         "e9; y: e2, e5, e7, e10; z: e3, e6)",
-        "soundness": SOUNDNESS,
+        "soundness": (
+            SOUNDNESS if result.allowance is None else hold_soundness(s.hold_period, s.crackle)
+        ),
         "rate_law": law_parameters(s).to_json(),
         "rotor_budget": result.budget.to_json(),
         "angle_limit": s.angle_limit,
@@ -106,6 +135,11 @@ def certificate_from_rate_axes(result: RateSynthesisResult) -> Certificate:
         },
         "steps": step_notes(result.steps),
     }
+    if result.allowance is not None:
+        notes["hold_allowance"] = result.allowance.to_json()
+        notes["hold_allowance_required"] = result.required.to_json()
+        for b in result.blocks:
+            notes["axes"][b.block.name]["ratio_drift_bound"] = b.block.input_disturbance
     controller = {
         "thrust": linear_polynomial(result.K[0]),
         "u_x": linear_polynomial(result.K[1]),

@@ -88,6 +88,12 @@ class SynthesisSettings:
             the feed-forward of the ratio accelerations; a min-snap plan bounds it).
         rate_limit: flat-rate mode: bound of the ratio-rate errors |e9|, |e10| on the set,
             1/s (a design choice like angle_limit; it sizes the rotor budget).
+        hold_period: flat-rate mode: the law's wrench is held for at most this long, s (the
+            flight computer's sample period); the blocks then carry the proven inter-sample
+            allowance (:mod:`drake_codesign.control.hold_allowance`). None: continuous-time
+            law only (the hold is not covered).
+        crackle: flat-rate mode with ``hold_period``: per-axis bound of the reference's
+            snap rate between samples, m/s^5 (a min-snap plan: 7 snap / segment_duration).
     """
 
     mode: str = "paper"
@@ -115,6 +121,8 @@ class SynthesisSettings:
     k_degree: int = 2
     snap: float | None = None
     rate_limit: float = 0.3
+    hold_period: float | None = None
+    crackle: float | None = None
 
     def assumptions(self) -> Assumptions:
         """The assumptions a certificate made with these settings claims."""
@@ -123,6 +131,8 @@ class SynthesisSettings:
             acceleration=self.acceleration,
             jerk=self.jerk if self.mode != "paper" else None,
             snap=self.snap if self.mode == "flat-rate" else None,
+            hold_period=self.hold_period if self.mode == "flat-rate" else None,
+            crackle=self.crackle if self.mode == "flat-rate" else None,
             input_lower=tuple(self.input_lower),
             input_upper=tuple(self.input_upper),
             mass=self.mass,
@@ -346,7 +356,9 @@ def _validated(key: str, value: Any, source: str) -> Any:
         if isinstance(value, bool) or not isinstance(value, int) or value < 0:
             raise InputError(source, key, f"expected a non-negative integer, got {value!r}")
         return value
-    if key in ("velocity", "jerk", "snap", "max_pole_radius") and value is None:
+    if key in ("velocity", "jerk", "snap", "max_pole_radius", "hold_period", "crackle") and (
+        value is None
+    ):
         return None
     number = _number(key, value, source)
     if number < 0 or (number == 0 and key not in ("wind", "acceleration", "allowance")):
@@ -379,3 +391,11 @@ def _check_consistency(settings: SynthesisSettings, source: str) -> None:
         )
     if settings.mode == "flat-rate" and settings.snap is None:
         raise InputError(source, "snap", "flat-rate mode needs a snap bound (min-snap plans)")
+    if (settings.hold_period is None) != (settings.crackle is None):
+        raise InputError(
+            source,
+            "hold_period" if settings.hold_period is None else "crackle",
+            "the inter-sample allowance needs both hold_period and crackle",
+        )
+    if settings.hold_period is not None and settings.mode != "flat-rate":
+        raise InputError(source, "hold_period", "a hold allowance is a flat-rate setting")

@@ -17,6 +17,18 @@ error map along the state and the reference), and checks:
 * feedback bounds: [k_t, v_x, v_y] inside the certificate's input bounds;
 * delta: the sampled set and the ellipsoids' exact extents inside the delta boxes.
 
+A certificate that proves the sample-and-hold (``assumptions.hold_period``,
+:mod:`drake_codesign.control.hold_allowance`) gets two more checks:
+
+* hold allowance, a numpy re-check of the proof: the blocks rebuilt from the certificate
+  with the allowance it carries (``notes.hold_allowance``) pass the vertex re-check of
+  :func:`~drake_codesign.control.rate_axes.recheck`, and the allowance recomputed from V's
+  and the controller's matrices is within the carried one;
+* the held law on the rigid body, sampled: from points of the set and references at their
+  bounds (crackle at its vertices), the wrench of the sample is held for one hold period
+  (RK4 of the rigid body) and the drift of the chain inputs against the law's at each
+  substep stays inside the allowance.
+
 Sampling can refute a certificate, not prove it.
 """
 
@@ -37,6 +49,7 @@ from drake_codesign.control.flat_rate import (
     rigid_body_rates,
     state_from_error,
 )
+from drake_codesign.control.hold_allowance import HoldAllowance, HoldInfeasibleError
 from drake_codesign.control.polynomial import polynomial_parts
 from drake_codesign.control.verify import CheckResult, VerificationReport, VerifyOptions
 from drake_codesign.errors import InputError
@@ -44,6 +57,7 @@ from drake_codesign.systems.mixer import squared_rotor_speeds
 from drake_codesign.systems.parameters import QuadrotorParameters
 
 _STEP = 1e-5  # s, central difference of the error map along the flow
+_HOLD_SUBSTEPS = 16  # RK4 steps per hold period of the sampled held flight
 
 
 def rotor_parameters(law: RateLawParameters) -> QuadrotorParameters:
@@ -159,6 +173,159 @@ class _Problem:
         return np.vstack(points)
 
 
+def feedback_gains(certificate: Certificate) -> np.ndarray:
+    """(3, 10) K of the certificate's linear controller [k_t, v_x, v_y] = K e."""
+    eye = np.eye(len(FLAT_RATE_VARIABLES))
+    zero = np.zeros((1, len(FLAT_RATE_VARIABLES)))
+    return np.stack(
+        [np.asarray(certificate.controller[k](eye)) - np.asarray(certificate.controller[k](zero))
+         for k in CONTROLLER_OUTPUTS]
+    )  # fmt: skip
+
+
+def held_drift(
+    error: np.ndarray,
+    reference: tuple[np.ndarray, ...],
+    crackle: np.ndarray,
+    gains: np.ndarray,
+    law: RateLawParameters,
+    period: float,
+    substeps: int = _HOLD_SUBSTEPS,
+) -> dict[str, np.ndarray]:
+    """The drift of the chain inputs within one hold on the rigid body, sampled.
+
+    From plant states with errors ``error`` (n, 10) and the reference (a, j, s (n, 3), yaw
+    psi (n,), body yaw rate w_z (n,)) at the sample, the law's wrench is held for
+    ``period`` s while the reference moves with constant ``crackle`` (n, 3), m/s^5 (RK4,
+    ``substeps`` steps). At every substep the error derivative under the held wrench is
+    compared with the one under the law evaluated there (a central difference of the error
+    map along the difference of the two plant derivatives; it is linear in it).
+
+    Returns:
+        per point (n,): ``ratio`` max |w| (1/s^2, the e9/e10 rows), ``thrust`` max
+        |delta_f| (m/s^2, the e6 row), ``velocity`` max |delta_f r_x|, |delta_f r_y|.
+    """
+    acceleration, jerk, snap, psi, w_z = reference
+    n = len(error)
+    zero = np.zeros((n, 3))
+    g = law.g
+    state = state_from_error(error, zero, zero, acceleration, jerk, psi, w_z, g)
+    held = flat_rate_wrench(state, error @ gains.T, acceleration, jerk, snap, law)
+
+    def flow(x):
+        return rigid_body_rates(x, held, zero, law)
+
+    worst = {"ratio": np.zeros(n), "thrust": np.zeros(n), "velocity": np.zeros(n)}
+    dt = period / substeps
+    x = state
+    for k in range(substeps):
+        k1 = flow(x)
+        k2 = flow(x + 0.5 * dt * k1)
+        k3 = flow(x + 0.5 * dt * k2)
+        k4 = flow(x + dt * k3)
+        x = x + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+        t = (k + 1) * dt
+        c = crackle
+        p = acceleration * t**2 / 2 + jerk * t**3 / 6 + snap * t**4 / 24 + c * t**5 / 120
+        v = acceleration * t + jerk * t**2 / 2 + snap * t**3 / 6 + c * t**4 / 24
+        a = acceleration + jerk * t + snap * t**2 / 2 + c * t**3 / 6
+        j = jerk + snap * t + c * t**2 / 2
+        s = snap + c * t
+        e = flat_rate_error(x, p, v, a, j, g)
+        law_wrench = flat_rate_wrench(x, e @ gains.T, a, j, s, law)
+        change = flow(x) - rigid_body_rates(x, law_wrench, zero, law)
+        h = 1e-4
+        d = (flat_rate_error(x + h * change, p, v, a, j, g)
+             - flat_rate_error(x - h * change, p, v, a, j, g)) / (2 * h)  # fmt: skip
+        worst["ratio"] = np.maximum(worst["ratio"], np.abs(d[:, 8:10]).max(axis=1))
+        worst["thrust"] = np.maximum(worst["thrust"], np.abs(d[:, 5]))
+        worst["velocity"] = np.maximum(worst["velocity"], np.abs(d[:, 3:5]).max(axis=1))
+    return worst
+
+
+def _hold_checks(problem: _Problem, options: VerifyOptions, source: str, rng, say):
+    """The two hold checks of the module docstring (a certificate with hold_period)."""
+    from drake_codesign.control.rate_axes import allowance_of, rate_blocks, recheck
+    from drake_codesign.control.settings import SynthesisSettings
+
+    c, a = problem.c, problem.a
+    notes = c.notes
+    try:
+        carried = HoldAllowance.from_json(notes["hold_allowance"])
+        settings = SynthesisSettings(
+            mode="flat-rate", model="axes", acceleration=a.acceleration, jerk=a.jerk,
+            snap=a.snap, wind=a.wind, mass=a.mass, Ix=a.Ix, Iy=a.Iy, g=a.g,
+            angle_limit=float(notes["angle_limit"]), rate_limit=float(notes["rate_limit_per_s"]),
+            thrust_deviation=float(notes["thrust_deviation_N"]),
+            max_pole_radius=notes.get("max_pole_radius"), hold_period=a.hold_period,
+            crackle=a.crackle,
+        )  # fmt: skip
+    except (KeyError, TypeError, ValueError) as error:
+        raise InputError(source, "notes.hold_allowance", f"bad or missing: {error}") from None
+    say("hold allowance: numpy re-check of the blocks with it, and recomputed from V and K")
+    from drake_codesign.control.rate_axes import law_parameters
+
+    gains = feedback_gains(c)
+    blocks = rate_blocks(settings, carried)
+    P = [problem.blocks[k][1] for k in range(3)]
+    K = [gains[b.output, list(b.indices)] for b in blocks]
+    margins = [recheck(b, p, k) for b, p, k in zip(blocks, P, K, strict=True)]
+    detail = f"carried {carried.ratio_drift:.3g} 1/s^2, {carried.thrust_drift:.3g} m/s^2"
+    if law_parameters(settings) != problem.law:
+        margins.append(-1.0)
+        detail += "; notes.rate_law differs from the law the allowance is computed for"
+    try:
+        required = allowance_of(settings, blocks, P, K)
+        margins += [
+            carried.ratio_drift - required.ratio_drift,
+            carried.thrust_drift - required.thrust_drift,
+            carried.velocity_disturbance - required.velocity_disturbance,
+        ]
+        detail += f"; required {required.ratio_drift:.3g}, {required.thrust_drift:.3g}"
+    except HoldInfeasibleError as error:
+        margins.append(-1.0)
+        detail += f"; {error}"
+    proof = CheckResult(
+        f"hold allowance (proof re-check, numpy): blocks invariant with the {a.hold_period:g} "
+        "s hold's drift, recomputed allowance within the carried one",
+        len(margins),
+        float(min(margins)),
+        detail,
+    )
+    n = max(options.n_boundary // 4, 8)
+    say(f"held law: {n} holds of {a.hold_period:g} s on the rigid body")
+    inside = problem.boundary(n, rng) * rng.uniform(0.0, 0.98, (n, 1))
+    h = a.hold_period
+    shrink = {
+        "acceleration": a.acceleration - (a.jerk * h + a.snap * h**2 / 2 + a.crackle * h**3 / 6),
+        "jerk": a.jerk - (a.snap * h + a.crackle * h**2 / 2),
+        "snap": a.snap - a.crackle * h,
+    }
+    acceleration, jerk, snap, psi, w_z = problem.references(n, rng)
+    reference = (
+        acceleration * max(shrink["acceleration"], 0.0) / a.acceleration,
+        jerk * max(shrink["jerk"], 0.0) / a.jerk,
+        snap * max(shrink["snap"], 0.0) / a.snap,
+        psi,
+        w_z,
+    )
+    crackle = rng.choice([-1.0, 1.0], (n, 3)) * a.crackle
+    drift = held_drift(inside, reference, crackle, gains, problem.law, h)
+    margin = min(
+        float((carried.ratio_drift - drift["ratio"]).min()),
+        float((carried.thrust_drift - drift["thrust"]).min()),
+        float((carried.velocity_disturbance - drift["velocity"]).min()),
+    )
+    sampled = CheckResult(
+        "held law on the rigid body (sampled): chain-input drift within the allowance",
+        n * _HOLD_SUBSTEPS,
+        margin,
+        f"max ratio drift {drift['ratio'].max():.3g} of {carried.ratio_drift:.3g} 1/s^2, "
+        f"thrust drift {drift['thrust'].max():.3g} of {carried.thrust_drift:.3g} m/s^2",
+    )
+    return proof, sampled
+
+
 def verify_flat_rate(
     certificate: Certificate,
     options: VerifyOptions | None = None,
@@ -224,6 +391,8 @@ def verify_flat_rate(
             f"extents {np.round(exact, 4).tolist()}",
         ),
     )
+    if problem.a.hold_period is not None:
+        checks += _hold_checks(problem, options, source, rng, say)
     return VerificationReport(checks)
 
 
