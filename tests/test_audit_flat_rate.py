@@ -8,12 +8,15 @@ be un-marked) the day the hole is closed. analysis/audit_flat_rate.py is the aud
 from __future__ import annotations
 
 import importlib.util
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from drake_codesign.mission import load_mission
+from drake_codesign.control.certificate import Certificate, shipped_certificates
+from drake_codesign.errors import InputError
+from drake_codesign.mission import Limits, load_mission
 from drake_codesign.pipeline import mission_certificate
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -45,19 +48,22 @@ def _audit_script():
     return module
 
 
-def _fly_counterexample(period: float) -> tuple[float, int, int]:
+def _fly_counterexample(
+    period: float, switch: float = 0.0301, name: str = "flat-rate-map1-calm"
+) -> tuple[float, int, int]:
     """The audit's counterexample on flat-rate-map1-calm: a point of the set's boundary
-    (block y on its ellipsoid), an admissible reference (bang-bang snap, |a| <= 2, |j| <= 5,
-    |s| <= 40, seed 2), calm; the FlightComputer at ``period``, RK3 at 1e-9.
-    Returns (max V/eta on a 1 ms log, mixer clamps, feedback clips)."""
+    (block y on its ellipsoid), a reference inside the a/j/s boxes (bang-bang snap switching
+    every ``switch`` s, |a| <= 2, |j| <= 5, |s| <= 40, seed 2), calm; the FlightComputer at
+    ``period``, RK3 at 1e-9. Returns (max V/eta on a 1 ms log, mixer clamps, feedback clips).
+    """
     audit_flat_rate = _audit_script()
-    audit = audit_flat_rate.Audit("flat-rate-map1-calm")
+    audit = audit_flat_rate.Audit(name)
     e = np.array([0.00071, 0.0084, 3e-05, -0.00113, -0.00528, -0.0001, 0.01208, -0.00049,
                   -0.00188, -0.01945])  # fmt: skip
     e = e / np.sqrt(audit.values(e).max())
     a0, j0 = np.array([-1.999, -1.998, 1.999]), np.array([4.996, -5.0, -4.975])
     rng = np.random.default_rng(2)
-    trajectory = audit_flat_rate.bang_bang_reference(audit.box, 1.2, 0.0301, rng, a0, j0)
+    trajectory = audit_flat_rate.bang_bang_reference(audit.box, 1.2, switch, rng, a0, j0)
     a = trajectory.derivative(2).value(0.0)[:, 0]
     j = trajectory.derivative(3).value(0.0)[:, 0]
     start = audit_flat_rate.state_of(e, a, j, 3.127, 0.0095, audit.params.g)
@@ -87,18 +93,40 @@ def test_fast_sampled_law_stays_in_its_set_from_the_boundary():
     assert peak <= 1.0 + 1e-6 and clamps == 0 and clips == 0
 
 
+def test_a_hold_certificate_refuses_the_counterexample_reference():
+    """(a) The counterexample's snap jumps every 30.1 ms, off the 10 ms sample grid (one
+    0.6 ms after a sample): a certificate that proves the hold (assumptions.hold_period,
+    crackle) does not cover it, as a plan of that segment duration or at its crackle."""
+    base = Certificate.load(shipped_certificates()["flat-rate-map1-calm"])
+    held = replace(base, assumptions=replace(base.assumptions, hold_period=0.01, crackle=280.0))
+    limits = Limits(velocity=1.0, acceleration=2.0, jerk=5.0, snap=40.0)
+    with pytest.raises(InputError, match="off the 0.01 s sample grid"):
+        held.check_covers(limits, spline="min-snap", segment_duration=0.0301, control_period=0.01)
+    with pytest.raises(InputError, match="assumptions.crackle|crackle"):
+        held.check_covers(limits, spline="min-snap", segment_duration=0.03, control_period=0.01)
+    held.check_covers(limits, spline="min-snap", segment_duration=1.0, control_period=0.01)
+
+
+def test_100_hz_flight_with_snap_jumps_on_the_grid_stays_in_its_set():
+    """(b), checked by simulation, not proven: the same boundary point and reference family,
+    the snap switching every 30 ms (on the 10 ms grid, constant in between): the 100 Hz
+    flight of flat-rate-map1-calm stays in its set (V/eta 1.0 at the start, never above)."""
+    peak, clamps, clips = _fly_counterexample(0.01, switch=0.03)
+    assert peak <= 1.0 + 1e-9 and clamps == 0 and clips == 0
+
+
 @pytest.mark.xfail(
     strict=True,
-    reason="audit: the 100 Hz sample-and-hold of the flat-rate law is not covered "
-    "(notes.soundness: no inter-sample allowance) and it leaves the certified set: "
-    "flat-rate-map1-calm from a boundary point (block y) with an admissible bang-bang-snap "
-    "reference reaches V/eta = 1.291 at t = 0.19 s (zero clamps, zero clips); at 500 Hz "
-    "and 1 kHz it stays <= 1. Mechanism: the reference's snap switches (-40 -> +40 m/s^4) at "
-    "t = 0.1806 s, 0.6 ms after a sample; the law holds the old snap's feed-forward "
-    "d2rho/dt2 for 9.4 ms, so de10/dt is off by about 80/gamma = 6.8 1/s^2 and e10 moves "
-    "by 0.063 1/s (a third of its 0.2 1/s bound) in one hold. Min-snap plans' snap jumps at "
-    "every waypoint too (up to 66.7 m/s^4 at snap 40); only breaks on the sample grid "
-    "(segment_duration a multiple of 10 ms) avoid it",
+    reason="audit: the 100 Hz sample-and-hold of the flat-rate law is not proven "
+    "(flat-rate-map1-calm has no assumptions.hold_period: the proven allowance of "
+    "control/hold_allowance.py has no fixed point at 100 Hz at these limits, the smallest "
+    "proven hold at map1 is 2 ms with delta_position 86 mm). This counterexample's reference "
+    "breaks the hold assumption (snap jumps at t = 0.1806 s, 0.6 ms after a sample; a hold "
+    "certificate refuses it, test above) and reaches V/eta = 1.291 at t = 0.19 s (zero "
+    "clamps, zero clips; at 500 Hz and 1 kHz it stays <= 1); with the snap jumps on the "
+    "grid the 100 Hz flight stays <= 1 (test above, checked, not proven). Mechanism: the "
+    "law holds the old snap's feed-forward d2rho/dt2 for 9.4 ms, so de10/dt is off by about "
+    "80/gamma = 6.8 1/s^2 and e10 moves by 0.063 1/s (a third of its 0.2 1/s bound)",
 )
 def test_100_hz_law_stays_in_its_set_from_the_boundary():
     peak, _, _ = _fly_counterexample(0.01)
