@@ -154,11 +154,23 @@ def check_segment_grid(mission: Mission, certificate: Certificate, control_perio
     time: ``segment_duration`` an integer multiple of ``control_period`` (relative
     tolerance 1e-9). Other modes: no check.
 
+    A certificate that proves the sample-and-hold (``assumptions.hold_period``) is also
+    checked against this flight's ``control_period`` (:meth:`Certificate.check_covers`).
+
     Raises:
-        InputError: (mission file, ``planner.segment_duration``) off the grid.
+        InputError: (mission file, ``planner.segment_duration``) off the grid; (certificate,
+            ``assumptions.hold_period`` or ``.crackle``) a hold it does not cover.
     """
     if certificate.mode != "flat-rate":
         return
+    if certificate.assumptions.hold_period is not None:
+        certificate.check_covers(
+            mission.limits,
+            source="certificate",
+            spline=mission.planner.spline,
+            segment_duration=float(mission.planner.segment_duration),
+            control_period=control_period,
+        )
     duration = float(mission.planner.segment_duration)
     ratio = duration / control_period
     if abs(ratio - round(ratio)) > _SEGMENT_GRID_TOLERANCE * ratio:

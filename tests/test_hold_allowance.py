@@ -213,3 +213,18 @@ def test_proven_hold_flight_from_the_boundary_stays_in_its_set(held_map0):
         audit, start, trajectory, 0.37, 0.002, 1.0, np.random.default_rng(2), "python"
     )
     assert peak <= 1.0 + 1e-9 and clamps == 0 and clips == 0
+
+
+def test_settings_need_both_hold_fields(tmp_path):
+    from drake_codesign.control.settings import load_settings
+
+    path = tmp_path / "held.yaml"
+    path.write_text("mode: flat-rate\nhold_period: 0.002\ncrackle: 280\n")
+    settings = load_settings(path)
+    assert settings.hold_period == 0.002 and settings.assumptions().crackle == 280.0
+    path.write_text("mode: flat-rate\nhold_period: 0.002\n")
+    with pytest.raises(InputError, match="crackle"):
+        load_settings(path)
+    path.write_text("mode: improved\nhold_period: 0.002\ncrackle: 280\n")
+    with pytest.raises(InputError, match="hold_period"):
+        load_settings(path)

@@ -41,3 +41,12 @@ def test_case_studies_script_runs_one_mission(tmp_path):
         tmp_path,
     )  # fmt: skip
     assert "fbl-reach-avoid" in output and "PASS" in output
+
+
+def test_hold_allowance_table_runs(tmp_path):
+    output = _run(
+        [str(ROOT / "analysis" / "hold_allowance_table.py"), "--preset", "flat-rate-map0-calm",
+         "--holds", "0.05", "--radii", "20", "--no-continuous"],
+        tmp_path,
+    )  # fmt: skip
+    assert "| flat-rate-map0-calm | 0.05 | 20 | no certificate: axis x" in output

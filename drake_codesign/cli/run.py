@@ -262,6 +262,10 @@ def summary_table(result: CodesignResult) -> str:
         if c.mode == "flat-rate"
         else "8-state model"
     )
+    if c.mode == "flat-rate" and c.assumptions.hold_period is not None:
+        model = (
+            f"rigid body under the rate law sampled and held for <= {c.assumptions.hold_period:g} s"
+        )
     claim = f"proof for the {model}" if c.proof else "numerically checked, not a proof"
     attitude_unit = "ratio" if c.mode in ("flat", "flat-rate") else "rad"
     lines = [

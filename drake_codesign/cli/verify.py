@@ -23,12 +23,20 @@ _LOG = logging.getLogger("drake_codesign.verify")
 def claim_line(certificate: Certificate) -> str:
     """What the certificate claims: a proof or a numerically checked certificate."""
     if certificate.proof:
-        model = (
-            "12-state rigid body under the certificate's rate law (continuous time; the "
-            "100 Hz sampling is not covered)"
-            if certificate.mode == "flat-rate"
-            else "8-state model"
-        )
+        hold = certificate.assumptions.hold_period
+        if certificate.mode != "flat-rate":
+            model = "8-state model"
+        elif hold is None:
+            model = (
+                "12-state rigid body under the certificate's rate law (continuous time; the "
+                "100 Hz sample-and-hold is not covered: no assumptions.hold_period)"
+            )
+        else:
+            model = (
+                f"12-state rigid body under the certificate's rate law sampled and held for "
+                f"at most {hold:g} s (snap jumps only at samples, |d snap/dt| <= "
+                f"{certificate.assumptions.crackle:g} m/s^5: the hold allowance is proven)"
+            )
         return (
             f"claim: a proof for the true dynamics of the {model} (notes.proof true); "
             "the sampling above re-checks it"
