@@ -267,7 +267,10 @@ def _hold_checks(problem: _Problem, options: VerifyOptions, source: str, rng, sa
 
     gains = feedback_gains(c)
     blocks = rate_blocks(settings, carried)
-    P = [problem.blocks[k][1] for k in range(3)]
+    parts = {tuple(support): B for support, B in problem.blocks}
+    if any(tuple(b.indices) not in parts for b in blocks):  # each block's indices are sorted
+        raise InputError(source, "V", "a hold certificate needs V = max(V_x, V_y, V_z)")
+    P = [parts[tuple(b.indices)] for b in blocks]
     K = [gains[b.output, list(b.indices)] for b in blocks]
     margins = [recheck(b, p, k) for b, p, k in zip(blocks, P, K, strict=True)]
     detail = f"carried {carried.ratio_drift:.3g} 1/s^2, {carried.thrust_drift:.3g} m/s^2"
