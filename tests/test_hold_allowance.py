@@ -228,3 +228,41 @@ def test_settings_need_both_hold_fields(tmp_path):
     path.write_text("mode: improved\nhold_period: 0.002\ncrackle: 280\n")
     with pytest.raises(InputError, match="hold_period"):
         load_settings(path)
+
+
+def _held_shipped(period: float, factor: float) -> Certificate:
+    """flat-rate-map0-calm with a hold assumption of ``period`` and notes.hold_allowance
+    set to ``factor`` times the allowance its own blocks need (its sets are thin enough that
+    a 0.1 ms hold is proven by them as they are)."""
+    certificate, problem = _shipped("flat-rate-map0-calm")
+    crackle = min_snap_crackle(40.0, 1.0)
+    settings = replace(PRESETS["flat-rate-map0-calm"], hold_period=period, crackle=crackle)
+    blocks = rate_blocks(settings)
+    gains = feedback_gains(certificate)
+    P = [problem.blocks[k][1] for k in range(3)]
+    K = [gains[b.output, list(b.indices)] for b in blocks]
+    need = allowance_of(settings, blocks, P, K)
+    carried = replace(need, ratio_drift=need.ratio_drift * factor,
+                      thrust_drift=need.thrust_drift * factor,
+                      velocity_disturbance=need.velocity_disturbance * factor)  # fmt: skip
+    notes = {**certificate.notes, "hold_allowance": carried.to_json()}
+    assumptions = replace(certificate.assumptions, hold_period=period, crackle=crackle)
+    return replace(certificate, assumptions=assumptions, notes=notes)
+
+
+def test_verify_checks_the_hold_proof_and_catches_a_halved_allowance():
+    report = verify_certificate(_held_shipped(1e-4, 1.01), FAST)
+    names = [c.name for c in report.checks]
+    assert report.passed, report.lines()
+    assert any("hold allowance (proof re-check, numpy)" in n for n in names)
+    assert any("held law on the rigid body (sampled)" in n for n in names)
+    halved = verify_certificate(_held_shipped(1e-4, 0.5), FAST)
+    check = next(c for c in halved.checks if "proof re-check" in c.name)
+    assert not check.passed and not halved.passed
+    # At 1 ms the same blocks cannot carry their own allowance: the re-check fails.
+    longer = verify_certificate(_held_shipped(1e-3, 1.01), FAST)
+    assert not next(c for c in longer.checks if "proof re-check" in c.name).passed
+    # Without hold_period verify runs no hold check (the certificate does not claim it).
+    plain = verify_certificate(Certificate.load(shipped_certificates()["flat-rate-map0-calm"]),
+                               FAST)  # fmt: skip
+    assert not any("hold" in c.name for c in plain.checks)
