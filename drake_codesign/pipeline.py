@@ -154,11 +154,23 @@ def check_segment_grid(mission: Mission, certificate: Certificate, control_perio
     time: ``segment_duration`` an integer multiple of ``control_period`` (relative
     tolerance 1e-9). Other modes: no check.
 
+    A certificate that proves the sample-and-hold (``assumptions.hold_period``) is also
+    checked against this flight's ``control_period`` (:meth:`Certificate.check_covers`).
+
     Raises:
-        InputError: (mission file, ``planner.segment_duration``) off the grid.
+        InputError: (mission file, ``planner.segment_duration``) off the grid; (certificate,
+            ``assumptions.hold_period`` or ``.crackle``) a hold it does not cover.
     """
     if certificate.mode != "flat-rate":
         return
+    if certificate.assumptions.hold_period is not None:
+        certificate.check_covers(
+            mission.limits,
+            source="certificate",
+            spline=mission.planner.spline,
+            segment_duration=float(mission.planner.segment_duration),
+            control_period=control_period,
+        )
     duration = float(mission.planner.segment_duration)
     ratio = duration / control_period
     if abs(ratio - round(ratio)) > _SEGMENT_GRID_TOLERANCE * ratio:
@@ -299,7 +311,11 @@ def mission_certificate(mission: Mission, wind: float = 0.0) -> tuple[str, Certi
     for mode in ("flat-rate", None):
         try:
             return select_certificate(
-                mission.limits, wind=wind, mode=mode, spline=mission.planner.spline
+                mission.limits,
+                wind=wind,
+                mode=mode,
+                spline=mission.planner.spline,
+                segment_duration=mission.planner.segment_duration,
             )
         except InputError:
             pass
@@ -307,7 +323,11 @@ def mission_certificate(mission: Mission, wind: float = 0.0) -> tuple[str, Certi
     asked = f"|v| <= {limits.velocity:g}, |a| <= {limits.acceleration:g}, |j| <= {limits.jerk:g}"
     shipped = [Certificate.load(path) for path in shipped_certificates().values()]
     covering = [
-        c.assumptions.wind for c in shipped if c.covers(limits, spline=mission.planner.spline)
+        c.assumptions.wind
+        for c in shipped
+        if c.covers(
+            limits, spline=mission.planner.spline, segment_duration=mission.planner.segment_duration
+        )  # fmt: skip
     ]
     if covering:
         what = (
@@ -375,7 +395,8 @@ def plan_for_certificate(
     """
     from drake_codesign.planning import plan
 
-    certificate.check_covers(mission.limits, source=certificate_name, spline=mission.planner.spline)
+    certificate.check_covers(mission.limits, source=certificate_name, spline=mission.planner.spline,
+                             segment_duration=mission.planner.segment_duration)  # fmt: skip
     margin = required_margin(mission.spec, certificate.delta_position, certificate.delta_velocity)
     log.info(
         "certificate %s: delta_position %.3f m -> required robustness margin %.3f m",
