@@ -1,0 +1,124 @@
+"""Golden flights: the simulation flies today what it flew when tests/data/golden_flights.npz was
+recorded (from main's code before the flight stack was sped up), to 1e-9.
+
+Six short flights of several UAVs on the rotor-level plant (and one on the 8-state model),
+calm and windy, with an 8-state (improved, paper) and a flat-rate certificate, the fused and
+the separate layouts and a two-rate flight stack: every sampled trace column (positions,
+velocities, accelerations, attitude, rotor speeds), the held commands and the clip and clamp
+counters. A change in the flight stack's arithmetic that changes a flight shows here.
+
+Re-record (only for an intended change of the flights, saying why in the commit):
+``PYTHONPATH=. python tests/test_sim_golden.py --record``.
+"""
+
+from __future__ import annotations
+
+import argparse
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from drake_codesign.control.certificate import Certificate, shipped_certificates
+from drake_codesign.mission import fbl_reach_avoid
+from drake_codesign.sim import simulate
+from drake_codesign.systems.parameters import ControlTiming
+from drake_codesign.systems.reference import rest_to_rest_min_jerk, rest_to_rest_min_snap
+
+FIXTURE = Path(__file__).resolve().parent / "data" / "golden_flights.npz"
+TOLERANCE = 1e-9
+DURATION = 3.0
+"""s; 61 samples at the mission's 0.05 s."""
+
+
+@dataclass(frozen=True)
+class GoldenFlight:
+    """One recorded flight: certificate (shipped name), wind bound m/s^2, options of simulate."""
+
+    certificate: str
+    wind: float
+    uavs: int = 3
+    spline: str = "min-jerk"
+    model: str = "full"
+    layout: str = "fused"
+    tracking_period: float = 0.01
+
+
+FLIGHTS = {
+    "improved_calm": GoldenFlight("improved-map0", 0.0),
+    "improved_wind": GoldenFlight("improved-map0", 0.5),
+    "flat_rate_calm": GoldenFlight("flat-rate-map0-calm", 0.0, spline="min-snap"),
+    "flat_rate_wind": GoldenFlight("flat-rate-map0-calm", 0.3, spline="min-snap"),
+    "paper_two_rate_separate_wind": GoldenFlight(
+        "paper", 0.5, uavs=2, layout="separate", tracking_period=0.02
+    ),
+    "improved_ideal_wind": GoldenFlight("improved-map0", 0.5, uavs=2, model="ideal"),
+}
+
+
+def fly(flight: GoldenFlight) -> dict[str, np.ndarray]:
+    """The flight's recorded arrays: trace states (drones, n, 9), extra columns (n,) by name,
+    commands (n, 3) and counters (per drone, in mission order)."""
+    mission = fbl_reach_avoid(flight.uavs)
+    certificate = Certificate.load(shipped_certificates()[flight.certificate])
+    tour = np.array([[0, 0, 0], [0.6, 0, 0], [0.6, 0.6, -0.3], [0, 0.6, -0.3]])
+    spline = rest_to_rest_min_snap if flight.spline == "min-snap" else rest_to_rest_min_jerk
+    plan = {  # each UAV its own tour size, 2 s per segment
+        drone.name: spline(drone.start + (1.0 + 0.25 * i) * tour[[0, 1, 2]], 2.0)
+        for i, drone in enumerate(mission.drones)
+    }
+    timing = ControlTiming(tracking_period=flight.tracking_period)
+    result = simulate(
+        mission, plan, certificate, flight.wind, seed=7, model=flight.model,
+        duration=DURATION, timing=timing, layout=flight.layout,
+    )  # fmt: skip
+    names = mission.drone_names
+    arrays = {"states": result.trace.states}
+    arrays.update({f"extra:{key}": value for key, value in result.trace.extra.items()})
+    arrays["commands"] = np.stack([result.commands[name] for name in names])
+    arrays["saturation_events"] = np.array([result.saturation_events[name] for name in names])
+    arrays["mixer_clamps"] = np.array([result.mixer_clamps[name] for name in names])
+    return arrays
+
+
+@pytest.fixture(scope="module")
+def golden() -> dict[str, np.ndarray]:
+    with np.load(FIXTURE) as data:
+        return {key: data[key] for key in data.files}
+
+
+@pytest.mark.parametrize("flight", list(FLIGHTS))
+def test_flight_reproduces_the_recorded_one(golden, flight):
+    flown = fly(FLIGHTS[flight])
+    recorded = {key.split("/", 1)[1]: value for key, value in golden.items()
+                if key.startswith(f"{flight}/")}  # fmt: skip
+    assert set(flown) == set(recorded)
+    for key, value in recorded.items():
+        np.testing.assert_allclose(flown[key], value, rtol=0.0, atol=TOLERANCE, err_msg=key)
+
+
+def test_the_recorded_flights_exercise_clips_and_clamps(golden):
+    """The fixture is not all hover: some flight clips its feedback, some clamps a rotor."""
+    assert sum(int(golden[f"{f}/saturation_events"].sum()) for f in FLIGHTS) > 0
+    assert sum(int(golden[f"{f}/mixer_clamps"].sum()) for f in FLIGHTS) > 0
+
+
+def record() -> None:
+    """Flies every golden flight and writes the fixture."""
+    arrays = {}
+    for name, flight in FLIGHTS.items():
+        flown = fly(flight)
+        arrays.update({f"{name}/{key}": value for key, value in flown.items()})
+        counters = {key: value.tolist() for key, value in flown.items() if value.dtype.kind == "i"}
+        print(name, counters)
+    FIXTURE.parent.mkdir(exist_ok=True)
+    np.savez_compressed(FIXTURE, **arrays)
+    print(f"wrote {FIXTURE} ({FIXTURE.stat().st_size} bytes)")
+
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--record", action="store_true", help="(re)write the fixture")
+    if parser.parse_args().record:
+        record()
