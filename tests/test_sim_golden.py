@@ -1,14 +1,16 @@
 """Golden flights: the simulation flies today what it flew when tests/data/golden_flights.npz was
 recorded (from main's code before the flight stack was sped up), to 1e-9.
 
-Six short flights of several UAVs on the rotor-level plant (and one on the 8-state model),
-calm and windy, with an 8-state (improved, paper) and a flat-rate certificate, the fused and
-the separate layouts and a two-rate flight stack: every sampled trace column (positions,
-velocities, accelerations, attitude, rotor speeds), the held commands and the clip and clamp
-counters. A change in the flight stack's arithmetic that changes a flight shows here.
+Seven short flights of several UAVs on the rotor-level plant (and one on the 8-state model),
+calm and windy, with 8-state certificates of every mode (flat, improved, paper) and a
+flat-rate one, the fused and the separate layouts and a two-rate flight stack: every sampled
+trace column (positions, velocities, accelerations, attitude, rotor speeds), the held commands
+and the clip and clamp counters. A change in the flight stack's arithmetic that changes a
+flight shows here.
 
 Re-record (only for an intended change of the flights, saying why in the commit):
-``PYTHONPATH=. python tests/test_sim_golden.py --record``.
+``PYTHONPATH=. python tests/test_sim_golden.py --record``; this fixture was recorded with
+``PYTHONPATH`` pointing at main's tree of commit 79dff42.
 """
 
 from __future__ import annotations
@@ -46,14 +48,15 @@ class GoldenFlight:
 
 
 FLIGHTS = {
-    "improved_calm": GoldenFlight("improved-map0", 0.0),
-    "improved_wind": GoldenFlight("improved-map0", 0.5),
+    "flat_calm": GoldenFlight("improved-map0", 0.0),  # a flat-mode (8-state) certificate
+    "flat_wind": GoldenFlight("improved-map0", 0.5),
+    "improved_wind": GoldenFlight("improved-map0-calm", 0.3, uavs=2),
     "flat_rate_calm": GoldenFlight("flat-rate-map0-calm", 0.0, spline="min-snap"),
     "flat_rate_wind": GoldenFlight("flat-rate-map0-calm", 0.3, spline="min-snap"),
     "paper_two_rate_separate_wind": GoldenFlight(
         "paper", 0.5, uavs=2, layout="separate", tracking_period=0.02
     ),
-    "improved_ideal_wind": GoldenFlight("improved-map0", 0.5, uavs=2, model="ideal"),
+    "flat_ideal_wind": GoldenFlight("improved-map0", 0.5, uavs=2, model="ideal"),
 }
 
 
