@@ -29,3 +29,21 @@ def test_bench_sim_prints_its_table(tmp_path):
         ["ideal", "2"],
     ]
     assert float(rows[0][4]) == 1.0 and all(float(row[3]) > 0 for row in rows)
+
+
+ABLATION = SCRIPT.parent / "ablate_sim.py"
+
+
+def test_ablate_sim_prints_a_ratio_per_variant(tmp_path):
+    certificate = tmp_path / "lqr.json"
+    lqr_certificate().save(certificate)
+    completed = subprocess.run(
+        [sys.executable, str(ABLATION), "--controller", str(certificate), "--duration", "0.5",
+         "--repeats", "1", "--sizes", "1", "2", "--wind", "0.3"],
+        capture_output=True, text=True, timeout=120, check=True,
+    )  # fmt: skip
+    lines = completed.stdout.splitlines()
+    assert lines[1].split()[-3:] == ["free-law/base", "no-logs/base", "calm/base"]
+    rows = [line.split() for line in lines[2:]]
+    assert [row[0] for row in rows] == ["1", "2"]
+    assert all(len(row) == 6 and all(float(v) > 0 for v in row[1:]) for row in rows)
