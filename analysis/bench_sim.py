@@ -15,12 +15,20 @@ interleaved with the new runs so both see the same load, and give its real-time
 factor and the new time over the old one, in wall time and in this process's CPU
 time (on a shared machine the CPU-time ratio is the steadier one; --no-baseline:
 skip the old runs).
-Target: 16 UAVs x 20 s at >= 20x real time (not reached: the FlightComputer's
-Python update, one per UAV and control period, is about half of a step's
-instructions). On a machine shared with other jobs the timings swing by 2x from
+Target: 16 UAVs x 20 s at >= 20x real time (not reached). The FlightComputer's
+Python update, one per UAV and control period, is about 40 % of a step's
+instructions (callgrind, 16 UAVs in wind: 118k of 278k per UAV and step) but only
+a third to a half of its CPU time; making the law free (analysis/ablate_sim.py,
+``free-law``) leaves 0.55-0.66 of the time at 1-16 UAVs, so no faster law alone
+reaches the target: the rest is Drake's per-step work for the ten or so systems of
+each UAV (cache invalidation after every state and time change, event dispatch,
+the continuous-state supervector), its C++ rigid body, the wind drift (calm
+flights: about 0.7 of a windy one's time) and the loggers (about 0.8-0.95).
+On a machine shared with other jobs the timings swing by 2x from
 run to run; instruction counts do not: ``valgrind --tool=callgrind
 --collect-atstart=no --toggle-collect='drake::systems::Simulator<double>::AdvanceTo*'``
-on a short flight counts the simulation loop alone.
+on a short flight counts the simulation loop alone (444M instructions for 16 UAVs x
+1 s in wind 0.3, reproducible to 0.1 %).
 """
 
 from __future__ import annotations
