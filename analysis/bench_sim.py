@@ -58,6 +58,10 @@ def main() -> None:
         "--separate", action="store_true", help="also time the separate-systems layout (full)"
     )
     parser.add_argument(
+        "--one-diagram", action="store_true",
+        help="also fly each fleet as one Diagram (group_size = its size) for the groups/one column",
+    )  # fmt: skip
+    parser.add_argument(
         "--no-baseline", dest="baseline", action="store_false",
         help="do not fly the old configuration (Python plant) for the new/old column",
     )  # fmt: skip
@@ -75,7 +79,8 @@ def main() -> None:
           f"m/s^2, median of {args.repeats}")  # fmt: skip
     print(f"{'model':<7}{'UAVs':>5}{'wall s':>9}{'x real time':>13}{'vs 1 full':>11}"
           + (f"{'old x rt':>10}{'new/old':>9}{'(cpu)':>7}" if args.baseline else "")
-          + (f"{'separate/fused':>16}" if args.separate else ""))  # fmt: skip
+          + (f"{'separate/fused':>16}" if args.separate else "")
+          + (f"{'groups/one':>12}{'(cpu)':>7}" if args.one_diagram else ""))  # fmt: skip
     baseline = None
     for model in args.models:
         for size in args.sizes:
@@ -92,6 +97,8 @@ def main() -> None:
                 variants["separate"] = {"layout": "separate"}
             if args.baseline and model == "full":
                 variants["old"] = {"layout": "fused", "rigid_body": "python"}
+            if args.one_diagram:
+                variants["one"] = {"layout": "fused", "group_size": size}
             walls = {variant: [] for variant in variants}
             cpus = {variant: [] for variant in variants}
             for _ in range(args.repeats):  # interleaved: every variant sees the same load
@@ -116,6 +123,10 @@ def main() -> None:
             if args.separate:
                 ratio = statistics.median(walls["separate"]) / wall if "separate" in walls else None
                 row += f"{ratio:>16.2f}" if ratio else f"{'-':>16}"
+            if args.one_diagram:
+                one = statistics.median(walls["one"])
+                cpu = statistics.median(cpus["fused"]) / statistics.median(cpus["one"])
+                row += f"{wall / one:>12.2f}{cpu:>7.2f}"
             print(row)
 
 

@@ -75,6 +75,14 @@ MAX_TILT = 1.5
 _PARAMETER_TOLERANCE = 1e-9
 _STRIDE_TOLERANCE = 1e-6
 
+FLEET_GROUP_SIZE = 4
+"""UAVs per Diagram: a fleet flies as groups of this many closed loops, one Diagram and
+Simulator each, advanced in lockstep. The UAVs do not interact, so each flies exactly as
+in one fleet Diagram (fixed-step RK2 at the same step times; tests/test_sim_golden.py).
+Measured (analysis/bench_sim.py --one-diagram, shared machine): 16 UAVs as four Diagrams
+of 4 took 0.75-0.85 of the CPU time of one Diagram of 16 at the same instruction count
+per UAV and step; the per-step work of a larger Diagram outgrows the caches."""
+
 
 class SimulationDiverged(InputError):
     """A UAV's state became non-finite or it flipped: the certificate cannot fly this plan.
@@ -306,6 +314,7 @@ def simulate(
     max_step: float | None = None,
     layout: str = "fused",
     rigid_body: str = "drake",
+    group_size: int = FLEET_GROUP_SIZE,
 ) -> SimulationResult:
     """Flies every UAV of ``mission`` along its planned trajectory with the certificate controller.
 
@@ -331,6 +340,8 @@ def simulate(
         rigid_body: full model: ``"drake"`` (Drake's C++ QuadrotorPlant with our wind and
             rotors) or ``"python"`` (our QuadrotorPlant); the same ODE
             (:mod:`drake_codesign.systems.rigid_body`).
+        group_size: UAVs per Diagram (:data:`FLEET_GROUP_SIZE`); the flight does not depend
+            on it, only its speed (a size >= the fleet's: one Diagram, as before groups).
 
     Raises:
         InputError: a certificate for other UAV parameters, a missing, non-finite or
@@ -366,38 +377,50 @@ def simulate(
     )
     period = log_period(sample_period, timing)
     stride = int(round(sample_period / period))
-    fleet = make_fleet_diagram(
-        {n: trajectories[n] for n in names}, stack, sample_period, winds, dense_period=period
-    )
-    simulator = Simulator(fleet.diagram)
-    ResetIntegratorFromFlags(simulator, integrator, max_step or timing.attitude_period)
-    _set_initial_states(fleet, mission, simulator.get_mutable_context())
+    groups = []  # (fleet, simulator) per group_size UAVs, in mission order
+    if not (isinstance(group_size, int) and group_size >= 1):
+        raise ValueError(f"group_size must be an integer >= 1, got {group_size!r}")
+    for first in range(0, len(names), group_size):
+        group = names[first : first + group_size]
+        fleet = make_fleet_diagram(
+            {n: trajectories[n] for n in group}, stack, sample_period,
+            None if winds is None else {n: winds[n] for n in group}, dense_period=period,
+        )  # fmt: skip
+        simulator = Simulator(fleet.diagram)
+        ResetIntegratorFromFlags(simulator, integrator, max_step or timing.attitude_period)
+        _set_initial_states(fleet, mission, simulator.get_mutable_context())
+        groups.append((fleet, simulator))
     started, cpu_started = time.perf_counter(), time.process_time()
-    simulator.Initialize()
+    for _, simulator in groups:
+        simulator.Initialize()
     n_samples = int(round(duration / sample_period)) + 1
     chunk = max(1, int(round(1.0 / sample_period)))  # check for divergence every ~1 s
     for k in range(chunk, n_samples - 1 + chunk, chunk):
         t = min(k, n_samples - 1) * sample_period
-        simulator.AdvanceTo(t)
-        if _diverged_now(fleet, simulator.get_context()):
-            _check_divergence(fleet, simulator.get_context())
+        for _, simulator in groups:  # in lockstep: a divergence is found at the same chunk
+            simulator.AdvanceTo(t)
+        if any(_diverged_now(fleet, simulator.get_context()) for fleet, simulator in groups):
+            for fleet, simulator in groups:  # the first UAV in mission order, as one Diagram
+                _check_divergence(fleet, simulator.get_context())
         if progress is not None:
             progress(t, duration)
-    _check_divergence(fleet, simulator.get_context())  # every dense sample, once
+    for fleet, simulator in groups:
+        _check_divergence(fleet, simulator.get_context())  # every dense sample, once
     wall_time = time.perf_counter() - started
     cpu_time = time.process_time() - cpu_started
     log.debug("simulated %d UAVs for %.1f s in %.2f s", len(names), duration, wall_time)
     result = _result(
-        fleet, simulator.get_context(), certificate, n_samples, sample_period, stride, model,
-        wall_time, wind_settings,
+        [(fleet, simulator.get_context()) for fleet, simulator in groups], certificate,
+        n_samples, sample_period, stride, model, wall_time, wind_settings,
         error_acceleration_bound(trajectories, duration, model, parameters, certificate, wind),
     )  # fmt: skip
     return replace(result, cpu_time_s=cpu_time)
 
 
 def _set_initial_states(fleet: Fleet, mission, context) -> None:
-    """Each plant starts at its drone's start position and velocity, level, at rest in rotation."""
-    for drone in mission.drones:
+    """Each plant starts at its drone's start position and velocity, level, at rest in rotation
+    (the drones of ``mission`` that ``fleet`` flies)."""
+    for drone in (d for d in mission.drones if d.name in fleet.uavs):
         plant = fleet.uavs[drone.name].GetSubsystemByName("plant")
         layout = IdealState if plant.num_continuous_states() == 8 else QuadrotorState
         state = layout.Zero()
@@ -439,29 +462,32 @@ def _check_divergence(fleet: Fleet, context) -> None:
 
 
 def _result(
-    fleet: Fleet, context, certificate: Certificate, n_samples: int, sample_period: float,
-    stride: int, model: str, wall_time: float, wind: WindSettings, acceleration_bound: np.ndarray,
+    flown: list[tuple[Fleet, object]], certificate: Certificate, n_samples: int,
+    sample_period: float, stride: int, model: str, wall_time: float, wind: WindSettings,
+    acceleration_bound: np.ndarray,
 ) -> SimulationResult:  # fmt: skip
-    """Turns the logs into a SimulationResult: the sampled log's first ``n_samples`` samples
-    as the trace, the dense log's (``stride`` per sample period) up to the same time as the
-    dense trace."""
-    names = tuple(fleet.uavs)
+    """Turns the logs of the ``flown`` (fleet, root context) pairs into a SimulationResult: the
+    sampled logs' first ``n_samples`` samples as the trace, the dense logs' (``stride`` per
+    sample period) up to the same time as the dense trace; UAVs in the pairs' order."""
     sampled, errors, commands, _, _ = _log_trace(
-        fleet.sampled, context, certificate, n_samples, sample_period
-    )
+        _read_logs([(fleet.sampled, context) for fleet, context in flown]), certificate,
+        n_samples, sample_period,
+    )  # fmt: skip
     n_dense = (n_samples - 1) * stride + 1
     dense, dense_errors, _, dense_lyapunov, dense_yaw_rate = _log_trace(
-        fleet.dense, context, certificate, n_dense, sample_period / stride
-    )
+        _read_logs([(fleet.dense, context) for fleet, context in flown]), certificate,
+        n_dense, sample_period / stride,
+    )  # fmt: skip
     saturations, clamps = {}, {}
-    for name in names:
-        uav, uav_context = fleet.uavs[name], fleet.uavs[name].GetMyContextFromRoot(context)
-        saturations[name] = int(uav.GetOutputPort("saturation_events").Eval(uav_context)[0])
-        clamps[name] = (
-            int(uav.GetOutputPort("clamp_events").Eval(uav_context)[0])
-            if uav.HasOutputPort("clamp_events")
-            else 0
-        )
+    for fleet, context in flown:
+        for name, uav in fleet.uavs.items():
+            uav_context = uav.GetMyContextFromRoot(context)
+            saturations[name] = int(uav.GetOutputPort("saturation_events").Eval(uav_context)[0])
+            clamps[name] = (
+                int(uav.GetOutputPort("clamp_events").Eval(uav_context)[0])
+                if uav.HasOutputPort("clamp_events")
+                else 0
+            )
     return SimulationResult(
         trace=sampled,
         tracking_error=errors,
@@ -479,16 +505,30 @@ def _result(
     )
 
 
+def _read_logs(logs: list[tuple[FleetLog, object]]) -> tuple[np.ndarray, dict]:
+    """:meth:`FleetLog.read` of every (log, root context) pair, merged in order: sample times
+    (n,) s and UAV name -> port -> values (port size, n). Raises RuntimeError unless every
+    log sampled at the same times (the groups of one flight do)."""
+    times, merged = None, {}
+    for fleet_log, context in logs:
+        group_times, values = fleet_log.read(context)
+        if times is not None and not np.array_equal(group_times, times):
+            raise RuntimeError("the fleet's logs sampled at different times")
+        times = group_times
+        merged.update(values)
+    return times, merged
+
+
 def _log_trace(
-    log: FleetLog, context, certificate: Certificate, n: int, period: float
+    read: tuple[np.ndarray, dict], certificate: Certificate, n: int, period: float
 ) -> tuple[Trace, dict[str, np.ndarray], dict[str, np.ndarray], dict[str, np.ndarray],
            dict[str, np.ndarray]]:  # fmt: skip
-    """The first ``n`` samples (every ``period`` s) of a fleet log as a Trace (accelerations
-    NaN, i.e. absent, when the log has none), tracking errors (n, 8), when logged, commands
-    (n, 3), the certificate's V at the controller's variables (n,) and, when the full plant
-    state is logged, the body yaw rate |w_z| (n,), rad/s."""
+    """The first ``n`` samples (every ``period`` s) of a fleet log ``read`` (:func:`_read_logs`)
+    as a Trace (accelerations NaN, i.e. absent, when the log has none), tracking errors (n, 8),
+    when logged, commands (n, 3), the certificate's V at the controller's variables (n,) and,
+    when the full plant state is logged, the body yaw rate |w_z| (n,), rad/s."""
     t = period * np.arange(n)
-    times, logged = log.read(context)
+    times, logged = read
     if times.shape[0] < n or not np.allclose(times[:n], t, atol=1e-9):
         raise RuntimeError(f"logger sampled at {times[:5]}..., expected {t[:5]}...")
     names = tuple(logged)

@@ -1,7 +1,7 @@
 """Golden flights: the simulation flies today what it flew when tests/data/golden_flights.npz was
 recorded (from main's code before the flight stack was sped up), to 1e-9.
 
-Seven short flights of several UAVs on the rotor-level plant (and one on the 8-state model),
+Eight short flights of several UAVs on the rotor-level plant (and one on the 8-state model),
 calm and windy, with 8-state certificates of every mode (flat, improved, paper) and a
 flat-rate one, the fused and the separate layouts and a two-rate flight stack: every sampled
 trace column (positions, velocities, accelerations, attitude, rotor speeds), the held commands
@@ -51,6 +51,7 @@ FLIGHTS = {
     "flat_calm": GoldenFlight("improved-map0", 0.0),  # a flat-mode (8-state) certificate
     "flat_wind": GoldenFlight("improved-map0", 0.5),
     "improved_wind": GoldenFlight("improved-map0-calm", 0.3, uavs=2),
+    "flat_wind_six": GoldenFlight("improved-map0", 0.3, uavs=6),
     "flat_rate_calm": GoldenFlight("flat-rate-map0-calm", 0.0, spline="min-snap"),
     "flat_rate_wind": GoldenFlight("flat-rate-map0-calm", 0.3, spline="min-snap"),
     "paper_two_rate_separate_wind": GoldenFlight(
@@ -105,6 +106,23 @@ def test_the_recorded_flights_exercise_clips_and_clamps(golden):
     """The fixture is not all hover: some flight clips its feedback, some clamps a rotor."""
     assert sum(int(golden[f"{f}/saturation_events"].sum()) for f in FLIGHTS) > 0
     assert sum(int(golden[f"{f}/mixer_clamps"].sum()) for f in FLIGHTS) > 0
+
+
+def test_the_fleet_flies_the_same_in_groups_of_any_size():
+    """A fleet flown as groups of UAVs, one Diagram each, flies exactly as one Diagram."""
+    mission = fbl_reach_avoid(5)
+    plan = {d.name: rest_to_rest_min_jerk(np.array([d.start, d.start + 0.3]), 2.0)
+            for d in mission.drones}  # fmt: skip
+    certificate = Certificate.load(shipped_certificates()["improved-map0"])
+    flights = [simulate(mission, plan, certificate, 0.3, seed=3, duration=1.5, group_size=size)
+               for size in (1, 2, 5)]  # fmt: skip
+    for flight in flights[1:]:
+        np.testing.assert_array_equal(flight.dense_trace.states, flights[0].dense_trace.states)
+        np.testing.assert_array_equal(flight.trace.states, flights[0].trace.states)
+        assert flight.trace.drone_names == mission.drone_names
+        assert flight.mixer_clamps == flights[0].mixer_clamps
+    with pytest.raises(ValueError, match="group_size"):
+        simulate(mission, plan, certificate, duration=1.0, group_size=0)
 
 
 def record() -> None:
