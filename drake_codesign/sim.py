@@ -1,8 +1,8 @@
 """Closed-loop simulation of a fleet: plan + certificate -> flown trace, tracking errors, counters.
 
-:func:`simulate` builds the fleet Diagram (one closed loop per UAV, see
-:mod:`drake_codesign.systems.diagram`), flies it from the mission's start
-states, and turns the logs into a :class:`~drake_codesign.trace.Trace`
+:func:`simulate` builds the fleet Diagrams (one closed loop per UAV, see
+:mod:`drake_codesign.systems.diagram`; one Diagram per group of UAVs), flies them from the
+mission's start states, and turns the logs into a :class:`~drake_codesign.trace.Trace`
 (positions, velocities, accelerations; extra columns ``<drone>.phi``,
 ``<drone>.theta`` and, for the full model, rotor speeds ``<drone>.w1..w4``).
 
@@ -27,6 +27,9 @@ integrated with fixed-step second-order Runge-Kutta, one step per inner-loop
 period (chosen by measurement: flown positions agree with error-controlled RK3
 at 10x finer maximum steps to well below a millimetre, see
 tests/test_sim_accuracy.py, at about half RK3's cost).
+
+Fleet groups: the fleet flies as groups of :data:`FLEET_GROUP_SIZE` UAVs, one Diagram
+and Simulator each, advanced in lockstep (the UAVs do not interact: the same flights).
 
 Plant: the full model's rigid body is integrated by Drake's C++ ``QuadrotorPlant``
 with our wind, g and rotor numbering around it
@@ -79,9 +82,10 @@ FLEET_GROUP_SIZE = 4
 """UAVs per Diagram: a fleet flies as groups of this many closed loops, one Diagram and
 Simulator each, advanced in lockstep. The UAVs do not interact, so each flies exactly as
 in one fleet Diagram (fixed-step RK2 at the same step times; tests/test_sim_golden.py).
-Measured (analysis/bench_sim.py --one-diagram, shared machine): 16 UAVs as four Diagrams
-of 4 took 0.75-0.85 of the CPU time of one Diagram of 16 at the same instruction count
-per UAV and step; the per-step work of a larger Diagram outgrows the caches."""
+Measured (analysis/bench_sim.py --one-diagram, shared machine): 16 UAVs x 20 s as four
+Diagrams of 4 took 0.6-0.75 of the wall and CPU time of one Diagram of 16, although one
+Diagram of 8 and one of 16 both execute about 278k instructions per UAV and step
+(callgrind): a larger Diagram's per-step work outgrows the caches."""
 
 
 class SimulationDiverged(InputError):
