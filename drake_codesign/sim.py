@@ -28,8 +28,9 @@ period (chosen by measurement: flown positions agree with error-controlled RK3
 at 10x finer maximum steps to well below a millimetre, see
 tests/test_sim_accuracy.py, at about half RK3's cost).
 
-Fleet groups: the fleet flies as groups of :data:`FLEET_GROUP_SIZE` UAVs, one Diagram
-and Simulator each, advanced in lockstep (the UAVs do not interact: the same flights).
+Fleet groups: the fleet flies as groups of :data:`FLEET_GROUP_SIZE` UAVs (1: each UAV on its
+own), one Diagram and Simulator each, advanced in lockstep (the UAVs do not interact: the
+same flights).
 
 Plant: the full model's rigid body is integrated by Drake's C++ ``QuadrotorPlant``
 with our wind, g and rotor numbering around it
@@ -78,14 +79,15 @@ MAX_TILT = 1.5
 _PARAMETER_TOLERANCE = 1e-9
 _STRIDE_TOLERANCE = 1e-6
 
-FLEET_GROUP_SIZE = 4
-"""UAVs per Diagram: a fleet flies as groups of this many closed loops, one Diagram and
-Simulator each, advanced in lockstep. The UAVs do not interact, so each flies exactly as
-in one fleet Diagram (fixed-step RK2 at the same step times; tests/test_sim_golden.py).
-Measured (analysis/bench_sim.py --one-diagram, shared machine): 16 UAVs x 20 s as four
-Diagrams of 4 took 0.6-0.75 of the wall and CPU time of one Diagram of 16, although one
-Diagram of 8 and one of 16 both execute about 278k instructions per UAV and step
-(callgrind): a larger Diagram's per-step work outgrows the caches."""
+FLEET_GROUP_SIZE = 1
+"""UAVs per Diagram: a fleet flies as groups of this many closed loops (by default every UAV
+on its own), one Diagram and Simulator each, advanced in lockstep. The UAVs do not
+interact, so each flies exactly as in one fleet Diagram (fixed-step RK2 at the same step
+times; tests/test_sim_golden.py). Measured on a shared machine (load 5-7 on 2 cores), 16
+UAVs x 10 s in wind 0.3, CPU time over one Diagram of 16, medians of 3: groups of 8: 0.86,
+4: 0.73, 2: 0.66, 1: 0.57; 4 UAVs: groups of 2: 0.85, 1: 0.86; one Diagram of 8 and one of
+16 both execute about 278k instructions per UAV and step (callgrind), so a larger
+Diagram's per-step work costs more by outgrowing the caches, not by doing more."""
 
 
 class SimulationDiverged(InputError):
