@@ -15,6 +15,11 @@ interleaved with the new runs so both see the same load, and give its real-time
 factor and the new time over the old one, in wall time and in this process's CPU
 time (on a shared machine the CPU-time ratio is the steadier one; --no-baseline:
 skip the old runs).
+With --one-diagram, every row also flies the fleet as one Diagram (``group_size`` = its
+size, as before :data:`drake_codesign.sim.FLEET_GROUP_SIZE` put each UAV in a Diagram of
+its own) and gives the default's wall and CPU time over that (16 UAVs x 20 s, load 7 on
+2 cores, medians of 3: 0.57-0.72 wall, 0.62-0.65 CPU, calm and wind 0.3; 1-4 UAVs: within
+the noise of 1).
 Target: 16 UAVs x 20 s at >= 20x real time (not reached). The FlightComputer's
 Python update, one per UAV and control period, is about 40 % of a step's
 instructions (callgrind, 16 UAVs in wind: 118k of 278k per UAV and step) but only
