@@ -15,12 +15,25 @@ interleaved with the new runs so both see the same load, and give its real-time
 factor and the new time over the old one, in wall time and in this process's CPU
 time (on a shared machine the CPU-time ratio is the steadier one; --no-baseline:
 skip the old runs).
-Target: 16 UAVs x 20 s at >= 20x real time (not reached: the FlightComputer's
-Python update, one per UAV and control period, is about half of a step's
-instructions). On a machine shared with other jobs the timings swing by 2x from
+With --one-diagram, every row also flies the fleet as one Diagram (``group_size`` = its
+size, as before :data:`drake_codesign.sim.FLEET_GROUP_SIZE` put each UAV in a Diagram of
+its own) and gives the default's wall and CPU time over that (16 UAVs x 20 s, load 7 on
+2 cores, medians of 3: 0.57-0.72 wall, 0.62-0.65 CPU, calm and wind 0.3; 1-4 UAVs: within
+the noise of 1).
+Target: 16 UAVs x 20 s at >= 20x real time (not reached). The FlightComputer's
+Python update, one per UAV and control period, is about 40 % of a step's
+instructions (callgrind, 16 UAVs in wind: 118k of 278k per UAV and step) but only
+a third to a half of its CPU time; making the law free (analysis/ablate_sim.py,
+``free-law``) leaves 0.55-0.66 of the time at 1-16 UAVs, so no faster law alone
+reaches the target: the rest is Drake's per-step work for the ten or so systems of
+each UAV (cache invalidation after every state and time change, event dispatch,
+the continuous-state supervector), its C++ rigid body, the wind drift (calm
+flights: about 0.7 of a windy one's time) and the loggers (about 0.8-0.95).
+On a machine shared with other jobs the timings swing by 2x from
 run to run; instruction counts do not: ``valgrind --tool=callgrind
 --collect-atstart=no --toggle-collect='drake::systems::Simulator<double>::AdvanceTo*'``
-on a short flight counts the simulation loop alone.
+on a short flight counts the simulation loop alone (444M instructions for 16 UAVs x
+1 s in wind 0.3, reproducible to 0.1 %).
 """
 
 from __future__ import annotations
@@ -50,6 +63,10 @@ def main() -> None:
         "--separate", action="store_true", help="also time the separate-systems layout (full)"
     )
     parser.add_argument(
+        "--one-diagram", action="store_true",
+        help="also fly each fleet as one Diagram (group_size = its size) for the groups/one column",
+    )  # fmt: skip
+    parser.add_argument(
         "--no-baseline", dest="baseline", action="store_false",
         help="do not fly the old configuration (Python plant) for the new/old column",
     )  # fmt: skip
@@ -67,7 +84,8 @@ def main() -> None:
           f"m/s^2, median of {args.repeats}")  # fmt: skip
     print(f"{'model':<7}{'UAVs':>5}{'wall s':>9}{'x real time':>13}{'vs 1 full':>11}"
           + (f"{'old x rt':>10}{'new/old':>9}{'(cpu)':>7}" if args.baseline else "")
-          + (f"{'separate/fused':>16}" if args.separate else ""))  # fmt: skip
+          + (f"{'separate/fused':>16}" if args.separate else "")
+          + (f"{'groups/one':>12}{'(cpu)':>7}" if args.one_diagram else ""))  # fmt: skip
     baseline = None
     for model in args.models:
         for size in args.sizes:
@@ -84,6 +102,8 @@ def main() -> None:
                 variants["separate"] = {"layout": "separate"}
             if args.baseline and model == "full":
                 variants["old"] = {"layout": "fused", "rigid_body": "python"}
+            if args.one_diagram:
+                variants["one"] = {"layout": "fused", "group_size": size}
             walls = {variant: [] for variant in variants}
             cpus = {variant: [] for variant in variants}
             for _ in range(args.repeats):  # interleaved: every variant sees the same load
@@ -108,6 +128,10 @@ def main() -> None:
             if args.separate:
                 ratio = statistics.median(walls["separate"]) / wall if "separate" in walls else None
                 row += f"{ratio:>16.2f}" if ratio else f"{'-':>16}"
+            if args.one_diagram:
+                one = statistics.median(walls["one"])
+                cpu = statistics.median(cpus["fused"]) / statistics.median(cpus["one"])
+                row += f"{wall / one:>12.2f}{cpu:>7.2f}"
             print(row)
 
 
