@@ -53,7 +53,7 @@ def _spinning_start(omega_factor: float):
     omega = yaw_rate_limit(_flat_rate())
 
     def set_states(fleet, mission, context):
-        for drone in mission.drones:
+        for drone in (d for d in mission.drones if d.name in fleet.uavs):  # as sim's
             plant = fleet.uavs[drone.name].GetSubsystemByName("plant")
             state = QuadrotorState.Zero()
             state.x, state.y, state.z = drone.start
