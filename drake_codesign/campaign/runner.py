@@ -17,10 +17,8 @@ OpenBLAS limited to one thread.
 from __future__ import annotations
 
 import logging
-import os
 import sys
 from collections.abc import Callable, Iterator
-from contextlib import contextmanager
 from pathlib import Path
 
 from drake_codesign.campaign.folder import CampaignFolder
@@ -36,79 +34,20 @@ from drake_codesign.campaign.tasks import (
     synthesize_task,
     warm_up,
 )
+from drake_codesign.cluster import dask_client
 from drake_codesign.errors import InputError
 
 log = logging.getLogger(__name__)
 
-#: Environment of each local worker process: numerical libraries single-threaded.
-WORKER_ENVIRONMENT = {"OMP_NUM_THREADS": 1, "MKL_NUM_THREADS": 1, "OPENBLAS_NUM_THREADS": 1}
 #: Seconds to wait for a scheduler given by address.
 CONNECT_TIMEOUT_S = 10
 
 
-def default_workers() -> int:
-    """One worker per core this process may run on."""
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # not on Linux
-        return max(1, os.cpu_count() or 1)
-
-
-@contextmanager
 def campaign_client(client=None, workers: int | None = None, scheduler: str | None = None):
-    """Yields a Dask client: ``client`` itself, one connected to ``scheduler``, or one of a
-    new LocalCluster with ``workers`` single-threaded worker processes (default: one per
-    core); closes what it started.
-
-    Raises:
-        InputError: ``workers`` < 1, or no scheduler answers at ``scheduler``.
-    """
-    if client is not None:
-        yield client
-        return
-    import dask
-    from distributed import Client, LocalCluster
-
-    if scheduler is not None:
-        try:
-            connected = Client(scheduler, timeout=CONNECT_TIMEOUT_S)
-        except (OSError, TimeoutError, ValueError, TypeError) as error:
-            raise InputError(
-                "--scheduler", "", f"cannot connect to {scheduler}: {one_reason(error)}"
-            ) from None
-        try:
-            yield connected
-        finally:
-            connected.close()
-        return
-    n_workers = default_workers() if workers is None else workers
-    if n_workers < 1:
-        raise InputError("--workers", "", f"expected at least 1 worker, got {n_workers}")
-    key = "distributed.nanny.pre-spawn-environ"
-    environment = {**dask.config.get(key, {}), **WORKER_ENVIRONMENT}
-    with dask.config.set({key: environment}):
-        cluster = LocalCluster(
-            n_workers=n_workers,
-            threads_per_worker=1,
-            processes=True,
-            host="127.0.0.1",
-            dashboard_address=None,
-            silence_logs=logging.WARNING,
-        )
-    try:
-        local = Client(cluster)
-        try:
-            yield local
-        finally:
-            local.close()
-    finally:
-        cluster.close()
-
-
-def one_reason(error: BaseException) -> str:
-    """The first line of an exception's message (or its type)."""
-    text = str(error).strip().splitlines()
-    return text[0] if text else type(error).__name__
+    """:func:`drake_codesign.cluster.dask_client`, waiting :data:`CONNECT_TIMEOUT_S` for a
+    scheduler: ``client`` itself, one connected to ``scheduler``, or a new LocalCluster of
+    ``workers`` single-threaded worker processes (default: one per core)."""
+    return dask_client(client, workers, scheduler, timeout=CONNECT_TIMEOUT_S)
 
 
 def _progress_bar(total: int, name: str, enabled: bool):

@@ -19,13 +19,14 @@ from drake_codesign.campaign import run as run_campaign
 from drake_codesign.campaign.results import ResultsTable
 from drake_codesign.campaign.summary import ratio
 from drake_codesign.cli.main import EXIT_CHAIN_FAILED, EXIT_OK
+from drake_codesign.cluster import quiet_dask_logs
 
 log = logging.getLogger(__name__)
 
 
 def run(args: argparse.Namespace) -> int:
     """Runs the campaign, prints its table; 0 when every flight held its chain, else 4."""
-    _quiet_dask()
+    quiet_dask_logs()
     spec = load_campaign(args.file)
     out = Path(args.out) if args.out else Path("campaigns") / spec.name
     table = run_campaign(
@@ -40,16 +41,6 @@ def run(args: argparse.Namespace) -> int:
     log.info("outputs in %s", out)
     held = sum(row.chain_holds for row in table)
     return EXIT_OK if held == len(table) else EXIT_CHAIN_FAILED
-
-
-def _quiet_dask() -> None:
-    """Dask's own INFO messages (cluster start-up, connections) off the console's stderr:
-    distributed gives its loggers levels when imported, so each one is set here."""
-    import distributed  # noqa: F401
-
-    for name in list(logging.root.manager.loggerDict):
-        if name == "distributed" or name.startswith("distributed."):
-            logging.getLogger(name).setLevel(logging.WARNING)
 
 
 def _worst(rows: ResultsTable, group: str) -> str:

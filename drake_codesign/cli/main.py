@@ -55,6 +55,20 @@ def _quiet_flag(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def _planner_cluster_flags(parser: argparse.ArgumentParser) -> None:
+    """``--workers N`` / ``--scheduler ADDRESS``: the planner's starts screened on Dask."""
+    cluster = parser.add_mutually_exclusive_group()
+    cluster.add_argument(
+        "--workers",
+        type=int,
+        metavar="N",
+        help="screen the planner's starts on N local Dask workers (default: serially)",
+    )
+    cluster.add_argument(
+        "--scheduler", metavar="ADDRESS", help="screen them on a Dask scheduler, tcp://host:port"
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     """Returns the parser for every command of DESIGN.md (plus documented extensions)."""
     parser = _OneLineParser(
@@ -83,6 +97,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--wind", type=float, default=0.0, metavar="W", help="max wind per axis, m/s^2 (default 0)"
     )
     run.add_argument("--seed", type=int, default=0, metavar="S", help="wind seed (default 0)")
+    _planner_cluster_flags(run)
 
     synthesize = commands.add_parser("synthesize", help="SOS synthesis of the tracking controller")
     synthesize.add_argument("--config", metavar="FILE", help="synthesis settings (YAML)")
@@ -111,6 +126,7 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="output folder, replaced as a whole (default: runs/MISSION-plan)",
     )
+    _planner_cluster_flags(plan)
 
     check = commands.add_parser("check", help="robustness of a spec on a recorded trace")
     check.add_argument("--mission", required=True, help="mission YAML path or built-in name")

@@ -17,6 +17,10 @@ Plans are ranked by the spec's robustness as DESIGN.md defines it (at the
 sample period, ``PlannerOptions(selection="sampled")``); the certified
 continuous-time lower bound is reported beside it, with a one-line warning when
 it does not exceed the margin (``run``'s guarantee chain requires the bound).
+
+``--workers N`` / ``--scheduler ADDRESS`` screen the planner's starts on Dask (a
+local cluster of N single-threaded workers, or a running scheduler), one task per
+start; the plan is the serial one. Both are checked before any work.
 """
 
 from __future__ import annotations
@@ -28,6 +32,7 @@ from pathlib import Path
 from typing import Any
 
 from drake_codesign.cli.certificates import resolve_certificate
+from drake_codesign.cluster import check_cluster_options
 from drake_codesign.control.certificate import write_json_atomically
 from drake_codesign.errors import InputError, NoSolutionError
 from drake_codesign.mission import Mission, load_mission
@@ -53,9 +58,11 @@ def run(args: argparse.Namespace) -> int:
     mission = load_mission(args.mission)
     out = Path(args.out) if args.out else Path("runs") / f"{mission.name}-plan"
     check_owned(out, _owned)  # refuse before any work
+    check_cluster_options(args.workers, args.scheduler)
     margin, deltas, source = _margin(args, mission)
     log.info("%s: planning with robustness margin %.4f m (%s)", mission.name, margin, source)
-    result = plan(mission, margin, PlannerOptions(selection="sampled"), progress=log.debug)
+    options = PlannerOptions(selection="sampled", workers=args.workers, scheduler=args.scheduler)
+    result = plan(mission, margin, options, progress=log.debug)
     with staged_output(out, owned=_owned) as staging:
         write_trace(staging / "plan.csv", result.to_trace())
         write_json_atomically(staging / "report.json", planning_report(mission, result, deltas))

@@ -5,7 +5,8 @@ no shipped certificate covers, unless ``--synthesize`` or ``--controller`` is gi
 3 the plan falls short of the margin or synthesis failed; 4 the guarantee chain does not
 hold (e.g. a certificate flown beyond its wind, or a UAV that left the certified set;
 outputs are written), or a UAV flipped or diverged in flight (nothing is written).
-Outputs are written before exit 3.
+Outputs are written before exit 3. ``--workers N`` / ``--scheduler ADDRESS`` screen the
+planner's starts on Dask (as ``plan``'s), checked before any work.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from pathlib import Path
 
 from drake_codesign.cli.certificates import resolve_certificate
 from drake_codesign.cli.progress import ProgressLine
+from drake_codesign.cluster import check_cluster_options
 from drake_codesign.control.certificate import Certificate, shipped_certificates
 from drake_codesign.errors import ChainFailedError, InputError, NoSolutionError
 from drake_codesign.mission import Mission, load_mission
@@ -58,6 +60,7 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("--seed", "", f"expected a non-negative integer, got {args.seed}")
     if args.synthesize and args.controller:
         raise InputError("--synthesize", "", "give either --synthesize or --controller, not both")
+    check_cluster_options(args.workers, args.scheduler)
     mission = load_mission(args.mission)
     out = Path(args.out) if args.out else Path("runs") / mission.name
     progress = ProgressLine(enabled=not args.quiet)
@@ -71,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
                 mission,
                 certificate,
                 name,
-                RunOptions(wind=args.wind, seed=args.seed),
+                RunOptions(wind=args.wind, seed=args.seed, planner_options=_planner_options(args)),
                 synthesis_time_s=synthesis_s,
                 progress=progress,
             )
@@ -97,6 +100,15 @@ def run(args: argparse.Namespace) -> int:
             f" (outputs written to {out})"
         )
     return 0
+
+
+def _planner_options(args: argparse.Namespace):
+    """``run``'s planner settings: the defaults, with the starts on Dask if asked."""
+    if args.workers is None and args.scheduler is None:
+        return None
+    from drake_codesign.planning import PlannerOptions
+
+    return PlannerOptions(workers=args.workers, scheduler=args.scheduler)
 
 
 def _certificate(args: argparse.Namespace, mission: Mission) -> tuple[str, Certificate, float]:

@@ -37,6 +37,12 @@ the last stage. How stages and starts are ranked is :attr:`PlannerOptions.select
 
 If the winner's smaller figure misses the margin, C is doubled further from it
 (``epsilon_over`` shrinks as 1/C).
+
+Parallel starts: the screening stages of the starts are independent, so with a
+Dask client (``plan(..., client=...)``) or :attr:`PlannerOptions.workers` /
+:attr:`PlannerOptions.scheduler` they run as one Dask task per start
+(:mod:`.parallel`); the finalists continue here. Every task solves the same
+program from the same point as the serial screening, so the plan is the same.
 """
 
 from __future__ import annotations
@@ -107,6 +113,12 @@ class PlannerOptions:
             constraint, and again with it (from there) only when its smooth
             robustness misses the bound; False: always with it (Fly-by-Logic's
             formulation; the same plans on map0, at twice the last stage's time).
+        workers: screen the starts on a new local Dask cluster of this many
+            single-threaded worker processes (created for the screening, closed
+            after it); None: serially in this process, unless ``scheduler`` is set
+            or :func:`plan` is given a client.
+        scheduler: screen the starts on the Dask scheduler at this address
+            (``tcp://host:port``) instead.
     """
 
     solver: str = "snopt"
@@ -124,6 +136,8 @@ class PlannerOptions:
     continuous_density: int = 10
     selection: str = "certified"
     margin_on_demand: bool = True
+    workers: int | None = None
+    scheduler: str | None = None
 
     def __post_init__(self) -> None:
         if self.solver not in SOLVERS:
@@ -132,6 +146,15 @@ class PlannerOptions:
             raise ValueError(f"selection must be one of {SELECTIONS}, got {self.selection!r}")
         if not self.smoothing_schedule or min(self.smoothing_schedule) <= 0:
             raise ValueError("smoothing_schedule needs positive multiples of the mission's C")
+        if self.workers is not None and self.scheduler is not None:
+            raise ValueError("give workers or scheduler, not both")
+        if self.workers is not None and (isinstance(self.workers, bool) or self.workers < 1):
+            raise ValueError(f"workers must be at least 1, got {self.workers}")
+
+    @property
+    def parallel(self) -> bool:
+        """The starts are screened on Dask (``workers`` or ``scheduler`` is set)."""
+        return self.workers is not None or self.scheduler is not None
 
 
 @dataclass(frozen=True)
@@ -374,6 +397,40 @@ def _margin_solves(
             yield again
 
 
+#: One screened start: its outcome, its best stage (None if unsolved) and its last point.
+Screened = tuple[StartOutcome, "StageResult | None", np.ndarray]
+
+
+def screen_starts(
+    problem: PlanningProblem,
+    starts: list[Start],
+    functions: list[RobustnessFunction],
+    margin: float,
+    options: PlannerOptions,
+    program: WaypointProgram | None = None,
+) -> list[Screened]:
+    """Runs the screening stages ``functions`` from every start, in this process.
+
+    Each start gets ``options.screening_iterations`` per stage, without the margin
+    constraint; ``program`` is the problem's program (None: one is built).
+    """
+    program = program or WaypointProgram(problem, LIMIT_TIGHTENING)
+    return [
+        solve_from_start(
+            problem,
+            s.name,
+            s.waypoints.ravel(),
+            functions,
+            margin,
+            options,
+            options.screening_iterations,
+            constrain_last=False,
+            program=program,
+        )
+        for s in starts
+    ]
+
+
 def _screen_score(stage: StageResult | None) -> float:
     """How promising a screened start is: its smooth robustness (-inf if unsolved)."""
     return -math.inf if stage is None else stage.smooth
@@ -384,6 +441,7 @@ def plan(
     margin: float = 0.0,
     options: PlannerOptions | None = None,
     progress: Callable[[str], None] | None = None,
+    client=None,
 ) -> PlanResult:
     """Plans splines (the mission's ``planner.spline`` family) of every UAV that maximize
     the STL robustness.
@@ -394,13 +452,16 @@ def plan(
             the controller's deltas), m; >= 0.
         options: planner settings; None for the defaults.
         progress: called with one line per start and refinement (default: log at INFO).
+        client: a ``distributed.Client`` to screen the starts on (one task per start);
+            None: as ``options.workers`` / ``options.scheduler`` say (default: serially).
 
     Returns:
         the best plan found, also when it misses the margin (see ``margin_met``).
 
     Raises:
         InputError: a start outside the workspace or too fast, a spec that looks
-            past the plan's horizon, limits that admit no waypoints, or a bad margin.
+            past the plan's horizon, limits that admit no waypoints, or a bad margin;
+            no scheduler at ``options.scheduler``, or a Dask worker without drake-codesign.
     """
     options = options or PlannerOptions()
     report = progress or log.info
@@ -416,43 +477,39 @@ def plan(
     base_c = float(mission.planner.smoothing)
     functions = [RobustnessFunction(problem, f * base_c) for f in options.smoothing_schedule]
     program = WaypointProgram(problem, LIMIT_TIGHTENING)
+    screening = functions[:-1]
+    if screening and (client is not None or options.parallel) and len(starts) > 1:
+        from drake_codesign.planning.parallel import screen_on_dask  # the Dask side
+
+        runs, where = screen_on_dask(client, problem, starts, screening, margin, options)
+    else:
+        runs, where = screen_starts(problem, starts, screening, margin, options, program), "serial"
     best, best_start, outcomes = _solve_starts(
-        problem, starts, functions, margin, options, report, program
+        problem, runs, functions, margin, options, report, program
     )
     best, refinement_evaluations = _refine(problem, best, margin, options, report, program)
     evaluations = refinement_evaluations + sum(o.evaluations for o in outcomes)
-    return _result(problem, best, best_start, margin, outcomes, evaluations, started, options)
+    return _result(
+        problem, best, best_start, margin, outcomes, evaluations, started, options, where
+    )
 
 
 def _solve_starts(
     problem: PlanningProblem,
-    starts: list[Start],
+    runs: list[Screened],
     functions: list[RobustnessFunction],
     margin: float,
     options: PlannerOptions,
     report: Callable[[str], None],
     program: WaypointProgram,
 ) -> tuple[StageResult, str, list[StartOutcome]]:
-    """Screens every start, runs the last stage on the finalists; returns the winner.
+    """Runs the last stage on the finalists of the screened starts ``runs`` (in start
+    order); returns the winner.
 
     Raises:
         InputError: no solver returned a feasible point from any start.
     """
     screening, final = functions[:-1], functions[-1:]
-    runs = [
-        solve_from_start(
-            problem,
-            s.name,
-            s.waypoints.ravel(),
-            screening,
-            margin,
-            options,
-            options.screening_iterations,
-            constrain_last=False,
-            program=program,
-        )
-        for s in starts
-    ]
     ranked = sorted(range(len(runs)), key=lambda i: _screen_score(runs[i][1]), reverse=True)
     finalists = set(ranked[: options.finalists]) if screening else set(ranked)
     outcomes: list[StartOutcome] = []
@@ -558,6 +615,7 @@ def _result(
     evaluations: int,
     started: float,
     options: PlannerOptions,
+    screening: str,
 ) -> PlanResult:
     """Assembles the :class:`PlanResult` of the winning stage."""
     mission = problem.mission
@@ -592,4 +650,5 @@ def _result(
         starts=tuple(outcomes),
         selection=options.selection,
         spline=tm.shape.name,
+        screening=screening,
     )

@@ -58,6 +58,8 @@ class PlanResult:
         starts: outcome of every start tried.
         selection: how the plan was chosen (``PlannerOptions.selection``).
         spline: the spline family, ``"min-jerk"`` (degree 5) or ``"min-snap"`` (degree 7).
+        screening: where the starts were screened: ``"serial"`` (this process) or
+            ``"dask, N workers"`` (:mod:`.parallel`).
     """
 
     drone_names: tuple[str, ...]
@@ -82,6 +84,7 @@ class PlanResult:
     starts: tuple[StartOutcome, ...]
     selection: str = "certified"
     spline: str = "min-jerk"
+    screening: str = "serial"
 
     @property
     def margin_met(self) -> bool:
@@ -114,6 +117,7 @@ class PlanResult:
             "start": self.start,
             "selection": self.selection,
             "spline": self.spline,
+            "screening": self.screening,
             "starts": [
                 {
                     "name": s.name,
