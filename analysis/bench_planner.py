@@ -35,6 +35,16 @@ pipeline (the shipped certificate ``run`` picks) and gives the mixer clamps
 summed over the UAVs, the largest attitude error against the certificate's
 bound, the largest V/eta and the chain's verdict. Example:
 ``python analysis/bench_planner.py --splines --cases map0:2 map0:4 map1:4 --fly map1:4``
+
+``--parallel`` prints another table instead: the screening of the starts serially and
+on Dask (``plan --workers``), for ``--starts`` random starts (``planner.starts``) on each
+case, same run, interleaved: median time, sampled robustness and its continuous-time
+bound, their ratio, and whether the two plans are the same bit for bit. The Dask
+column uses one LocalCluster of ``--workers`` single-threaded workers started before
+the table (a warm client, as a notebook or a campaign holds); the time to start it,
+which ``plan --workers`` pays on every call, is printed on its own line. Example:
+``python analysis/bench_planner.py --parallel --cases map0:2 map1:4 --starts 1 4 8 16
+--repeats 3``
 """
 
 from __future__ import annotations
@@ -376,6 +386,55 @@ def spline_rows(args, options: PlannerOptions) -> None:
             print(line, flush=True)
 
 
+def parallel_rows(args, options: PlannerOptions) -> None:
+    """The ``--parallel`` table (see the module docstring)."""
+    from drake_codesign.cluster import dask_client, quiet_dask_logs
+    from drake_codesign.planning.parallel import warm_up
+
+    quiet_dask_logs()
+    print(f"planner options: {options}")
+    print(
+        "rho: exact sampled robustness (m); cont: certified continuous-time lower bound (m); "
+        f"medians of {args.repeats} runs; ratio: dask / serial time; same: identical waypoints"
+    )
+    started = time.perf_counter()
+    with dask_client(None, args.workers) as client:
+        client.run(warm_up)
+        print(
+            f"LocalCluster of {args.workers} workers started and warm in "
+            f"{time.perf_counter() - started:.1f} s (paid by every `plan --workers` call)"
+        )
+        print(
+            f"{'case':<12}{'starts':>7}{'screened':>9}{'serial s':>10}{'rho':>9}{'cont':>9}"
+            f"{'dask s':>9}{'rho':>9}{'cont':>9}{'ratio':>7}{'same':>6}"
+        )
+        for case in args.cases:
+            for n in args.starts:
+                mission = case_mission(case)
+                mission = dataclasses.replace(
+                    mission, planner=dataclasses.replace(mission.planner, starts=n)
+                )
+                measured = {"serial": [], "dask": []}
+                plans = {}
+                for _ in range(args.repeats):  # interleaved
+                    for key, given in (("serial", None), ("dask", client)):
+                        began = time.perf_counter()
+                        result = plan(mission, 0.0, options, lambda line: None, client=given)
+                        measured[key].append(time.perf_counter() - began)
+                        plans[key] = result
+                serial_s = statistics.median(measured["serial"])
+                dask_s = statistics.median(measured["dask"])
+                a, b = plans["serial"], plans["dask"]
+                same = np.array_equal(a.waypoints, b.waypoints)
+                print(
+                    f"{case_name(case):<12}{n:>7d}{len(a.starts):>9d}{serial_s:>10.2f}"
+                    f"{a.robustness:>9.4f}{a.robustness_continuous:>9.4f}{dask_s:>9.2f}"
+                    f"{b.robustness:>9.4f}{b.robustness_continuous:>9.4f}"
+                    f"{dask_s / serial_s:>7.2f}{'yes' if same else 'NO':>6}",
+                    flush=True,
+                )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument(
@@ -401,10 +460,20 @@ def main() -> None:
     )
     parser.add_argument("--fly", nargs="*", default=[], help="cases to fly (with --splines)")
     parser.add_argument("--wind", type=float, default=0.0, help="wind of --fly, m/s^2")
+    parser.add_argument(
+        "--parallel", action="store_true", help="serial vs Dask screening of the starts"
+    )
+    parser.add_argument(
+        "--starts", nargs="*", type=int, default=[4, 8, 16], help="random starts (--parallel)"
+    )
+    parser.add_argument("--workers", type=int, default=2, help="Dask workers (--parallel)")
     args = parser.parse_args()
     options = PlannerOptions(selection=args.selection)
     if args.splines:
         spline_rows(args, options)
+        return
+    if args.parallel:
+        parallel_rows(args, options)
         return
 
     cases = list(args.cases)

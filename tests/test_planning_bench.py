@@ -66,3 +66,22 @@ def test_bench_planner_compares_the_spline_families_and_flies_them():
     assert float(jerk[7]) > 1.0  # min-jerk's jerk jumps at the waypoints
     assert float(snap40[7]) < 1e-3 and float(snap30[7]) < 1e-3  # min-snap's does not
     assert float(snap30[8]) <= 30.0 * (1 + 1e-6)  # the snap limit holds
+
+
+def test_bench_planner_compares_serial_and_dask_screening():
+    completed = subprocess.run(
+        [sys.executable, str(SCRIPT), "--parallel", "--cases", "map0:1", "--starts", "2",
+         "--repeats", "1", "--workers", "2"],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        check=True,
+    )  # fmt: skip
+    assert "LocalCluster of 2 workers started and warm in" in completed.stdout
+    rows = [line.split() for line in completed.stdout.splitlines() if line.startswith("map0:1")]
+    assert len(rows) == 1
+    case, starts, screened, serial_s, rho, cont, dask_s, dask_rho, dask_cont, ratio, same = rows[0]
+    assert int(starts) == 2 and int(screened) >= 4
+    assert float(serial_s) > 0 and float(dask_s) > 0
+    assert float(ratio) == pytest.approx(float(dask_s) / float(serial_s), abs=0.01)
+    assert (rho, cont, same) == (dask_rho, dask_cont, "yes") and float(rho) > 0
