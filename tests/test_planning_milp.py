@@ -89,3 +89,22 @@ def test_a_spec_beyond_the_limits_gets_a_negative_bound():
     assert bound.optimal
     assert bound.upper_bound < 0
     assert bound.best <= bound.upper_bound + 1e-6
+
+
+def test_milp_bound_script_prints_the_bound_beside_the_plan(tmp_path):
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parents[1] / "analysis" / "milp_bound.py"
+    path = tmp_path / "every.yaml"
+    path.write_text(EVERY_OPERATOR.replace("spec: >", "spec: >\n  eventually[0,5] (a in goal) and"))
+    completed = subprocess.run(
+        [sys.executable, str(script), "--cases", f"{path}@1", "--time-limit", "60"],
+        capture_output=True, text=True, timeout=300, check=True,
+    )  # fmt: skip
+    rows = [line.split() for line in completed.stdout.splitlines() if line.startswith("every@1")]
+    assert len(rows) == 1
+    _, samples, binaries, bound, milp_rho, optimal, _, plan_rho, _ = rows[0]
+    assert int(samples) == 6 and int(binaries) > 0 and optimal == "yes"
+    assert float(plan_rho) <= float(bound) + 1e-4 and float(milp_rho) <= float(bound) + 1e-4
