@@ -35,6 +35,7 @@ from drake_codesign.control.certificate import (
     select_certificate,
     shipped_certificates,
 )
+from drake_codesign.control.modes import MODES
 from drake_codesign.errors import InputError
 from drake_codesign.mission import Mission
 from drake_codesign.stl import required_margin, robustness
@@ -50,7 +51,7 @@ Flat-rate certificates add ``yaw_rate`` (:func:`sampled_only`)."""
 def sampled_only(certificate: Certificate) -> tuple[str, ...]:
     """The groups the tracking link checks at the dense samples only for ``certificate``:
     :data:`SAMPLED_ONLY`, plus ``yaw_rate`` (|w_z| <= Omega) for a flat-rate one."""
-    return SAMPLED_ONLY + (("yaw_rate",) if certificate.mode == "flat-rate" else ())
+    return SAMPLED_ONLY + (("yaw_rate",) if MODES[certificate.mode].rigid_body else ())
 
 
 _RATIO_TOLERANCE = 1e-9
@@ -138,7 +139,7 @@ def yaw_rate_limit(certificate: Certificate) -> float | None:
     Raises:
         InputError: a flat-rate certificate without a valid ``notes.rate_law``.
     """
-    if certificate.mode != "flat-rate":
+    if not MODES[certificate.mode].rigid_body:
         return None
     from drake_codesign.control.flat_rate import law_from_certificate
 
@@ -157,7 +158,7 @@ def check_segment_grid(mission: Mission, certificate: Certificate, control_perio
     Raises:
         InputError: (mission file, ``planner.segment_duration``) off the grid.
     """
-    if certificate.mode != "flat-rate":
+    if not MODES[certificate.mode].needs_snap:
         return
     duration = float(mission.planner.segment_duration)
     ratio = duration / control_period
@@ -296,7 +297,7 @@ def mission_certificate(mission: Mission, wind: float = 0.0) -> tuple[str, Certi
         return mission.controller, Certificate.load(shipped_certificates()[mission.controller])
     # A flat-rate certificate is a claim about the rotor-level stack that flies (roll and
     # pitch rates as states, torques the rotors can give); the others about the 8-state model.
-    for mode in ("flat-rate", None):
+    for mode in tuple(name for name, m in MODES.items() if m.rigid_body) + (None,):
         try:
             return select_certificate(
                 mission.limits, wind=wind, mode=mode, spline=mission.planner.spline

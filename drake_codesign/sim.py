@@ -53,8 +53,9 @@ from pydrake.systems.framework import Diagram
 from pydrake.trajectories import PiecewisePolynomial
 
 from drake_codesign.control.certificate import Certificate
-from drake_codesign.control.error_coordinates import controller_variables
+from drake_codesign.control.coordinates import controller_variables
 from drake_codesign.control.flat_rate import body_rates, flat_rate_error
+from drake_codesign.control.modes import MODES
 from drake_codesign.errors import InputError
 from drake_codesign.systems.diagram import Fleet, FleetLog, FlightStack, make_fleet_diagram
 from drake_codesign.systems.parameters import (
@@ -132,7 +133,7 @@ class SimulationResult:
         tracking_error: drone -> (n, 8) tracking error e at trace.t, in the certificate's
             error coordinates (the ones its deltas bound): [p - p_ref, v - v_ref, phi, theta]
             in paper mode; the attitude relative to the reference attitude in improved mode
-            (:mod:`drake_codesign.control.error_coordinates`).
+            (:mod:`drake_codesign.control.coordinates`).
         commands: drone -> (n, 3) clipped [f_t, u_x, u_y] held at trace.t.
         saturation_events: drone -> controller samples with an input clipped.
         mixer_clamps: drone -> inner-loop samples with a rotor speed clamped (0: ideal model).
@@ -504,7 +505,7 @@ def _log_trace(
         if "rotor_speeds" in logs:
             for r in range(4):
                 extra[f"{name}.w{r + 1}"] = logs["rotor_speeds"][:, r]
-        if certificate.mode == "flat-rate":  # e1..e10 of the whole plant state
+        if MODES[certificate.mode].rigid_body:  # e1..e10 of the whole plant state
             variables = flat_rate_error(
                 logs["state"], reference[:, 0:3], reference[:, 3:6], reference[:, 6:9],
                 reference[:, 9:12], certificate.assumptions.g,

@@ -18,8 +18,8 @@ from drake_codesign.control.axes import (
     tilt_loss_bound,
 )
 from drake_codesign.control.certificate import Certificate, certificate_from_json
+from drake_codesign.control.coordinates import error_derivative
 from drake_codesign.control.dynamics import (
-    error_derivative,
     reference_attitude_rates,
     reference_thrust_attitude,
 )

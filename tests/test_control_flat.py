@@ -10,20 +10,21 @@ import numpy as np
 import pytest
 
 from drake_codesign.control import flat
-from drake_codesign.control.assemble import flat_controller_polynomials, synthesize_certificate
+from drake_codesign.control.assemble import synthesize_certificate
 from drake_codesign.control.axes import axis_blocks, flat_limits
 from drake_codesign.control.certificate import (
     Certificate,
     select_certificate,
     shipped_certificates,
 )
-from drake_codesign.control.dynamics import error_derivative, state_derivative
-from drake_codesign.control.error_coordinates import (
-    MODE_VARIABLES,
+from drake_codesign.control.coordinates import (
     controller_variables,
+    error_derivative,
     error_to_variables,
     evaluate_controller,
 )
+from drake_codesign.control.dynamics import state_derivative
+from drake_codesign.control.modes import MODES
 from drake_codesign.control.polynomial import MaxOfPolynomials, SparsePolynomial
 from drake_codesign.control.settings import PRESETS, settings_from_mapping
 from drake_codesign.control.verify import VerifyOptions, verify_certificate
@@ -91,7 +92,9 @@ def test_the_controller_makes_every_axis_an_exact_linear_chain():
     s = PRESETS["improved-map0"]
     rng = np.random.default_rng(3)
     K = rng.normal(0, 3, (3, 8))
-    certificate = replace(_certificate(s), controller=flat_controller_polynomials(K, s))
+    certificate = replace(
+        _certificate(s), controller=MODES["flat"].controller_polynomials(K, s.assumptions())
+    )
     a_s = certificate.assumptions
     n = 5000
     error = rng.normal(0, 0.2, (n, 8))
@@ -135,7 +138,9 @@ def test_leak_and_input_bounds_hold_on_the_box(preset):
     K = np.zeros((3, 8))
     K[0, 2], K[1, 0], K[2, 1] = s.thrust_deviation, limits["limit_x"], limits["limit_y"]
     error[:, :3] = np.sign(rng.uniform(-1, 1, (n, 3)))
-    controlled = replace(certificate, controller=flat_controller_polynomials(K, s))
+    controlled = replace(
+        certificate, controller=MODES["flat"].controller_polynomials(K, s.assumptions())
+    )
     inputs = evaluate_controller(controlled, error_to_variables(controlled, error, a, j))
     assert np.all(inputs >= np.asarray(s.input_lower) - 1e-12)
     assert np.all(inputs <= np.asarray(s.input_upper) + 1e-12)
@@ -189,8 +194,8 @@ def test_flat_mode_needs_the_per_axis_model():
 
 
 def test_flat_variables_are_the_documented_ones():
-    assert MODE_VARIABLES["flat"][8:] == flat.FLAT_EXTRA_VARIABLES
-    assert len(MODE_VARIABLES["flat"]) == 15
+    assert MODES["flat"].variables[8:] == flat.FLAT_EXTRA_VARIABLES
+    assert len(MODES["flat"].variables) == 15
 
 
 def _certificate(s) -> Certificate:

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from pydrake.symbolic import Variable
 
+from drake_codesign.control.coordinates import error_derivative
 from drake_codesign.control.dynamics import (
-    error_derivative,
     reference_attitude_rates,
     reference_thrust_attitude,
     state_derivative,

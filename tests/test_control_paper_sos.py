@@ -12,7 +12,7 @@ from pydrake.symbolic import Expression, Monomial, Polynomial, Variable
 
 from drake_codesign.control.assemble import certificate_from_result, is_proof
 from drake_codesign.control.certificate import Certificate, shipped_certificates
-from drake_codesign.control.dynamics import error_derivative
+from drake_codesign.control.coordinates import error_derivative
 from drake_codesign.control.engine import add_sos, choose_solvers, recheck_sos, solve
 from drake_codesign.control.paper_program import (
     OUTPUTS,

@@ -8,15 +8,15 @@ import numpy as np
 import pytest
 
 from drake_codesign.control.certificate import Certificate, shipped_certificates
-from drake_codesign.control.dynamics import (
-    error_derivative,
-    reference_attitude_rates,
-    reference_thrust_attitude,
-)
-from drake_codesign.control.error_coordinates import (
+from drake_codesign.control.coordinates import (
     controller_inputs,
+    error_derivative,
     error_to_variables,
     evaluate_controller,
+)
+from drake_codesign.control.dynamics import (
+    reference_attitude_rates,
+    reference_thrust_attitude,
 )
 from drake_codesign.control.polynomial import (
     MaxOfPolynomials,

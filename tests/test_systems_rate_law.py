@@ -11,7 +11,7 @@ import pytest
 from drake_codesign.control import flat_rate as fr
 from drake_codesign.control.assemble import synthesize_certificate
 from drake_codesign.control.certificate import Certificate, shipped_certificates
-from drake_codesign.control.error_coordinates import evaluate_controller
+from drake_codesign.control.coordinates import evaluate_controller
 from drake_codesign.control.settings import PRESETS
 from drake_codesign.errors import InputError
 from drake_codesign.mission import fbl_reach_avoid

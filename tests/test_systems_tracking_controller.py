@@ -9,11 +9,11 @@ import pytest
 from pydrake.systems.analysis import Simulator
 from test_sim_support import lqr_certificate
 
-from drake_codesign.control.error_coordinates import (
-    MODE_VARIABLES,
+from drake_codesign.control.coordinates import (
     controller_inputs,
     controller_variables,
 )
+from drake_codesign.control.modes import MODES
 from drake_codesign.control.polynomial import SparsePolynomial
 from drake_codesign.systems.tracking_controller import (
     CompiledPolynomials,
@@ -81,5 +81,5 @@ def test_float_controller_variables_match_the_numpy_implementation(mode):
             certificate, state8, reference[0:3], reference[3:6], reference[6:9], reference[9:12]
         )
         got = scalar_controller_variables(certificate, state8.tolist(), reference.tolist())
-        assert len(got) == len(expected) == len(MODE_VARIABLES[mode])
+        assert len(got) == len(expected) == len(MODES[mode].variables)
         np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-15)

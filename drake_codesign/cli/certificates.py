@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 
 from drake_codesign.control.certificate import Certificate, shipped_certificates
+from drake_codesign.control.modes import MODES
 from drake_codesign.errors import InputError
 from drake_codesign.pipeline import load_certificate
 
@@ -39,9 +40,9 @@ def certificate_rows() -> list[tuple[str, ...]]:
     for name, path in shipped_certificates().items():
         c = Certificate.load(path)
         a = c.assumptions
-        ratio = c.mode in ("flat", "flat-rate")
-        attitude = f"{c.delta_attitude:.4f}" + (" ratio" if ratio else " rad")
-        model = "rigid body" if c.mode == "flat-rate" else "8-state model"
+        mode = MODES[c.mode]
+        attitude = f"{c.delta_attitude:.4f} {mode.attitude_unit}"
+        model = "rigid body" if mode.rigid_body else "8-state model"
         jerk = _bound(a.jerk) + (f" s{a.snap:g}" if a.snap is not None else "")
         rows.append(
             (

@@ -22,6 +22,7 @@ from pathlib import Path
 from drake_codesign.cli.certificates import resolve_certificate
 from drake_codesign.cli.progress import ProgressLine
 from drake_codesign.control.certificate import Certificate, shipped_certificates
+from drake_codesign.control.modes import MODES
 from drake_codesign.errors import ChainFailedError, InputError, NoSolutionError
 from drake_codesign.mission import Mission, load_mission
 from drake_codesign.outputs import staged_output
@@ -249,11 +250,11 @@ def summary_table(result: CodesignResult) -> str:
     model = (
         f"rigid body under the continuous-time rate law; flown sampled every {period:g} s, "
         "which is checked, not proven"
-        if c.mode == "flat-rate"
+        if MODES[c.mode].rigid_body
         else "8-state model"
     )
     claim = f"proof for the {model}" if c.proof else "numerically checked, not a proof"
-    attitude_unit = "ratio" if c.mode in ("flat", "flat-rate") else "rad"
+    attitude_unit = MODES[c.mode].attitude_unit
     lines = [
         f"mission {result.mission.name}: certificate {result.certificate_name} "
         f"({c.mode}, {claim}), wind {result.wind:g} m/s^2 (assumed <= {c.assumptions.wind:g})",

@@ -16,6 +16,7 @@ import time
 
 from drake_codesign.control.assemble import is_proof, synthesize_certificate
 from drake_codesign.control.engine import describe_status
+from drake_codesign.control.modes import MODES
 from drake_codesign.control.settings import load_settings
 from drake_codesign.control.synthesis import SynthesisError
 from drake_codesign.control.uncertain_model import InconsistentLimitsError
@@ -78,7 +79,7 @@ def run(args: argparse.Namespace) -> int:
             f"the synthesized candidate fails the verify re-check ({failed[0]}); nothing written"
         )
     certificate.save(args.out)
-    attitude_unit = " (ratio)" if certificate.mode == "flat" else " rad"
+    attitude_unit = " (ratio)" if MODES[certificate.mode].attitude_is_ratio else " rad"
     _LOG.info(
         "wrote %s: delta %.4g, position %.4g m, velocity %.4g m/s, attitude %.4g%s "
         "(synthesis %.1f s, verify %.1f s; %s)",

@@ -14,6 +14,7 @@ import logging
 import time
 
 from drake_codesign.control.certificate import Certificate
+from drake_codesign.control.modes import MODES
 from drake_codesign.control.verify import verify_certificate
 
 EXIT_NOT_VERIFIED = 1
@@ -26,7 +27,7 @@ def claim_line(certificate: Certificate) -> str:
         model = (
             "12-state rigid body under the certificate's rate law (continuous time; the "
             "100 Hz sampling is not covered)"
-            if certificate.mode == "flat-rate"
+            if MODES[certificate.mode].rigid_body
             else "8-state model"
         )
         return (

@@ -13,64 +13,23 @@ from drake_codesign.control.axes import AxesSynthesisResult, flat_limits, synthe
 from drake_codesign.control.certificate import Certificate
 from drake_codesign.control.delta import error_bounds, group_bounds
 from drake_codesign.control.engine import step_notes
-from drake_codesign.control.error_coordinates import MODE_VARIABLES
 from drake_codesign.control.flat import attitude_angle_bound
+from drake_codesign.control.modes import MODES
 from drake_codesign.control.polynomial import MaxOfPolynomials, SparsePolynomial
 from drake_codesign.control.settings import SynthesisSettings
 from drake_codesign.control.synthesis import SynthesisResult, synthesize
 
-# Which (mode, model) pairs are proofs for the true dynamics of the 8-state model.
-# flat-rate: the 12-state rigid body under the rate law (drake_codesign.control.flat_rate).
-PROOF_MODELS = {
-    "taylor": ("paper",),
-    "sector": ("paper", "improved"),
-    "axes": ("improved", "flat", "flat-rate"),
-}
+NUMERIC_ONLY_MODELS = ("hover",)
+"""Synthesis models whose certificates are checked numerically only (every other model a
+mode offers, :attr:`~drake_codesign.control.modes.base.CoordinateMode.models`, is a proof
+for the true dynamics of the mode's model; flat-rate: the 12-state rigid body under the
+rate law, :mod:`drake_codesign.control.flat_rate`)."""
 
 
 def is_proof(settings: SynthesisSettings) -> bool:
     """True when a certificate of ``settings`` is a proof for the true dynamics (not hover)."""
-    return settings.mode in PROOF_MODELS.get(settings.model, ())
-
-
-_NOTES_VARIABLES = {
-    "paper": (
-        "e = [p - p_ref (3, m), v - v_ref (3, m/s), phi, theta (rad)], z-up model of DESIGN.md; "
-        "inputs [f_t (N), u_x, u_y (N m)] = the controller polynomials at e, no feed-forward."
-    ),
-    "improved": (
-        "e1..e6 = [p - p_ref, v - v_ref]; e7 = phi - phi_ref, e8 = theta - theta_ref, where "
-        "(f_ref/m) [cos(phi_ref) sin(theta_ref), -sin(phi_ref), cos(phi_ref) cos(theta_ref)] "
-        "= a_ref + [0, 0, g]: f_ref = m |a_ref + g e_z|, phi_ref = atan2(-a_y, hypot(a_x, "
-        "a_z + g)), theta_ref = atan2(a_x, a_z + g); phi_ref_rate, theta_ref_rate are their "
-        "time derivatives along the plan (from a_ref and the planned jerk). Inputs [f_t (N), "
-        "u_x, u_y (N m)] = the controller polynomials at these 11 variables."
-    ),
-    "flat": (
-        "e1..e6 = [p - p_ref, v - v_ref]; e7 = tan(phi)/cos(theta) + a_y/gamma_v, "
-        "e8 = tan(theta) - a_x/gamma_v (thrust-direction ratio errors, dimensionless; "
-        "gamma_v = a_z + g); f_ref_z = m gamma_v; rate_x, rate_y = d/dt (a_x, a_y)/gamma_v; "
-        "tilt_gain = 1/(cos(phi) cos(theta)), cos2_theta = cos(theta)^2, roll_gain = "
-        "cos(phi)^2 cos(theta), coupling = sin(phi) cos(phi) tan(theta) of the true angles "
-        "(drake_codesign.control.flat). Inputs [f_t (N), u_x, u_y (N m)] = the controller "
-        "polynomials at these 15 variables."
-    ),
-}
-
-
-_AXES_SOUNDNESS = {
-    "improved": "proof for the true trigonometric dynamics of the 8-state model "
-    "(continuous time, attitude-rate inputs, DESIGN.md): per-axis vertex conditions "
-    "with the couplings between axes and the trigonometric remainders as proven bounds "
-    "(drake_codesign.control.axes), re-checked with numpy; the sampled rotor-level "
-    "flight stack is checked by simulation only",
-    "flat": "proof for the true trigonometric dynamics of the 8-state model "
-    "(continuous time, attitude-rate inputs, DESIGN.md): the linearizing controller makes "
-    "every axis an exact linear chain with one gain interval and a proven bound on the "
-    "thrust feedback leaking through the tilt (drake_codesign.control.flat); per-axis "
-    "vertex conditions re-checked with numpy; the sampled rotor-level flight stack is "
-    "checked by simulation only",
-}
+    offered = settings.model in MODES[settings.mode].models
+    return offered and settings.model not in NUMERIC_ONLY_MODELS
 
 
 def quadratic_form_polynomial(P: np.ndarray, n_vars: int) -> SparsePolynomial:
@@ -86,70 +45,12 @@ def quadratic_form_polynomial(P: np.ndarray, n_vars: int) -> SparsePolynomial:
     return SparsePolynomial(np.array(exponents), np.array(coefficients))
 
 
-def flat_controller_polynomials(
-    K: np.ndarray, settings: SynthesisSettings
-) -> dict[str, SparsePolynomial]:
-    """The linearizing controller of :mod:`drake_codesign.control.flat` as polynomials.
-
-    Args:
-        K: (3, 8) feedback [k_t (N), v_x, v_y (1/s)] = K e.
-    """
-    variables = MODE_VARIABLES["flat"]
-    index = {name: i for i, name in enumerate(variables)}
-
-    def polynomial(terms: dict[tuple[str, ...], float]) -> SparsePolynomial:
-        exponents, coefficients = [], []
-        for names, coefficient in terms.items():
-            row = np.zeros(len(variables), dtype=np.int64)
-            for name in names:
-                row[index[name]] += 1
-            exponents.append(row)
-            coefficients.append(coefficient)
-        return SparsePolynomial(np.array(exponents), np.array(coefficients))
-
-    def times(factors: tuple[str, ...], gains: np.ndarray, scale: float) -> dict:
-        return {(*factors, f"e{i + 1}"): scale * gains[i] for i in range(8) if gains[i] != 0}
-
-    Ix, Iy = settings.Ix, settings.Iy
-    thrust = {("tilt_gain", "f_ref_z"): 1.0, **times(("tilt_gain",), K[0], 1.0)}
-    u_y = {("cos2_theta", "rate_x"): Iy, **times(("cos2_theta",), K[2], Iy)}
-    u_x = {
-        ("roll_gain", "rate_y"): -Ix,
-        **times(("roll_gain",), K[1], Ix),
-        ("coupling", "cos2_theta", "rate_x"): -Ix,
-        **times(("coupling", "cos2_theta"), K[2], -Ix),
-    }
-    return {"thrust": polynomial(thrust), "u_x": polynomial(u_x), "u_y": polynomial(u_y)}
-
-
 def controller_polynomials(
     result: SynthesisResult | AxesSynthesisResult,
 ) -> dict[str, SparsePolynomial]:
-    """Feed-forward plus feedback K e for thrust, u_x, u_y (see the module docs of the model)."""
+    """Feed-forward plus feedback K e for thrust, u_x, u_y: the mode's controller."""
     s = result.settings
-    if s.mode == "flat":
-        return flat_controller_polynomials(result.K, s)
-    n_vars = len(MODE_VARIABLES[s.mode])
-    names = ("thrust", "u_x", "u_y")
-    polynomials = {}
-    for k, name in enumerate(names):
-        exponents = [np.eye(n_vars, dtype=np.int64)[i] for i in range(8)]
-        coefficients = list(result.K[k])
-        if s.mode == "paper" and name == "thrust":
-            hover = s.mass * s.g
-            exponents.append(np.zeros(n_vars, dtype=np.int64))
-            coefficients.append(hover)
-            for i in (6, 7):  # tilt compensation m g (e7^2 + e8^2) / 2
-                row = np.zeros(n_vars, dtype=np.int64)
-                row[i] = 2
-                exponents.append(row)
-                coefficients.append(hover / 2.0)
-        if s.mode == "improved":
-            inertia = {"thrust": 1.0, "u_x": s.Ix, "u_y": s.Iy}[name]
-            exponents.append(np.eye(n_vars, dtype=np.int64)[8 + k])
-            coefficients.append(inertia)
-        polynomials[name] = SparsePolynomial(np.array(exponents), np.array(coefficients))
-    return polynomials
+    return MODES[s.mode].controller_polynomials(result.K, s.assumptions())
 
 
 def _certificate(result, V, groups: dict[str, float], notes: dict) -> Certificate:
@@ -157,7 +58,7 @@ def _certificate(result, V, groups: dict[str, float], notes: dict) -> Certificat
     s = result.settings
     return Certificate(
         mode=s.mode,
-        variables=MODE_VARIABLES[s.mode],
+        variables=MODES[s.mode].variables,
         V=V,
         eta=1.0,
         controller=controller_polynomials(result),
@@ -175,7 +76,7 @@ def _certificate(result, V, groups: dict[str, float], notes: dict) -> Certificat
 def certificate_from_result(result: SynthesisResult) -> Certificate:
     """The certificate of a synthesis result: set {e' P e <= 1}, delta from P exactly."""
     s = result.settings
-    variables = MODE_VARIABLES[s.mode]
+    variables = MODES[s.mode].variables
     bounds = error_bounds(result.P, 1.0)
     groups = group_bounds(bounds)
     soundness = (
@@ -188,7 +89,7 @@ def certificate_from_result(result: SynthesisResult) -> Certificate:
     notes = {
         "proof": is_proof(s),
         "synthesis_model": s.model,
-        "variables": _NOTES_VARIABLES[s.mode],
+        "variables": MODES[s.mode].notes_variables,
         "set": "{V <= eta}, V = e' P e in e1..e8",
         "soundness": soundness,
         "model": {k: v for k, v in result.model.notes.items()},
@@ -206,7 +107,7 @@ def certificate_from_result(result: SynthesisResult) -> Certificate:
 def certificate_from_axes(result: AxesSynthesisResult) -> Certificate:
     """The certificate of a per-axis synthesis: V = max(V_x, V_y, V_z), eta = 1."""
     s = result.settings
-    variables = MODE_VARIABLES[s.mode]
+    variables = MODES[s.mode].variables
     parts = []
     for solution in result.blocks:
         P = np.zeros((8, 8))
@@ -216,10 +117,10 @@ def certificate_from_axes(result: AxesSynthesisResult) -> Certificate:
     notes = {
         "proof": is_proof(s),
         "synthesis_model": s.model,
-        "variables": _NOTES_VARIABLES[s.mode],
+        "variables": MODES[s.mode].notes_variables,
         "set": "{V <= eta}, V = max(V_x, V_y, V_z): the product of one ellipsoid per axis "
         "(x: e1, e4, e8; y: e2, e5, e7; z: e3, e6)",
-        "soundness": _AXES_SOUNDNESS[s.mode],
+        "soundness": MODES[s.mode].axes_soundness,
         "angle_limit_rad": s.angle_limit,
         "thrust_deviation_N": s.thrust_deviation,
         "max_pole_radius": s.max_pole_radius,
@@ -237,7 +138,7 @@ def certificate_from_axes(result: AxesSynthesisResult) -> Certificate:
         },
         "steps": step_notes(result.steps),
     }
-    if s.mode == "flat":
+    if MODES[s.mode].attitude_is_ratio:  # what the ratio bound means for the angles
         notes["attitude_angle_bound_rad"] = attitude_angle_bound(s.acceleration, s.g, s.angle_limit)
         notes["flat_limits"] = flat_limits(s)
     return _certificate(result, MaxOfPolynomials(tuple(parts)), groups, notes)
@@ -256,7 +157,7 @@ def synthesize_certificate(
 
         result = synthesize_paper(settings, progress)
         return certificate_from_paper(result), result
-    if settings.mode == "flat-rate":
+    if MODES[settings.mode].rigid_body:
         from drake_codesign.control.rate_axes import synthesize_rate_axes
         from drake_codesign.control.rate_certificate import certificate_from_rate_axes
 

@@ -156,13 +156,17 @@ def tilt_loss_bound(beta: float, alpha: float, n: int = 401) -> float:
 
 
 def axis_blocks(settings: SynthesisSettings) -> tuple[AxisBlock, AxisBlock, AxisBlock]:
-    """The x, y, z blocks for ``settings``: improved mode as in the module docstring, flat
-    mode as in :mod:`drake_codesign.control.flat` (:func:`flat_blocks`)."""
-    s = settings
-    if s.mode == "flat":
-        return flat_blocks(s)
-    if s.mode != "improved":
+    """The x, y, z blocks for ``settings``: improved mode as in the module docstring
+    (:func:`improved_blocks`), flat mode as in :mod:`drake_codesign.control.flat`
+    (:func:`flat_blocks`)."""
+    blocks = {"improved": improved_blocks, "flat": flat_blocks}.get(settings.mode)
+    if blocks is None:
         raise InconsistentLimitsError("the per-axis model needs mode 'improved' or 'flat'")
+    return blocks(settings)
+
+
+def improved_blocks(s: SynthesisSettings) -> tuple[AxisBlock, AxisBlock, AxisBlock]:
+    """Improved mode's x, y, z blocks (the module docstring)."""
     alpha, kappa, m, w = s.angle_limit, s.thrust_deviation, s.mass, s.wind
     ranges, (_, c_x, c_y) = improved_feedback_limits(s)
     gamma_lo, gamma_hi, beta = ranges["gamma_lo"], ranges["gamma_hi"], ranges["beta"]

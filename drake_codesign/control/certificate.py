@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from drake_codesign.control.modes import MODE_NAMES
 from drake_codesign.control.polynomial import (
     MaxOfPolynomials,
     SparsePolynomial,
@@ -28,7 +29,6 @@ from drake_codesign.errors import InputError
 from drake_codesign.outputs import write_text_atomically
 
 FORMAT = "drake-codesign/certificate@1"
-MODES = ("paper", "improved", "flat", "flat-rate")
 CONTROLLER_OUTPUTS = ("thrust", "u_x", "u_y")
 _LIMIT_TOLERANCE = 1e-9
 
@@ -67,11 +67,11 @@ class Certificate:
     """A tracking controller with its forward-invariant error set and error bounds.
 
     Attributes:
-        mode: ``"paper"`` (k(e) only, variables e1..e8), ``"improved"`` (feed-forward of
-            the reference; the extra variables are listed after e and documented in notes)
-            or ``"flat"`` (an extension of DESIGN.md: e7, e8 are thrust-direction ratio
-            errors and the controller linearizes the dynamics, see
-            :mod:`drake_codesign.control.flat`).
+        mode: the name of its coordinate mode, :data:`drake_codesign.control.modes.MODES`
+            (``"paper"``: k(e) only, variables e1..e8; ``"improved"``: feed-forward of the
+            reference, the extra variables listed after e and documented in notes;
+            ``"flat"``, ``"flat-rate"``: extensions of DESIGN.md, thrust-direction ratio
+            errors).
         variables: names of the controller's and V's variables, in column order.
         V: the Lyapunov-like function, a polynomial in ``variables``, or the maximum of
             several (the set is then the intersection of their sublevel sets; file form
@@ -232,8 +232,8 @@ def certificate_from_json(data: Any, source: str) -> Certificate:
     if unknown:
         raise InputError(source, unknown[0], "unknown key")
     mode = data.get("mode", "paper")
-    if mode not in MODES:
-        raise InputError(source, "mode", f"expected one of {MODES}, got {mode!r}")
+    if mode not in MODE_NAMES:
+        raise InputError(source, "mode", f"expected one of {MODE_NAMES}, got {mode!r}")
     variables = data.get("variables")
     if not (
         isinstance(variables, list) and variables and all(isinstance(v, str) for v in variables)
@@ -362,7 +362,8 @@ def select_certificate(
     Args:
         limits: the mission's :class:`~drake_codesign.mission.Limits`.
         wind: the wind bound it must also cover, m/s^2.
-        mode: only certificates of this mode (``"paper"``, ``"improved"``); None: any.
+        mode: only certificates of this mode (a name of
+            :data:`~drake_codesign.control.modes.MODES`); None: any.
         spline: the plan's spline family (see :meth:`Certificate.check_covers`).
 
     Raises InputError when no shipped certificate covers them.

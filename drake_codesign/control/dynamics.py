@@ -12,17 +12,10 @@ and an optional wind acceleration ``w`` (3,), m/s^2::
 
 ``R`` is the body z-axis in the world for ZYX Euler angles with yaw 0.
 
-Two error coordinates are used (see :mod:`drake_codesign.control.error_coordinates`):
-
-* paper: ``e = [p - p_ref, v - v_ref, phi, theta]``; the planned acceleration ``a`` is a
-  disturbance: ``de[3:6] = (f_t/m) R(e7, e8) - [0, 0, g] - a``.
-* improved: ``e = [p - p_ref, v - v_ref, phi - phi_ref, theta - theta_ref]`` where
-  ``f_ref, phi_ref, theta_ref`` is the thrust and attitude that produce the planned
-  acceleration exactly (:func:`reference_thrust_attitude`); the attitude error then obeys
-  ``de7 = u_x/Ix - dphi_ref``, ``de8 = u_y/Iy - dtheta_ref`` with the reference attitude
-  rates of :func:`reference_attitude_rates` (which need the planned jerk).
-* flat: e7, e8 are the thrust-direction ratio errors of :mod:`drake_codesign.control.flat`;
-  their rates follow from the true angle rates by the chain rule.
+The tracking-error coordinates are the modes' (:mod:`drake_codesign.control.modes`); their
+error dynamics are :func:`drake_codesign.control.coordinates.error_derivative`. Improved
+mode's reference thrust and attitude (that produce the planned acceleration exactly) are
+:func:`reference_thrust_attitude` and their rates :func:`reference_attitude_rates`.
 
 The same model is also written once with Drake symbolic expressions
 (:func:`symbolic_state_derivative`), used for the hover linearization and checked against
@@ -31,11 +24,13 @@ the numpy form in the tests.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 from pydrake.symbolic import Expression, cos, sin
 
-from drake_codesign.control.certificate import Assumptions
-from drake_codesign.control.flat import attitude_from_error, flat_attitude_rates
+if TYPE_CHECKING:
+    from drake_codesign.control.certificate import Assumptions
 
 
 def thrust_direction(phi: np.ndarray, theta: np.ndarray) -> np.ndarray:
@@ -108,51 +103,6 @@ def reference_attitude_rates(
     phi_rate = (-jy * horizontal + ay * horizontal_rate) / (ay**2 + horizontal_sq)
     theta_rate = (az * jx - ax * jz) / horizontal_sq
     return phi_rate, theta_rate
-
-
-def error_derivative(
-    mode: str,
-    error: np.ndarray,
-    inputs: np.ndarray,
-    a_ref: np.ndarray,
-    j_ref: np.ndarray,
-    wind: np.ndarray,
-    assumptions: Assumptions,
-) -> np.ndarray:
-    """The true (trigonometric) tracking-error dynamics de/dt, shape (..., 8).
-
-    Args:
-        mode: ``"paper"``, ``"improved"`` or ``"flat"`` (the error coordinates of the module
-            docstring).
-        error: (..., 8) tracking error e.
-        inputs: (..., 3) [f_t, u_x, u_y] applied to the UAV.
-        a_ref, j_ref: (..., 3) planned acceleration and jerk.
-        wind: (..., 3) wind acceleration, m/s^2.
-    """
-    error = np.asarray(error, float)
-    a_ref = np.asarray(a_ref, float)
-    inputs = np.asarray(inputs, float)
-    phi_dot, theta_dot = inputs[..., 1] / assumptions.Ix, inputs[..., 2] / assumptions.Iy
-    if mode == "paper":
-        phi, theta = error[..., 6], error[..., 7]
-        attitude_rates = (phi_dot, theta_dot)
-    elif mode == "improved":
-        _, phi_ref, theta_ref = reference_thrust_attitude(a_ref, assumptions)
-        phi, theta = phi_ref + error[..., 6], theta_ref + error[..., 7]
-        phi_rate, theta_rate = reference_attitude_rates(a_ref, j_ref, assumptions)
-        attitude_rates = (phi_dot - phi_rate, theta_dot - theta_rate)
-    elif mode == "flat":
-        phi, theta = attitude_from_error(error[..., 6], error[..., 7], a_ref, assumptions.g)
-        attitude_rates = flat_attitude_rates(
-            phi, theta, phi_dot, theta_dot, a_ref, np.asarray(j_ref, float), assumptions.g
-        )
-    else:
-        raise ValueError(f"unknown mode {mode!r}")
-    acceleration = (inputs[..., :1] / assumptions.mass) * thrust_direction(phi, theta)
-    acceleration[..., 2] -= assumptions.g
-    attitude = np.stack(np.broadcast_arrays(*attitude_rates), axis=-1)
-    velocity = np.broadcast_to(error[..., 3:6], attitude.shape[:-1] + (3,))
-    return np.concatenate([velocity, acceleration + wind - a_ref, attitude], axis=-1)
 
 
 def symbolic_state_derivative(state8, inputs, wind, assumptions: Assumptions) -> np.ndarray:

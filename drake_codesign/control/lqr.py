@@ -19,6 +19,7 @@ from pydrake.systems.controllers import LinearQuadraticRegulator
 
 from drake_codesign.control.dynamics import symbolic_state_derivative
 from drake_codesign.control.lmi import ConditionCheck, check_conditions
+from drake_codesign.control.modes import MODES
 from drake_codesign.control.settings import SynthesisSettings
 from drake_codesign.control.uncertain_model import build_model
 
@@ -96,7 +97,7 @@ def lqr_axes_baseline(
     from drake_codesign.control.axes import axis_blocks, recheck
 
     K, S = hover_lqr(settings, state_weights, input_weights)
-    if settings.mode == "flat":
+    if MODES[settings.mode].attitude_is_ratio:
         K = K / np.array([1.0, settings.Ix, settings.Iy])[:, None]
     bound = 0.0
     for block in axis_blocks(settings):

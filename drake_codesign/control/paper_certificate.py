@@ -8,7 +8,7 @@ from pydrake.symbolic import Polynomial
 from drake_codesign.control.certificate import Certificate
 from drake_codesign.control.delta import group_bounds
 from drake_codesign.control.engine import coefficient_map, step_notes
-from drake_codesign.control.error_coordinates import PAPER_VARIABLES
+from drake_codesign.control.modes import MODES
 from drake_codesign.control.paper_program import OUTPUTS, PaperSynthesisResult
 from drake_codesign.control.polynomial import SparsePolynomial
 
@@ -49,7 +49,7 @@ def certificate_from_paper(result: PaperSynthesisResult) -> Certificate:
     """The certificate of a paper-program result; notes.proof is true."""
     s = result.settings
     problem = result.problem
-    n = len(PAPER_VARIABLES)
+    n = len(MODES["paper"].variables)
     groups = group_bounds(result.extents)
     trig = problem.trig
     notes = {
@@ -83,7 +83,7 @@ def certificate_from_paper(result: PaperSynthesisResult) -> Certificate:
     }
     return Certificate(
         mode="paper",
-        variables=PAPER_VARIABLES,
+        variables=MODES["paper"].variables,
         V=sparse_polynomial(result.V, problem.e, n),
         eta=1.0,
         controller={name: sparse_polynomial(result.k[name], problem.e, n) for name in OUTPUTS},

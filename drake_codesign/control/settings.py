@@ -26,7 +26,8 @@ from typing import Any
 
 import yaml
 
-from drake_codesign.control.certificate import MODES, Assumptions
+from drake_codesign.control.certificate import Assumptions
+from drake_codesign.control.modes import MODE_NAMES, MODES
 from drake_codesign.errors import InputError
 
 OBJECTIVES = ("volume", "position", "delta")
@@ -121,8 +122,8 @@ class SynthesisSettings:
         return Assumptions(
             velocity=self.velocity,
             acceleration=self.acceleration,
-            jerk=self.jerk if self.mode != "paper" else None,
-            snap=self.snap if self.mode == "flat-rate" else None,
+            jerk=self.jerk if MODES[self.mode].feeds_forward else None,
+            snap=self.snap if MODES[self.mode].needs_snap else None,
             input_lower=tuple(self.input_lower),
             input_upper=tuple(self.input_upper),
             mass=self.mass,
@@ -247,14 +248,6 @@ PRESETS: dict[str, SynthesisSettings] = {
 }
 
 
-# The preset a config of a given mode starts from when it names none: fields the config
-# leaves out then come from that mode's own measured choices, never from another mode's.
-MODE_PRESETS = {
-    "paper": "paper",
-    "improved": "improved-map0-wind025",
-    "flat": "improved-map1",
-    "flat-rate": "flat-rate-map0-calm",
-}
 # V of degree 4 is measured by analysis/bench_sos.py --degrees (its controller step alone
 # is over the time budget) but not offered: its V step is not implemented.
 DEGREES = {"v_degree": (2,), "k_degree": (1, 2)}
@@ -287,8 +280,10 @@ def settings_from_mapping(data: dict[str, Any], source: str) -> SynthesisSetting
     """Validates a settings mapping (see :func:`load_settings`)."""
     data = dict(data)
     mode = data.get("mode")
-    if "preset" not in data and mode in MODE_PRESETS:
-        preset = MODE_PRESETS[mode]
+    mode = mode if isinstance(mode, str) else None  # _validated reports a bad one
+    if "preset" not in data and mode in MODES:
+        # fields the config leaves out come from that mode's own measured choices
+        preset = MODES[mode].default_preset
     else:
         preset = data.pop("preset", "paper")
     data.pop("preset", None)
@@ -320,7 +315,7 @@ def settings_from_mapping(data: dict[str, Any], source: str) -> SynthesisSetting
 def _validated(key: str, value: Any, source: str) -> Any:
     if key == "mode":
         if value not in MODES:
-            raise InputError(source, key, f"expected one of {MODES}, got {value!r}")
+            raise InputError(source, key, f"expected one of {MODE_NAMES}, got {value!r}")
         return value
     if key == "model":
         if value not in MODELS:
@@ -367,15 +362,20 @@ def _check_consistency(settings: SynthesisSettings, source: str) -> None:
         raise InputError(source, "acceleration", "must be below g (the reference thrust > 0)")
     if settings.angle_limit >= 1.0:
         raise InputError(source, "angle_limit", "must be below 1 rad")
-    if settings.mode != "paper" and settings.jerk is None:
+    mode = MODES[settings.mode]
+    if mode.feeds_forward and settings.jerk is None:
         raise InputError(
             source, "jerk", f"{settings.mode} mode needs a jerk bound (feed-forward rates)"
         )
-    if settings.model == "taylor" and settings.mode != "paper":
-        raise InputError(source, "model", "model taylor is the paper-mode program only")
-    if settings.mode in ("flat", "flat-rate") and settings.model != "axes":
+    if settings.model not in mode.models:
+        offered = [name for name, m in MODES.items() if settings.model in m.models]
         raise InputError(
-            source, "model", f"{settings.mode} mode has the per-axis model only ('axes')"
+            source,
+            "model",
+            f"{settings.mode} mode has the model(s) {', '.join(mode.models)}; model "
+            f"{settings.model} is offered in mode(s) {', '.join(offered)}",
         )
-    if settings.mode == "flat-rate" and settings.snap is None:
-        raise InputError(source, "snap", "flat-rate mode needs a snap bound (min-snap plans)")
+    if mode.needs_snap and settings.snap is None:
+        raise InputError(
+            source, "snap", f"{settings.mode} mode needs a snap bound (min-snap plans)"
+        )

@@ -115,12 +115,10 @@ def build_model(settings: SynthesisSettings) -> UncertainLinearModel:
             f"model {settings.model!r} has no one-ellipsoid form "
             "(use drake_codesign.control.assemble.synthesize_certificate)"
         )
-    if settings.mode == "paper":
-        model = _paper_model(settings)
-    elif settings.mode == "improved":
-        model = _improved_model(settings)
-    else:
-        raise ValueError(f"unknown mode {settings.mode!r}")
+    build = {"paper": _paper_model, "improved": _improved_model}.get(settings.mode)
+    if build is None:
+        raise ValueError(f"mode {settings.mode!r} has no one-ellipsoid model")
+    model = build(settings)
     return _hover_model(model, settings) if settings.model == "hover" else model
 
 

@@ -14,8 +14,8 @@ What is checked, with the true trigonometric error dynamics of
 * delta: every sampled point is inside the delta boxes; for a quadratic V the exact
   extents sqrt(eta (P^-1)_ii) are compared too.
 
-Sampling can refute a certificate, not prove it; the proof (sector model) is the
-synthesis' vertex conditions. Exit codes of ``drake-codesign verify``: 0 verified, 1 a
+Sampling can refute a certificate, not prove it; a proof is the synthesis' conditions
+(``notes.soundness``). Exit codes of ``drake-codesign verify``: 0 verified, 1 a
 check failed, 2 unreadable certificate.
 """
 
@@ -29,13 +29,13 @@ import numpy as np
 from scipy.optimize import minimize
 
 from drake_codesign.control.certificate import CONTROLLER_OUTPUTS, Certificate
-from drake_codesign.control.delta import GROUPS
-from drake_codesign.control.dynamics import error_derivative
-from drake_codesign.control.error_coordinates import (
-    MODE_VARIABLES,
+from drake_codesign.control.coordinates import (
+    error_derivative,
     error_to_variables,
     evaluate_controller,
 )
+from drake_codesign.control.delta import GROUPS
+from drake_codesign.control.modes import MODES
 from drake_codesign.control.polynomial import SparsePolynomial, polynomial_parts
 from drake_codesign.errors import InputError
 
@@ -109,8 +109,9 @@ class _Problem:
     """The certificate's sets and dynamics in vectorized numpy form."""
 
     def __init__(self, certificate: Certificate, options: VerifyOptions, source: str):
-        expected = MODE_VARIABLES.get(certificate.mode)
-        if expected is None or tuple(certificate.variables) != expected:
+        self.mode = MODES[certificate.mode]
+        expected = self.mode.variables
+        if tuple(certificate.variables) != expected:
             raise InputError(source, "variables", f"mode {certificate.mode} expects {expected}")
         self.parts = polynomial_parts(certificate.V)
         if any(np.any(part.exponents[:, 8:] != 0) for part in self.parts):
@@ -119,12 +120,12 @@ class _Problem:
         self.a = certificate.assumptions
         rng = np.random.default_rng(options.seed)
         accelerations = _box_vertices(self.a.acceleration)
-        if certificate.mode != "paper":
+        if self.mode.feeds_forward:
             inside = rng.uniform(-1, 1, (options.n_reference_samples, 3)) * self.a.acceleration
             accelerations = np.vstack([accelerations, inside, np.zeros((1, 3))])
         self.accelerations = accelerations
         jerk = self.a.jerk or 0.0
-        self.jerks = _box_vertices(jerk) if certificate.mode != "paper" else np.zeros((1, 3))
+        self.jerks = _box_vertices(jerk) if self.mode.feeds_forward else np.zeros((1, 3))
         self.winds = _box_vertices(self.a.wind)
         self.homogeneous_quadratic = all(
             bool(np.all(part.exponents.sum(axis=1) == 2)) for part in self.parts
@@ -221,7 +222,7 @@ def verify_certificate(
     Args:
         progress: called with a short line as each stage starts (for stderr).
     """
-    if certificate.mode == "flat-rate":  # the 12-state rigid body under the rate law
+    if MODES[certificate.mode].rigid_body:  # the 12-state rigid body under the rate law
         from drake_codesign.control.verify_rate import verify_flat_rate
 
         return verify_flat_rate(certificate, options, source, progress)
@@ -367,7 +368,7 @@ def _climb(problem: _Problem, boundary, derivative, options: VerifyOptions, rng)
     worst = np.argsort(derivative)[len(derivative) - options.n_adversarial :]
     points, values = boundary[worst].copy(), derivative[worst].copy()
     a_max = problem.a.acceleration
-    climb_acceleration = problem.c.mode != "paper"
+    climb_acceleration = problem.mode.feeds_forward
     accelerations = rng.choice(problem.accelerations, len(points))
     if climb_acceleration:
         values = np.maximum(values, problem.worst_derivative(points, accelerations))
@@ -402,7 +403,7 @@ def _optimize(problem: _Problem, boundary, derivative, options: VerifyOptions, s
     Variables: the boundary direction (8) and, in improved and flat modes, the planned acceleration
     and jerk inside their boxes (the wind is maximized exactly over its vertices).
     """
-    improved = problem.c.mode != "paper"
+    improved = problem.mode.feeds_forward
     a_max, j_max = problem.a.acceleration, problem.a.jerk or 0.0
     n_extra = 6 if improved else 0
     bounds = (

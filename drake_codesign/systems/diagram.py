@@ -37,6 +37,7 @@ from pydrake.systems.primitives import (
 from pydrake.trajectories import PiecewisePolynomial
 
 from drake_codesign.control.certificate import Certificate
+from drake_codesign.control.modes import MODES
 from drake_codesign.systems.attitude_loop import AttitudeLoop
 from drake_codesign.systems.flight_computer import FlightComputer
 from drake_codesign.systems.mixer import Mixer
@@ -117,7 +118,8 @@ def make_uav_closed_loop(
         raise ValueError(f"model must be one of {MODELS}, got {stack.model!r}")
     if stack.layout not in LAYOUTS:
         raise ValueError(f"layout must be one of {LAYOUTS}, got {stack.layout!r}")
-    if stack.certificate.mode == "flat-rate" and (stack.model, stack.layout) != ("full", "fused"):
+    rigid_body = MODES[stack.certificate.mode].rigid_body
+    if rigid_body and (stack.model, stack.layout) != ("full", "fused"):
         raise ValueError("a flat-rate certificate flies the full model in the fused layout")
     builder = DiagramBuilder()
     reference = builder.AddNamedSystem("reference", make_reference_source(trajectory))
@@ -145,7 +147,7 @@ def make_uav_closed_loop(
             )
             builder.Connect(reference.get_output_port(), controller.GetInputPort("reference"))
             builder.Connect(plant.GetOutputPort("state"), controller.GetInputPort("plant_state"))
-            if stack.certificate.mode == "flat-rate":  # its law needs the planned snap
+            if MODES[stack.certificate.mode].needs_snap:  # its law needs the planned snap
                 snap = builder.AddNamedSystem("snap", TrajectorySource(trajectory.derivative(4)))
                 builder.Connect(snap.get_output_port(), controller.GetInputPort("snap"))
             rotors = controller
@@ -282,7 +284,7 @@ def make_fleet_diagram(
             wind = builder.AddNamedSystem(f"{name}_wind", TrajectorySource(winds[name]))
             builder.Connect(wind.get_output_port(), uav.GetInputPort("wind"))
     # A flat-rate certificate's errors need the rates and the yaw: the whole plant state.
-    extra = ("state",) if stack.certificate.mode == "flat-rate" else ()
+    extra = ("state",) if MODES[stack.certificate.mode].rigid_body else ()
     sampled = _add_log(builder, "log", uavs, LOGGED_PORTS + extra, sample_period)
     dense = _add_log(builder, "dense_log", uavs, DENSE_PORTS + extra, dense_period or sample_period)
     diagram = builder.Build()

@@ -27,6 +27,7 @@ import numpy as np
 from pydrake.systems.framework import EventStatus, LeafSystem
 
 from drake_codesign.control.certificate import Certificate
+from drake_codesign.control.modes import MODES
 from drake_codesign.systems.attitude_loop import RateLaw, attitude_wrench
 from drake_codesign.systems.mixer import mix
 from drake_codesign.systems.parameters import (
@@ -82,7 +83,7 @@ class FlightComputer(LeafSystem):
         timing: ControlTiming,
     ):
         super().__init__()
-        if certificate.mode == "flat-rate":
+        if MODES[certificate.mode].rigid_body:  # the certified law from the plant state
             self._declare_rate_law(certificate, parameters, timing)
             return
         self._law = ClippedController(certificate)

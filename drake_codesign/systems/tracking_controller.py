@@ -8,7 +8,7 @@ multiplications in plain Python instead of a symbolic Expression evaluation
 about a dozen monomials in 8 or 11 variables).
 The controller variables are computed from the state and reference with
 ``math`` on floats (:func:`scalar_controller_variables`, checked against
-:func:`drake_codesign.control.error_coordinates.controller_variables` by the
+:func:`drake_codesign.control.coordinates.controller_variables` by the
 tests). The result is clipped to the certificate's input bounds (the
 certificate's proof assumes those bounds; a clip means the real input left the
 certified set) and every clipped step is counted.
@@ -16,13 +16,13 @@ certified set) and every clipped step is counted.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 
 import numpy as np
 from pydrake.systems.framework import EventStatus, LeafSystem
 
 from drake_codesign.control.certificate import CONTROLLER_OUTPUTS, Certificate
+from drake_codesign.control.modes import MODES
 from drake_codesign.systems.counters import count_event
 
 
@@ -79,52 +79,11 @@ def scalar_controller_variables(
 ) -> list[float]:
     """``controller_variables`` on floats: state8 (8,) and reference [p, v, a, j] (12,).
 
-    The same formulas as :func:`~drake_codesign.control.error_coordinates.controller_variables`
-    (paper: the error e; improved: e relative to the reference attitude, then f_ref and the
-    reference attitude rates, :mod:`drake_codesign.control.dynamics`; flat: the ratio
-    errors and factors of :mod:`drake_codesign.control.flat`), written with
-    ``math`` because numpy's overhead on 3-vectors is most of a control step.
+    The same formulas as :func:`~drake_codesign.control.coordinates.controller_variables`,
+    written with ``math`` by the certificate's mode
+    (:meth:`~drake_codesign.control.modes.base.CoordinateMode.scalar_variables`).
     """
-    error = [state8[i] - reference[i] for i in range(6)] + [state8[6], state8[7]]
-    if certificate.mode == "paper":
-        return error
-    if certificate.mode == "flat":
-        return error[:6] + _flat_scalar_variables(certificate.assumptions, state8, reference)
-    if certificate.mode != "improved":
-        raise ValueError(f"unsupported certificate mode {certificate.mode!r}")
-    assumptions = certificate.assumptions
-    ax, ay, az = reference[6], reference[7], reference[8] + assumptions.g
-    jx, jy, jz = reference[9], reference[10], reference[11]
-    horizontal_sq = ax * ax + az * az
-    horizontal = math.sqrt(horizontal_sq)
-    error[6] -= math.atan2(-ay, math.hypot(ax, az))
-    error[7] -= math.atan2(ax, az)
-    f_ref = assumptions.mass * math.sqrt(ax * ax + ay * ay + az * az)
-    horizontal_rate = (ax * jx + az * jz) / horizontal
-    phi_rate = (-jy * horizontal + ay * horizontal_rate) / (ay * ay + horizontal_sq)
-    theta_rate = (az * jx - ax * jz) / horizontal_sq
-    return error + [f_ref, phi_rate, theta_rate]
-
-
-def _flat_scalar_variables(assumptions, state8, reference) -> list[float]:
-    """e7, e8 and the extra variables of :mod:`drake_codesign.control.flat`, on floats."""
-    g, m = assumptions.g, assumptions.mass
-    ax, ay, gamma = reference[6], reference[7], reference[8] + g
-    jx, jy, jz = reference[9], reference[10], reference[11]
-    phi, theta = state8[6], state8[7]
-    cos_phi, cos_theta = math.cos(phi), math.cos(theta)
-    tan_theta = math.tan(theta)
-    return [
-        math.tan(phi) / cos_theta + ay / gamma,
-        tan_theta - ax / gamma,
-        m * gamma,
-        (jx * gamma - ax * jz) / (gamma * gamma),
-        (jy * gamma - ay * jz) / (gamma * gamma),
-        1.0 / (cos_phi * cos_theta),
-        cos_theta * cos_theta,
-        cos_phi * cos_phi * cos_theta,
-        math.sin(phi) * cos_phi * tan_theta,
-    ]
+    return MODES[certificate.mode].scalar_variables(state8, reference, certificate.assumptions)
 
 
 def clip3(raw: list[float], bounds) -> tuple[list[float], bool]:
@@ -158,7 +117,8 @@ class ClippedController:
     """
 
     def __init__(self, certificate: Certificate):
-        self._certificate = certificate
+        self._variables = MODES[certificate.mode].scalar_variables
+        self._assumptions = certificate.assumptions
         self._polynomials = CompiledPolynomials(
             [certificate.controller[name] for name in CONTROLLER_OUTPUTS]
         )
@@ -173,7 +133,7 @@ class ClippedController:
 
         For the UAV ``state8`` (8,) [p, v, phi, theta] and the reference [p, v, a, j] (12,).
         """
-        raw = self._polynomials(scalar_controller_variables(self._certificate, state8, reference))
+        raw = self._polynomials(self._variables(state8, reference, self._assumptions))
         return clip3(raw, self._bounds)
 
 

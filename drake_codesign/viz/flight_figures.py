@@ -18,6 +18,7 @@ from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.ticker import FuncFormatter  # noqa: E402
 
+from drake_codesign.control.modes import MODES  # noqa: E402
 from drake_codesign.systems.parameters import QuadrotorParameters  # noqa: E402
 from drake_codesign.viz.colors import drone_colors  # noqa: E402
 from drake_codesign.viz.requirements import separation_windows  # noqa: E402
@@ -54,12 +55,11 @@ def error_groups(bounds) -> list[tuple[str, str, str, slice, float]]:
         deltas = (bounds.delta_position, bounds.delta_velocity, bounds.delta_attitude)
     else:
         deltas = (float(bounds),) * 3
-    mode = getattr(bounds, "mode", None)
-    attitude = {
-        "flat": ("thrust-direction ratios", "-"),
-        "paper": ("roll, pitch", "rad"),
-        "improved": ("roll, pitch - reference attitude", "rad"),
-    }.get(mode, ("roll, pitch, in the certificate's coordinates", "rad"))
+    mode = MODES.get(getattr(bounds, "mode", None))
+    if mode is None:
+        attitude = ("roll, pitch, in the certificate's coordinates", "rad")
+    else:
+        attitude = (mode.attitude_description, "-" if mode.attitude_is_ratio else "rad")
     return [
         ("position", "p - p_ref", "m", slice(0, 3), deltas[0]),
         ("velocity", "v - v_ref", "m/s", slice(3, 6), deltas[1]),
