@@ -27,8 +27,8 @@ def time_once(mission_name: str, synthesize: bool, html: bool) -> dict[str, floa
     mission = load_mission(mission_name)
     synthesis_s = 0.0
     if synthesize:
-        from drake_codesign.control.assemble import synthesize_certificate
-        from drake_codesign.control.settings import PRESETS
+        from drake_codesign.control.synthesis.assemble import synthesize_certificate
+        from drake_codesign.control.synthesis.settings import PRESETS
 
         preset, _ = mission_certificate(mission)
         started = time.perf_counter()

@@ -37,11 +37,11 @@ from multiprocessing import get_context
 
 import numpy as np
 
-from drake_codesign.control.assemble import synthesize_certificate
-from drake_codesign.control.axes import search_axes
 from drake_codesign.control.delta import error_bounds
-from drake_codesign.control.lqr import lqr_axes_baseline, lqr_baseline
-from drake_codesign.control.settings import PRESETS
+from drake_codesign.control.synthesis.assemble import synthesize_certificate
+from drake_codesign.control.synthesis.axes import search_axes
+from drake_codesign.control.synthesis.lqr_baseline import lqr_axes_baseline, lqr_baseline
+from drake_codesign.control.synthesis.settings import PRESETS
 
 CONFIGURATIONS = {
     "paper (taylor model, proof)": PRESETS["paper"],
@@ -170,8 +170,8 @@ def _degree_run(v_degree: int, k_degree: int, queue) -> None:
     """
     limit = int((MEMORY_BUDGET_GIB + 2.0) * 2**30)
     resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
-    from drake_codesign.control.engine import choose_solvers, peak_memory_mib
-    from drake_codesign.control.paper_program import (
+    from drake_codesign.control.synthesis.engine import choose_solvers, peak_memory_mib
+    from drake_codesign.control.synthesis.paper_program import (
         controller_step,
         initial_candidate,
         paper_problem,

@@ -10,7 +10,7 @@ per case, every point's bounds and the best one, or "infeasible" with the rotor 
     .venv/bin/python analysis/search_flat_rate.py                       # the presets' cases
     .venv/bin/python analysis/search_flat_rate.py --case 2 5 20 0.5     # a j s wind
 
-The presets of drake_codesign.control.settings (flat-rate-*) are the best points found.
+The presets of drake_codesign.control.synthesis.settings (flat-rate-*) are the best points found.
 """
 
 from __future__ import annotations
@@ -18,11 +18,11 @@ from __future__ import annotations
 import argparse
 import itertools
 
-from drake_codesign.control.engine import SynthesisError
 from drake_codesign.control.flat_rate import rotor_budget
-from drake_codesign.control.rate_axes import law_parameters, synthesize_rate_axes
-from drake_codesign.control.settings import SynthesisSettings
-from drake_codesign.control.uncertain_model import InconsistentLimitsError
+from drake_codesign.control.synthesis.engine import SynthesisError
+from drake_codesign.control.synthesis.rate_axes import law_parameters, synthesize_rate_axes
+from drake_codesign.control.synthesis.settings import SynthesisSettings
+from drake_codesign.control.synthesis.uncertain_model import InconsistentLimitsError
 
 CASES = (  # acceleration, jerk, snap, wind
     (1.0, 5.0, 20.0, 0.5),

@@ -9,24 +9,24 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from drake_codesign.control.assemble import synthesize_certificate
-from drake_codesign.control.axes import (
-    axis_blocks,
-    recheck,
-    search_axes,
-    synthesize_axes,
-    tilt_loss_bound,
-)
 from drake_codesign.control.certificate import Certificate, certificate_from_json
 from drake_codesign.control.coordinates import error_derivative
 from drake_codesign.control.dynamics import (
     reference_attitude_rates,
     reference_thrust_attitude,
 )
-from drake_codesign.control.lqr import lqr_axes_baseline
 from drake_codesign.control.polynomial import MaxOfPolynomials
-from drake_codesign.control.settings import PRESETS
-from drake_codesign.control.synthesis import SynthesisError
+from drake_codesign.control.synthesis.assemble import synthesize_certificate
+from drake_codesign.control.synthesis.axes import (
+    axis_blocks,
+    recheck,
+    search_axes,
+    synthesize_axes,
+    tilt_loss_bound,
+)
+from drake_codesign.control.synthesis.ellipsoid import SynthesisError
+from drake_codesign.control.synthesis.lqr_baseline import lqr_axes_baseline
+from drake_codesign.control.synthesis.settings import PRESETS
 from drake_codesign.errors import InputError
 
 SETTINGS = PRESETS["improved-map0-wind025"]

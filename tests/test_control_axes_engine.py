@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from pydrake.solvers import ClarabelSolver, MathematicalProgram
 
-from drake_codesign.control import axes, engine
-from drake_codesign.control.settings import PRESETS
+from drake_codesign.control.synthesis import axes, engine
+from drake_codesign.control.synthesis.settings import PRESETS
 
 SETTINGS = PRESETS["improved-map0-wind025"]
 

@@ -10,11 +10,11 @@ import pytest
 from drake_codesign.cli import verify as verify_command
 from drake_codesign.cli.main import main
 from drake_codesign.cli.verify import claim_line
-from drake_codesign.control.assemble import is_proof
 from drake_codesign.control.certificate import Certificate, shipped_certificates
-from drake_codesign.control.lmi import check_conditions
-from drake_codesign.control.settings import SynthesisSettings, load_settings
-from drake_codesign.control.synthesis import synthesize
+from drake_codesign.control.synthesis.assemble import is_proof
+from drake_codesign.control.synthesis.ellipsoid import synthesize
+from drake_codesign.control.synthesis.lmi import check_conditions
+from drake_codesign.control.synthesis.settings import SynthesisSettings, load_settings
 from drake_codesign.control.verify import VerifyOptions, verify_certificate
 from drake_codesign.errors import InputError
 

@@ -10,8 +10,6 @@ import numpy as np
 import pytest
 
 from drake_codesign.control import flat
-from drake_codesign.control.assemble import synthesize_certificate
-from drake_codesign.control.axes import axis_blocks, flat_limits
 from drake_codesign.control.certificate import (
     Certificate,
     select_certificate,
@@ -26,7 +24,9 @@ from drake_codesign.control.coordinates import (
 from drake_codesign.control.dynamics import state_derivative
 from drake_codesign.control.modes import MODES
 from drake_codesign.control.polynomial import MaxOfPolynomials, SparsePolynomial
-from drake_codesign.control.settings import PRESETS, settings_from_mapping
+from drake_codesign.control.synthesis.assemble import synthesize_certificate
+from drake_codesign.control.synthesis.axes import axis_blocks, flat_limits
+from drake_codesign.control.synthesis.settings import PRESETS, settings_from_mapping
 from drake_codesign.control.verify import VerifyOptions, verify_certificate
 from drake_codesign.errors import InputError
 

@@ -9,11 +9,15 @@ import numpy as np
 import pytest
 
 from drake_codesign.control import flat_rate as fr
-from drake_codesign.control.assemble import synthesize_certificate
 from drake_codesign.control.certificate import Certificate
 from drake_codesign.control.polynomial import MaxOfPolynomials, SparsePolynomial
-from drake_codesign.control.rate_axes import law_parameters, rate_blocks, recheck
-from drake_codesign.control.settings import PRESETS, SynthesisSettings, settings_from_mapping
+from drake_codesign.control.synthesis.assemble import synthesize_certificate
+from drake_codesign.control.synthesis.rate_axes import law_parameters, rate_blocks, recheck
+from drake_codesign.control.synthesis.settings import (
+    PRESETS,
+    SynthesisSettings,
+    settings_from_mapping,
+)
 from drake_codesign.control.verify import VerifyOptions, verify_certificate
 from drake_codesign.errors import InputError
 from drake_codesign.mission import Limits

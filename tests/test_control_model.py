@@ -14,8 +14,8 @@ from drake_codesign.control.dynamics import (
     symbolic_state_derivative,
     thrust_direction,
 )
-from drake_codesign.control.settings import SynthesisSettings
-from drake_codesign.control.uncertain_model import build_model
+from drake_codesign.control.synthesis.settings import SynthesisSettings
+from drake_codesign.control.synthesis.uncertain_model import build_model
 
 ASSUMPTIONS = SynthesisSettings().assumptions()
 

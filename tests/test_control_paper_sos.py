@@ -10,19 +10,23 @@ import pytest
 from pydrake.solvers import MathematicalProgram
 from pydrake.symbolic import Expression, Monomial, Polynomial, Variable
 
-from drake_codesign.control.assemble import certificate_from_result, is_proof
 from drake_codesign.control.certificate import Certificate, shipped_certificates
 from drake_codesign.control.coordinates import error_derivative
-from drake_codesign.control.engine import add_sos, choose_solvers, recheck_sos, solve
-from drake_codesign.control.paper_program import (
+from drake_codesign.control.synthesis.assemble import certificate_from_result, is_proof
+from drake_codesign.control.synthesis.ellipsoid import synthesize
+from drake_codesign.control.synthesis.engine import add_sos, choose_solvers, recheck_sos, solve
+from drake_codesign.control.synthesis.paper_program import (
     OUTPUTS,
     Scaling,
     error_dynamics,
     paper_problem,
 )
-from drake_codesign.control.settings import PRESETS, SynthesisSettings
-from drake_codesign.control.synthesis import synthesize
-from drake_codesign.control.trig_bounds import trig_gains, trig_model_bounds, trig_remainders
+from drake_codesign.control.synthesis.settings import PRESETS, SynthesisSettings
+from drake_codesign.control.synthesis.trig_bounds import (
+    trig_gains,
+    trig_model_bounds,
+    trig_remainders,
+)
 from drake_codesign.control.verify import VerifyOptions, verify_certificate
 from drake_codesign.errors import InputError
 
@@ -167,7 +171,7 @@ def test_a_broken_sos_certificate_fails_verify(how):
 @pytest.mark.slow
 def test_default_synthesis_is_a_degree_2_proof_that_verifies():
     """The default settings: proof, delta <= 0.30 (all components), verify passes."""
-    from drake_codesign.control.assemble import synthesize_certificate
+    from drake_codesign.control.synthesis.assemble import synthesize_certificate
 
     certificate, result = synthesize_certificate(PRESETS["paper"])
     assert certificate.proof and certificate.delta <= 0.30
@@ -177,7 +181,7 @@ def test_default_synthesis_is_a_degree_2_proof_that_verifies():
 
 
 def test_degrees_are_settings_of_the_paper_program():
-    from drake_codesign.control.settings import settings_from_mapping
+    from drake_codesign.control.synthesis.settings import settings_from_mapping
 
     assert PRESETS["paper"].v_degree == 2 and PRESETS["paper"].k_degree == 2
     assert settings_from_mapping({"k_degree": 1}, "s.yaml").k_degree == 1

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from drake_codesign.control.assemble import synthesize_certificate
 from drake_codesign.control.certificate import Certificate, shipped_certificates
 from drake_codesign.control.polynomial import polynomial_parts
-from drake_codesign.control.settings import PRESETS
+from drake_codesign.control.synthesis.assemble import synthesize_certificate
+from drake_codesign.control.synthesis.settings import PRESETS
 
 #: Shipped certificates the engine does not reproduce (issue 11), with why they stay.
 NOT_REPRODUCED = {

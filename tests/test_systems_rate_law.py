@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 from drake_codesign.control import flat_rate as fr
-from drake_codesign.control.assemble import synthesize_certificate
 from drake_codesign.control.certificate import Certificate, shipped_certificates
 from drake_codesign.control.coordinates import evaluate_controller
-from drake_codesign.control.settings import PRESETS
+from drake_codesign.control.synthesis.assemble import synthesize_certificate
+from drake_codesign.control.synthesis.settings import PRESETS
 from drake_codesign.errors import InputError
 from drake_codesign.mission import fbl_reach_avoid
 from drake_codesign.sim import simulate

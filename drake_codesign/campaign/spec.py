@@ -21,7 +21,7 @@ Keys (only ``missions`` is required):
   else the shipped certificate with the smallest position bound covering the limits
   and the wind), a shipped certificate name, a certificate file (relative to the
   campaign file), or ``synthesize``: one certificate per (mission preset, sweep
-  point), made by :func:`drake_codesign.control.assemble.synthesize_certificate`.
+  point), made by :func:`drake_codesign.control.synthesis.assemble.synthesize_certificate`.
 - ``synthesis``: only with ``controller: synthesize``: settings overriding the preset
   (the keys of a ``synthesize --config`` file, e.g. ``preset``, ``wind``,
   ``angle_limit``, but not the limits, which come from the mission or the sweep
@@ -370,14 +370,14 @@ def synthesis_preset(mission: Mission, wind: float, overrides: dict[str, Any]) -
 
 
 def synthesis_settings(mission: Mission, limits: Limits, winds: tuple[float, ...], overrides):
-    """The :class:`~drake_codesign.control.settings.SynthesisSettings` for one mission at one
-    sweep point: its preset, the overrides, the limits and (unless overridden) the
+    """The :class:`~drake_codesign.control.synthesis.settings.SynthesisSettings` for one
+    mission at one sweep point: its preset, the overrides, the limits and (unless overridden) the
     campaign's largest wind.
 
     Raises:
         InputError: the settings are invalid or inconsistent (``where`` names the key).
     """
-    from drake_codesign.control.settings import PRESETS, settings_from_mapping
+    from drake_codesign.control.synthesis.settings import PRESETS, settings_from_mapping
 
     preset = synthesis_preset(mission, max(winds), overrides)
     if preset not in PRESETS:

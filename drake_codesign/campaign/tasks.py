@@ -84,7 +84,7 @@ def describe_error(error: BaseException) -> str:
 
 def synthesize_task(name: str, settings) -> CertificateOutcome:
     """Synthesizes a certificate with ``settings`` (a SynthesisSettings)."""
-    from drake_codesign.control.assemble import synthesize_certificate
+    from drake_codesign.control.synthesis.assemble import synthesize_certificate
 
     started = time.perf_counter()
     try:

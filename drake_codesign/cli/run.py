@@ -140,9 +140,9 @@ def _synthesize(mission: Mission, wind: float) -> tuple[str, Certificate, float]
     """Synthesizes with the settings of the shipped certificate that covers the mission's
     limits (and the wind, when one does; else the one assuming the most wind, with the
     wind raised to the flight's)."""
-    from drake_codesign.control.assemble import synthesize_certificate
-    from drake_codesign.control.settings import PRESETS
-    from drake_codesign.control.synthesis import SynthesisError
+    from drake_codesign.control.synthesis.assemble import synthesize_certificate
+    from drake_codesign.control.synthesis.ellipsoid import SynthesisError
+    from drake_codesign.control.synthesis.settings import PRESETS
 
     try:
         name, _ = mission_certificate(mission, wind=wind)

@@ -14,12 +14,12 @@ import argparse
 import logging
 import time
 
-from drake_codesign.control.assemble import is_proof, synthesize_certificate
-from drake_codesign.control.engine import describe_status
 from drake_codesign.control.modes import MODES
-from drake_codesign.control.settings import load_settings
-from drake_codesign.control.synthesis import SynthesisError
-from drake_codesign.control.uncertain_model import InconsistentLimitsError
+from drake_codesign.control.synthesis.assemble import is_proof, synthesize_certificate
+from drake_codesign.control.synthesis.ellipsoid import SynthesisError
+from drake_codesign.control.synthesis.engine import describe_status
+from drake_codesign.control.synthesis.settings import load_settings
+from drake_codesign.control.synthesis.uncertain_model import InconsistentLimitsError
 from drake_codesign.control.verify import verify_certificate
 from drake_codesign.errors import InputError, NoSolutionError
 

@@ -4,7 +4,7 @@ Variables e1..e10 of :mod:`drake_codesign.control.flat_rate` (where the law, the
 from the 12-state plant state and the rotor budget are); the certificate's claim is about
 the rigid body under that law, so its variables are not a function of the 8-state model's
 state and the 8-state maps of :class:`~drake_codesign.control.modes.base.CoordinateMode`
-raise. Its certificates are written by :mod:`drake_codesign.control.rate_certificate`
+raise. Its certificates are written by :mod:`drake_codesign.control.synthesis.rate_certificate`
 (notes included) and verified by :mod:`drake_codesign.control.verify_rate`.
 """
 

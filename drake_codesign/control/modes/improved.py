@@ -47,7 +47,7 @@ class ImprovedMode(CoordinateMode):
         "proof for the true trigonometric dynamics of the 8-state model "
         "(continuous time, attitude-rate inputs, DESIGN.md): per-axis vertex conditions "
         "with the couplings between axes and the trigonometric remainders as proven bounds "
-        "(drake_codesign.control.axes), re-checked with numpy; the sampled rotor-level "
+        "(drake_codesign.control.synthesis.axes), re-checked with numpy; the sampled rotor-level "
         "flight stack is checked by simulation only"
     )
 

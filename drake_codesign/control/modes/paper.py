@@ -3,7 +3,7 @@
 The planned acceleration is a disturbance of the error dynamics
 (``de[3:6] = (f_t/m) R(e7, e8) - [0, 0, g] - a``); the inputs are the controller
 polynomials at e alone. The shipped controller of the paper program is degree 2 in e
-(:mod:`drake_codesign.control.paper_program`); a linear feedback K becomes
+(:mod:`drake_codesign.control.synthesis.paper_program`); a linear feedback K becomes
 ``thrust = m g (1 + (e7^2 + e8^2)/2) + K[0] e`` (tilt compensation), ``u = K[1:] e``.
 """
 

@@ -7,10 +7,10 @@ from pydrake.symbolic import Polynomial
 
 from drake_codesign.control.certificate import Certificate
 from drake_codesign.control.delta import group_bounds
-from drake_codesign.control.engine import coefficient_map, step_notes
 from drake_codesign.control.modes import MODES
-from drake_codesign.control.paper_program import OUTPUTS, PaperSynthesisResult
 from drake_codesign.control.polynomial import SparsePolynomial
+from drake_codesign.control.synthesis.engine import coefficient_map, step_notes
+from drake_codesign.control.synthesis.paper_program import OUTPUTS, PaperSynthesisResult
 
 _SOUNDNESS = (
     "proof for the true trigonometric dynamics of the 8-state model (continuous time, "
@@ -19,7 +19,7 @@ _SOUNDNESS = (
     "whose Lagrange remainders (proven bounds on |phi|, |theta| <= alpha, which the set "
     "itself certifies) join the planned acceleration and the wind in the S-procedure box, "
     "and the tilt gains of the thrust feedback checked at the vertices of their intervals "
-    "(drake_codesign.control.trig_bounds). Every SOS condition re-checked in numpy: the "
+    "(drake_codesign.control.synthesis.trig_bounds). Every SOS condition re-checked in numpy: the "
     "residual of the solver's Gram matrices absorbed, the smallest Gram eigenvalue "
     "recheck_margin > 0 (in floating point, not interval arithmetic). The sampled "
     "rotor-level flight stack is checked by simulation only."

@@ -12,7 +12,7 @@ Input bounds (u = [f_t (N), u_x, u_y (N m)]) are the team's fixed choice
 ``[0, -1, -1] .. [9.81, 1, 1]`` (f_t up to 2 m g); the paper does not give them.
 ``angle_limit`` and ``thrust_deviation`` bound the attitude error and the thrust
 feedback on the certified set; the sector bounds of
-:mod:`drake_codesign.control.uncertain_model` hold inside these limits, and the
+:mod:`drake_codesign.control.synthesis.uncertain_model` hold inside these limits, and the
 synthesis enforces them, so they are design choices, not assumptions.
 """
 
@@ -61,11 +61,11 @@ class SynthesisSettings:
             thrust feedback).
         model: ``"taylor"`` (paper mode: the paper's SOS program with a degree-3 model of
             the trigonometric terms and proven remainder bounds,
-            :mod:`drake_codesign.control.paper_program`: a proof for the true dynamics),
+            :mod:`drake_codesign.control.synthesis.paper_program`: a proof for the true dynamics),
             ``"sector"`` (the polytopic model of
-            :mod:`drake_codesign.control.uncertain_model`: a proof for the true dynamics),
+            :mod:`drake_codesign.control.synthesis.uncertain_model`: a proof for the true dynamics),
             ``"axes"`` (improved and flat modes: one ellipsoid per axis with the couplings as proven
-            bounds, :mod:`drake_codesign.control.axes`: a proof for the true dynamics) or
+            bounds, :mod:`drake_codesign.control.synthesis.axes`: a proof for the true dynamics) or
             ``"hover"`` (the hover linearization with the disturbance box widened by
             ``allowance``: the true dynamics are then checked only numerically, by
             :mod:`drake_codesign.control.verify`).
@@ -147,7 +147,7 @@ class SynthesisSettings:
 # tighter ones (flat mode at 20: 0.5 mm) would be below what the rotor-level plant flies
 # (about 1 mm, from the jerk steps of the min-jerk plans).
 PRESETS: dict[str, SynthesisSettings] = {
-    # The paper's program as a proof (drake_codesign.control.paper_program): degree-2 V
+    # The paper's program as a proof (drake_codesign.control.synthesis.paper_program): degree-2 V
     # and k, angle range 0.4 rad (certified by the set), three alternations.
     "paper": SynthesisSettings(
         mode="paper",

@@ -1,4 +1,4 @@
-"""The certificate of a flat-rate synthesis (:mod:`drake_codesign.control.rate_axes`).
+"""The certificate of a flat-rate synthesis (:mod:`drake_codesign.control.synthesis.rate_axes`).
 
 Mode ``flat-rate`` (an extension of DESIGN.md's format): variables e1..e10
 (:data:`~drake_codesign.control.flat_rate.FLAT_RATE_VARIABLES`), V = max(V_x, V_y, V_z)
@@ -18,10 +18,10 @@ import numpy as np
 
 from drake_codesign.control.certificate import Certificate
 from drake_codesign.control.delta import group_bounds
-from drake_codesign.control.engine import step_notes
 from drake_codesign.control.flat_rate import FLAT_RATE_VARIABLES
 from drake_codesign.control.polynomial import MaxOfPolynomials, SparsePolynomial
-from drake_codesign.control.rate_axes import RateSynthesisResult, law_parameters
+from drake_codesign.control.synthesis.engine import step_notes
+from drake_codesign.control.synthesis.rate_axes import RateSynthesisResult, law_parameters
 
 SOUNDNESS = (
     "proof for the true rigid-body dynamics (12 states, Newton-Euler, any yaw) under the "

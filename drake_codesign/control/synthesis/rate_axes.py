@@ -11,8 +11,8 @@ with gamma in [g - a, g + a], |d| <= wind + kappa T / m, |d_z| <= wind. Each blo
 quadratic V_k = e' P e and a linear feedback K e; the set is {max(V_x, V_y, V_z) <= 1}.
 
 The conditions, in the variables Q = P^-1 and Y = K Q (convex for a fixed S-procedure
-multiplier lam, searched on a grid as in :mod:`drake_codesign.control.axes`), are
-polynomial SOS conditions in Drake indeterminates (:func:`drake_codesign.control.engine.
+multiplier lam, searched on a grid as in :mod:`drake_codesign.control.synthesis.axes`), are
+polynomial SOS conditions in Drake indeterminates (:func:`drake_codesign.control.synthesis.engine.
 add_sos`): for every gain vertex the quadratic form in (z, s)
 
     -2 z' (A Q + B Y) z - lam z' Q z - 2 s d' z + lam s^2
@@ -34,13 +34,13 @@ import numpy as np
 from pydrake.solvers import MathematicalProgram
 from pydrake.symbolic import Polynomial, Variables
 
-from drake_codesign.control import engine
-from drake_codesign.control.axes import solve_blocks
-from drake_codesign.control.engine import StepReport
 from drake_codesign.control.flat_rate import RateLawParameters, RotorBudget, rotor_budget
-from drake_codesign.control.lmi import golden_section_argmax, refined_multipliers
-from drake_codesign.control.settings import SynthesisSettings
-from drake_codesign.control.uncertain_model import InconsistentLimitsError
+from drake_codesign.control.synthesis import engine
+from drake_codesign.control.synthesis.axes import solve_blocks
+from drake_codesign.control.synthesis.engine import StepReport
+from drake_codesign.control.synthesis.lmi import golden_section_argmax, refined_multipliers
+from drake_codesign.control.synthesis.settings import SynthesisSettings
+from drake_codesign.control.synthesis.uncertain_model import InconsistentLimitsError
 
 _TIGHTEN = 1e-5
 _LAMBDA_GRID = tuple(np.geomspace(0.05, 60.0, 16))
@@ -225,7 +225,7 @@ def _solve_block(block: RateBlock, lam: float, settings: SynthesisSettings, solv
 
 @dataclass(frozen=True)
 class RateAxisSolution:
-    """The ellipsoid and gain of one block (see :class:`~drake_codesign.control.axes.AxisSolution`).
+    """The ellipsoid and gain of one block (see :class:`~.axes.AxisSolution`).
 
     Attributes:
         block: what was solved.  P: (n, n).  K: (n,).  multiplier: lam of the kept solve.

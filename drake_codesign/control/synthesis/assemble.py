@@ -1,23 +1,23 @@
 """From a synthesis result to a certificate: polynomials, bounds delta, notes.
 
 :func:`synthesize_certificate` is the one entry point for every model of the settings
-(``sector``/``hover``: one ellipsoid, :mod:`drake_codesign.control.synthesis`; ``axes``:
-one ellipsoid per axis, :mod:`drake_codesign.control.axes`).
+(``sector``/``hover``: one ellipsoid, :mod:`drake_codesign.control.synthesis.ellipsoid`; ``axes``:
+one ellipsoid per axis, :mod:`drake_codesign.control.synthesis.axes`).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from drake_codesign.control.axes import AxesSynthesisResult, flat_limits, synthesize_axes
 from drake_codesign.control.certificate import Certificate
 from drake_codesign.control.delta import error_bounds, group_bounds
-from drake_codesign.control.engine import step_notes
 from drake_codesign.control.flat import attitude_angle_bound
 from drake_codesign.control.modes import MODES
 from drake_codesign.control.polynomial import MaxOfPolynomials, SparsePolynomial
-from drake_codesign.control.settings import SynthesisSettings
-from drake_codesign.control.synthesis import SynthesisResult, synthesize
+from drake_codesign.control.synthesis.axes import AxesSynthesisResult, flat_limits, synthesize_axes
+from drake_codesign.control.synthesis.ellipsoid import SynthesisResult, synthesize
+from drake_codesign.control.synthesis.engine import step_notes
+from drake_codesign.control.synthesis.settings import SynthesisSettings
 
 NUMERIC_ONLY_MODELS = ("hover",)
 """Synthesis models whose certificates are checked numerically only (every other model a
@@ -152,14 +152,14 @@ def synthesize_certificate(
     Raises the synthesis' SynthesisError / InconsistentLimitsError.
     """
     if settings.model == "taylor":
-        from drake_codesign.control.paper_certificate import certificate_from_paper
-        from drake_codesign.control.paper_program import synthesize_paper
+        from drake_codesign.control.synthesis.paper_certificate import certificate_from_paper
+        from drake_codesign.control.synthesis.paper_program import synthesize_paper
 
         result = synthesize_paper(settings, progress)
         return certificate_from_paper(result), result
     if MODES[settings.mode].rigid_body:
-        from drake_codesign.control.rate_axes import synthesize_rate_axes
-        from drake_codesign.control.rate_certificate import certificate_from_rate_axes
+        from drake_codesign.control.synthesis.rate_axes import synthesize_rate_axes
+        from drake_codesign.control.synthesis.rate_certificate import certificate_from_rate_axes
 
         result = synthesize_rate_axes(settings, progress)
         return certificate_from_rate_axes(result), result

@@ -4,7 +4,7 @@ The gain and quadratic cost-to-go come from ``LinearQuadraticRegulator`` on the
 linearization of the symbolic model (:func:`drake_codesign.control.dynamics.
 symbolic_state_derivative`) at hover. Its invariant set is {e' S e <= eta} with the
 *smallest* eta for which the vertex conditions of the same model the synthesis uses hold
-(checked with :func:`drake_codesign.control.lmi.check_conditions`); larger levels break
+(checked with :func:`drake_codesign.control.synthesis.lmi.check_conditions`); larger levels break
 the input or attitude limits. The synthesis must beat this set.
 """
 
@@ -18,10 +18,10 @@ from pydrake.symbolic import Jacobian, Variable
 from pydrake.systems.controllers import LinearQuadraticRegulator
 
 from drake_codesign.control.dynamics import symbolic_state_derivative
-from drake_codesign.control.lmi import ConditionCheck, check_conditions
 from drake_codesign.control.modes import MODES
-from drake_codesign.control.settings import SynthesisSettings
-from drake_codesign.control.uncertain_model import build_model
+from drake_codesign.control.synthesis.lmi import ConditionCheck, check_conditions
+from drake_codesign.control.synthesis.settings import SynthesisSettings
+from drake_codesign.control.synthesis.uncertain_model import build_model
 
 
 @dataclass(frozen=True)
@@ -89,12 +89,12 @@ def lqr_axes_baseline(
 
     Drake's LQR on the hover linearization is decoupled by axis (thrust: z; u_x: y, phi;
     u_y: x, theta); per block, its cost-to-go is scaled to the smallest level that passes
-    :func:`drake_codesign.control.axes.recheck` (the same proof conditions the synthesis
+    :func:`drake_codesign.control.synthesis.axes.recheck` (the same proof conditions the synthesis
     meets). Returns the largest position extent over the blocks, or None when some block
     has no passing level. In flat mode the blocks' inputs are the ratio rates, which at
     hover are the angle rates u_x/Ix, u_y/Iy: the LQR gains are scaled to them.
     """
-    from drake_codesign.control.axes import axis_blocks, recheck
+    from drake_codesign.control.synthesis.axes import axis_blocks, recheck
 
     K, S = hover_lqr(settings, state_weights, input_weights)
     if MODES[settings.mode].attitude_is_ratio:

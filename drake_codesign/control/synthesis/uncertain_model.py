@@ -59,7 +59,7 @@ from typing import Any
 
 import numpy as np
 
-from drake_codesign.control.settings import SynthesisSettings
+from drake_codesign.control.synthesis.settings import SynthesisSettings
 
 N_ERRORS = 8
 N_INPUTS = 3
@@ -113,7 +113,7 @@ def build_model(settings: SynthesisSettings) -> UncertainLinearModel:
     if settings.model not in ("sector", "hover"):
         raise ValueError(
             f"model {settings.model!r} has no one-ellipsoid form "
-            "(use drake_codesign.control.assemble.synthesize_certificate)"
+            "(use drake_codesign.control.synthesis.assemble.synthesize_certificate)"
         )
     build = {"paper": _paper_model, "improved": _improved_model}.get(settings.mode)
     if build is None:

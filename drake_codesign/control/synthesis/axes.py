@@ -11,7 +11,7 @@ ellipsoids, i.e. ``{max(V_x, V_y, V_z) <= 1}``, in the axis blocks
 On the product set |e7|, |e8| <= alpha (``angle_limit``) and |k_t| <= kappa
 (``thrust_deviation``); every block's synthesis enforces its share of these, so they hold
 wherever the set holds. With the reference ranges of
-:func:`drake_codesign.control.uncertain_model.reference_ranges` (gamma = f_ref/m in
+:func:`drake_codesign.control.synthesis.uncertain_model.reference_ranges` (gamma = f_ref/m in
 [gamma_lo, gamma_hi], |phi_ref|, |theta_ref| <= beta) the true angles Phi = phi_ref + e7,
 Theta = theta_ref + e8 stay within B = beta + alpha < pi/2, and the true trigonometric
 error dynamics (:func:`drake_codesign.control.dynamics.error_derivative`) are, exactly::
@@ -40,7 +40,7 @@ is re-checked with numpy (own multipliers) before it is accepted.
 ``max_pole_radius`` bounds the closed-loop poles of every block: x and y act through
 the attitude loop, and all three are sampled by a 100 Hz controller in the Diagram.
 
-Each block is one SOS program through :mod:`drake_codesign.control.engine` (see
+Each block is one SOS program through :mod:`drake_codesign.control.synthesis.engine` (see
 :func:`_solve_block`): the block's closed-loop dynamics are written with Drake symbolic
 types in indeterminates z (e = Q z, Q = P^-1, Y = K Q, so the coefficients are affine in
 the decision variables for a fixed S-procedure multiplier lam, searched on a grid and
@@ -63,11 +63,12 @@ import numpy as np
 from pydrake.solvers import MathematicalProgram
 from pydrake.symbolic import Polynomial, Variables
 
-from drake_codesign.control import engine, flat
-from drake_codesign.control.engine import StepReport, SynthesisError, describe_status
-from drake_codesign.control.lmi import golden_section_argmax, refined_multipliers
-from drake_codesign.control.settings import SynthesisSettings
-from drake_codesign.control.uncertain_model import (
+from drake_codesign.control import flat
+from drake_codesign.control.synthesis import engine
+from drake_codesign.control.synthesis.engine import StepReport, SynthesisError, describe_status
+from drake_codesign.control.synthesis.lmi import golden_section_argmax, refined_multipliers
+from drake_codesign.control.synthesis.settings import SynthesisSettings
+from drake_codesign.control.synthesis.uncertain_model import (
     InconsistentLimitsError,
     improved_feedback_limits,
 )
@@ -338,7 +339,7 @@ def _closed_loop_dynamics(block: AxisBlock, A, B, Q, Y, z, d: np.ndarray) -> np.
 def _solve_block(block: AxisBlock, lam: float, settings: SynthesisSettings, solvers):
     """The convex (Q, Y) SOS program of one block for multiplier lam.
 
-    Conditions, each stated through :func:`~drake_codesign.control.engine.add_sos`
+    Conditions, each stated through :func:`~drake_codesign.control.synthesis.engine.add_sos`
     (polynomials in Drake indeterminates, native SOS constraints):
 
     * invariance, per gain vertex: with V = z'Qz (= e'Pe) and f the closed-loop dynamics
@@ -355,7 +356,7 @@ def _solve_block(block: AxisBlock, lam: float, settings: SynthesisSettings, solv
         (P, K, status, solver name, SOS re-check): P (n, n), K (n,), None when the solve
         failed; the re-check is the smallest eigenvalue over the invariance conditions'
         Gram matrices recomputed in numpy from the numeric solution
-        (:func:`~drake_codesign.control.engine.recheck_sos`; > 0: each is SOS). The pole
+        (:func:`~drake_codesign.control.synthesis.engine.recheck_sos`; > 0: each is SOS). The pole
         condition has no margin (it is active at the optimum) and is re-checked on the
         closed-loop matrices instead (:func:`pole_margin`).
     """
@@ -431,7 +432,7 @@ def solve_axis(
 
     Args:
         solvers: the engine's solvers in fallback order
-            (:func:`~drake_codesign.control.engine.choose_solvers`).
+            (:func:`~drake_codesign.control.synthesis.engine.choose_solvers`).
         progress: called as progress(lam, extent or NaN, status, accepted, seconds, solver).
     Returns None when no multiplier gives a candidate that passes both numpy re-checks:
     the engine's SOS re-check of every stated condition and :func:`recheck` of (P, K).

@@ -1,7 +1,7 @@
 """The degree-2 SOS conditions of the certificate as matrices, and their numeric check.
 
 For V = e' P e, level 1, feedback u_fb = K e and one vertex (A, B, d) of the
-:class:`~drake_codesign.control.uncertain_model.UncertainLinearModel`, the SOS condition
+:class:`~drake_codesign.control.synthesis.uncertain_model.UncertainLinearModel`, the SOS condition
 ``-dV/dt + s (V - 1)`` in Sigma[e] with a constant multiplier s = -lam is, in the monomial
 basis [e; 1] (its Gram matrix; for quadratics the S-procedure is lossless)::
 
@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drake_codesign.control.uncertain_model import UncertainLinearModel
+from drake_codesign.control.synthesis.uncertain_model import UncertainLinearModel
 
 _GOLDEN = (np.sqrt(5.0) - 1.0) / 2.0
 

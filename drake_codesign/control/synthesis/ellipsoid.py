@@ -4,7 +4,7 @@ The bilinear problem (V and the controller/multipliers multiply each other) is s
 in the paper by the alternating direction algorithm (Smith, Yin, Arcak, CDC 2019):
 
 1. :func:`initial_step` -- a convex start: with Q = P^-1 and Y = K Q the conditions of
-   :mod:`drake_codesign.control.lmi` become jointly linear in (Q, Y) for one common
+   :mod:`drake_codesign.control.synthesis.lmi` become jointly linear in (Q, Y) for one common
    multiplier lam, which is found by a 1-D search.
 2. :func:`controller_step` -- V fixed: the controller K and one multiplier per vertex,
    maximizing the worst slack t of the vertex conditions.
@@ -13,13 +13,13 @@ in the paper by the alternating direction algorithm (Smith, Yin, Arcak, CDC 2019
    every condition keeps a small margin.
 
 Steps 2 and 3 alternate until the objective stops improving. Every candidate is
-re-checked with :func:`drake_codesign.control.lmi.check_conditions` (numpy, own
+re-checked with :func:`drake_codesign.control.synthesis.lmi.check_conditions` (numpy, own
 multipliers) before it replaces the last valid one, so a solver failure or an
 inaccurate solution never reaches a certificate.
 
 The degree-2 SOS conditions are passed to the solver as their Gram-matrix LMIs
 (``AddLinearMatrixInequalityConstraint``); the vertex split replaces multipliers in the
-disturbance and sector variables (:mod:`drake_codesign.control.uncertain_model`), so the
+disturbance and sector variables (:mod:`drake_codesign.control.synthesis.uncertain_model`), so the
 programs stay small: 8 indeterminates, 9x9 Gram matrices, one per vertex.
 """
 
@@ -34,21 +34,21 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.solvers import MathematicalProgram, MathematicalProgramResult
 
-from drake_codesign.control import engine
-from drake_codesign.control.engine import (
+from drake_codesign.control.synthesis import engine
+from drake_codesign.control.synthesis.engine import (
     StepReport,
     SynthesisError,
     choose_solvers,
     peak_memory_mib,
 )
-from drake_codesign.control.lmi import (
+from drake_codesign.control.synthesis.lmi import (
     ConditionCheck,
     check_conditions,
     refined_multipliers,
     vertex_matrices,
 )
-from drake_codesign.control.settings import SynthesisSettings
-from drake_codesign.control.uncertain_model import UncertainLinearModel, build_model
+from drake_codesign.control.synthesis.settings import SynthesisSettings
+from drake_codesign.control.synthesis.uncertain_model import UncertainLinearModel, build_model
 
 _LOG = logging.getLogger(__name__)
 _POSITION = (0, 1, 2)
@@ -119,7 +119,7 @@ def _add_affine_lmis(prog: MathematicalProgram, matrices_of, x, n_x: int) -> Non
 
 
 def _solve(prog: MathematicalProgram, solvers: list) -> tuple[MathematicalProgramResult, str]:
-    """The engine's solve (:func:`drake_codesign.control.engine.solve`) at Clarabel's
+    """The engine's solve (:func:`drake_codesign.control.synthesis.engine.solve`) at Clarabel's
     default gap tolerance, which this path has always used."""
     return engine.solve(prog, solvers, gap_tolerance=_GAP_TOLERANCE)
 

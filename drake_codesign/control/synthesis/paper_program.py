@@ -4,7 +4,7 @@ Error e = [p - p_ref, v - v_ref, phi, theta] (paper mode), controller k(e) polyn
 degree ``k_degree`` (thrust, u_x, u_y), V(e) of degree ``v_degree``, level eta = 1. The
 error dynamics are written once with Drake symbolic polynomials
 (:func:`error_dynamics`), with the trigonometric terms replaced by the polynomial model of
-:mod:`drake_codesign.control.trig_bounds`: its remainders join the planned acceleration
+:mod:`drake_codesign.control.synthesis.trig_bounds`: its remainders join the planned acceleration
 and the wind in one additive disturbance d, per axis in [d_lower, d_upper], and its tilt
 gains c are intervals checked at their 8 vertices. The conditions, for every gain vertex::
 
@@ -21,7 +21,7 @@ a proof for the true trigonometric dynamics. The bounds delta come from eq.
 
 V symmetric and k equivariant under the sign flips S_x (e1, e4, e8, d_x) and S_y
 (e2, e5, e7, d_y) make every condition invariant, so its Gram matrix splits into
-parity blocks (:mod:`drake_codesign.control.engine`).
+parity blocks (:mod:`drake_codesign.control.synthesis.engine`).
 
 Alternation (Smith, Yin, Arcak 2019; one function per step): :func:`controller_step`
 (V fixed: k and the multipliers, maximizing the common margin) and :func:`lyapunov_step`
@@ -43,7 +43,7 @@ import numpy as np
 from pydrake.solvers import MathematicalProgram
 from pydrake.symbolic import Expression, Monomial, Polynomial, Variable
 
-from drake_codesign.control.engine import (
+from drake_codesign.control.synthesis.engine import (
     StepReport,
     SynthesisError,
     add_sos,
@@ -58,8 +58,8 @@ from drake_codesign.control.engine import (
     recheck_sos,
     solve,
 )
-from drake_codesign.control.settings import SynthesisSettings
-from drake_codesign.control.trig_bounds import TrigModelBounds, trig_model_bounds
+from drake_codesign.control.synthesis.settings import SynthesisSettings
+from drake_codesign.control.synthesis.trig_bounds import TrigModelBounds, trig_model_bounds
 
 _LOG = logging.getLogger(__name__)
 # Sign flips of the indeterminates [e1..e8, d_x, d_y, d_z] (indices).
@@ -505,7 +505,7 @@ def initial_candidate(problem: PaperProblem) -> tuple[Polynomial, dict[str, Poly
     Its parity-breaking entries (numerical noise) are dropped so that V is symmetric and k
     equivariant; the controller step then re-derives k for the true-dynamics conditions.
     """
-    from drake_codesign.control.synthesis import synthesize  # the convex start only
+    from drake_codesign.control.synthesis.ellipsoid import synthesize  # the convex start only
 
     st = problem.settings
     hover = replace(st, model="hover", allowance=0.25, objective="volume", iterations=2)
