@@ -56,8 +56,8 @@ CONFIGURATIONS = {
         thrust_deviation=1.5,
         allowance=0.0,
     ),
-    "improved-map0 (flat, wind 0.5)": PRESETS["improved-map0"],
-    "improved-map1 (flat, wind 0.5)": PRESETS["improved-map1"],
+    "flat-map0 (flat, wind 0.5)": PRESETS["flat-map0"],
+    "flat-map1 (flat, wind 0.5)": PRESETS["flat-map1"],
     "improved, axes, map0, wind 0.5": replace(
         PRESETS["improved-map0-wind025"], wind=0.5, angle_limit=0.16, thrust_deviation=1.0
     ),

@@ -380,8 +380,9 @@ def mission_from_data(data: Any, source: str, lines: Mapping[str, int] | None = 
     name, description = read_name_and_description(read, top, source)
     controller = top.get("controller")
     if controller is not None:
-        from drake_codesign.control.certificate import shipped_certificates
+        from drake_codesign.control.certificate import current_name, shipped_certificates
 
+        controller = current_name(controller)
         names = sorted(shipped_certificates())
         if controller not in names:
             raise read.fail("controller", f"expected a shipped certificate: {', '.join(names)}")

@@ -32,6 +32,7 @@ from typing import Any
 
 from drake_codesign.control.certificate import (
     Certificate,
+    current_name,
     select_certificate,
     shipped_certificates,
 )
@@ -273,8 +274,9 @@ def load_certificate(name_or_path: str) -> Certificate:
     if Path(name_or_path).is_file():
         return Certificate.load(name_or_path)
     shipped = shipped_certificates()
-    if name_or_path in shipped:
-        return Certificate.load(shipped[name_or_path])
+    name = current_name(name_or_path)
+    if name in shipped:
+        return Certificate.load(shipped[name])
     raise InputError(
         str(name_or_path),
         "",

@@ -88,7 +88,7 @@ def test_cli_local_cluster_of_two_workers(tmp_path, capsys):
     }
     # auto: the calm certificate at wind 0, the wind certificate at 0.3 (as `run`).
     assert {r.certificate for r in rows if r.wind == 0.0} == {"improved-map0-calm"}
-    assert {r.certificate for r in rows if r.wind == 0.3} == {"improved-map0"}
+    assert {r.certificate for r in rows if r.wind == 0.3} == {"flat-map0"}
     # One plan per (mission, limits, certificate): the seeds share its robustness.
     for mission in ("hop", "pair"):
         for wind in (0.0, 0.3):

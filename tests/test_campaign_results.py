@@ -158,7 +158,7 @@ def test_a_task_whose_worker_died_becomes_a_row(tmp_path):
 
     row = _row(DeadFuture(), graph.flights[0], graph)
     assert row.error == "task: RuntimeError: KilledWorker: worker tcp://127.0.0.1:1 died"
-    assert row.key == graph.flights[0].key and row.certificate == "improved-map0"
+    assert row.key == graph.flights[0].key and row.certificate == "flat-map0"
 
 
 def test_resume_refuses_another_campaigns_folder(tmp_path):

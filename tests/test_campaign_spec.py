@@ -66,7 +66,7 @@ def test_full_example_parses_and_expands(tmp_path, hop):
     assert len(graph.plans) == 2 * 2 * 2
     # (fbl-reach-avoid plans min-snap since issue 12: calm, its default is flat-rate.)
     names = {p.certificate_name for p in graph.plans.values()}
-    assert names == {"improved-map0-calm", "improved-map0", "flat-rate-map0-calm"}
+    assert names == {"improved-map0-calm", "flat-map0", "flat-rate-map0-calm"}
     assert graph.flights[0].limits == Limits(0.75, 1.0, 5.0)
     assert {f.limits.jerk for f in graph.flights} == {5.0, 4.0}
     assert not graph.syntheses

@@ -127,7 +127,7 @@ def test_broken_mission_file(tmp_path, capsys):
 
 
 def test_certificate_for_weaker_limits_is_refused(tmp_path, capsys):
-    certificate = Certificate.load(shipped_certificates()["improved-map0"])
+    certificate = Certificate.load(shipped_certificates()["flat-map0"])
     weaker = tmp_path / "weak.json"
     data = certificate.to_json()
     data["assumptions"]["acceleration"] = 0.5

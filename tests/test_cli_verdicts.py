@@ -144,8 +144,8 @@ def test_synthesize_for_a_wind_no_preset_reaches_is_exit_3_not_another_certifica
     argv = ["run", "fbl-reach-avoid", "--synthesize", "--wind", "0.8", "--out", str(out)]
     assert main(argv) == 3
     err = capsys.readouterr().err
-    assert "synthesizing with the improved-map0 settings (wind 0.8 m/s^2)" in err
-    assert err.splitlines()[-1].startswith("error: synthesis with the improved-map0 settings")
+    assert "synthesizing with the flat-map0 settings (wind 0.8 m/s^2)" in err
+    assert err.splitlines()[-1].startswith("error: synthesis with the flat-map0 settings")
     assert not out.exists()
 
 

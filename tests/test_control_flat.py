@@ -64,7 +64,7 @@ def test_zero_error_is_the_reference_attitude():
 def test_error_derivative_matches_finite_differences_of_the_true_model():
     """The chain-rule attitude rows and the velocity rows against a central difference of
     the flat error along the true 8-state model and a cubic reference."""
-    certificate = _certificate(PRESETS["improved-map0"])
+    certificate = _certificate(PRESETS["flat-map0"])
     assumptions = certificate.assumptions
     rng = np.random.default_rng(2)
     h = 1e-6
@@ -89,7 +89,7 @@ def test_the_controller_makes_every_axis_an_exact_linear_chain():
     """With the flat controller polynomials, the true dynamics are the chains of
     drake_codesign.control.flat: de4 = gamma_v e8 + (k_t/m) tan(theta) + w_x, ...,
     de7 = v_x, de8 = v_y."""
-    s = PRESETS["improved-map0"]
+    s = PRESETS["flat-map0"]
     rng = np.random.default_rng(3)
     K = rng.normal(0, 3, (3, 8))
     certificate = replace(
@@ -115,7 +115,7 @@ def test_the_controller_makes_every_axis_an_exact_linear_chain():
     np.testing.assert_allclose(derivative[:, 6:], feedback[:, 1:], atol=1e-9)
 
 
-@pytest.mark.parametrize("preset", ["improved-map0", "improved-map1"])
+@pytest.mark.parametrize("preset", ["flat-map0", "flat-map1"])
 def test_leak_and_input_bounds_hold_on_the_box(preset):
     """Random points with |e7|, |e8| <= alpha (faces included), |k_t| <= kappa and the
     ratio-rate feedback at its limits: the tilt terms stay below T and the inputs inside
@@ -148,7 +148,7 @@ def test_leak_and_input_bounds_hold_on_the_box(preset):
     assert inputs[:, 0].max() <= limits["thrust_high"] + 1e-12
 
 
-@pytest.mark.parametrize("preset", ["improved-map0", "improved-map1"])
+@pytest.mark.parametrize("preset", ["flat-map0", "flat-map1"])
 def test_wind_half_certificates_meet_the_target_and_verify(preset):
     """Issue 4's target: delta_position <= 0.05 m at w_max = 0.5, map0 and map1 limits,
     as a proof (the per-axis chains) that verify's sampling does not refute."""
@@ -162,7 +162,7 @@ def test_wind_half_certificates_meet_the_target_and_verify(preset):
 
 @pytest.mark.parametrize("how", ["controller scaled", "axis enlarged", "wind bound too large"])
 def test_broken_flat_certificates_fail(how):
-    s = PRESETS["improved-map0"]
+    s = PRESETS["flat-map0"]
     certificate, result = synthesize_certificate(s)
     if how == "controller scaled":
         controller = {name: _scaled(p, 0.3) if name != "thrust" else p
@@ -179,7 +179,7 @@ def test_broken_flat_certificates_fail(how):
 
 
 def test_flat_blocks_are_exact_chains_with_the_leak_bound():
-    s = PRESETS["improved-map1"]
+    s = PRESETS["flat-map1"]
     x, y, z = axis_blocks(s)
     T = flat.tilt_ratio_bound(s.acceleration, s.g, s.angle_limit)
     assert x.gains == (s.g - s.acceleration, s.g + s.acceleration)
@@ -190,7 +190,7 @@ def test_flat_blocks_are_exact_chains_with_the_leak_bound():
 
 def test_flat_mode_needs_the_per_axis_model():
     with pytest.raises(InputError, match="model"):
-        settings_from_mapping({"preset": "improved-map0", "model": "sector"}, "s.yaml")
+        settings_from_mapping({"preset": "flat-map0", "model": "sector"}, "s.yaml")
 
 
 def test_flat_variables_are_the_documented_ones():
@@ -209,7 +209,7 @@ def _scaled(polynomial: SparsePolynomial, factor: float) -> SparsePolynomial:
 
 @pytest.mark.parametrize(
     "acceleration, wind, expected",
-    [(1.0, 0.5, "improved-map0"), (2.0, 0.5, "improved-map1"), (2.0, 0.3, "improved-map1"),
+    [(1.0, 0.5, "flat-map0"), (2.0, 0.5, "flat-map1"), (2.0, 0.3, "flat-map1"),
      (1.0, 0.0, "improved-map0-calm"), (2.0, 0.0, "improved-map1-calm")],
 )  # fmt: skip
 def test_the_main_job_picks_the_flat_certificates_in_wind(acceleration, wind, expected):
@@ -218,7 +218,7 @@ def test_the_main_job_picks_the_flat_certificates_in_wind(acceleration, wind, ex
     assert name == expected
 
 
-@pytest.mark.parametrize("name", ["improved-map0", "improved-map1"])
+@pytest.mark.parametrize("name", ["flat-map0", "flat-map1"])
 def test_flat_certificates_claim_their_jerk_bound_and_fail_beyond_it(name):
     """The feed-forward ratio rates grow with the jerk: the certificate must record the jerk
     it was designed for, refuse a mission beyond it, and fail verify if it claimed more."""

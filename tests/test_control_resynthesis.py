@@ -12,7 +12,7 @@ from drake_codesign.control.synthesis.settings import PRESETS
 
 #: Shipped certificates the engine does not reproduce (issue 11), with why they stay.
 NOT_REPRODUCED = {
-    "improved-map1": (
+    "flat-map1": (
         "issue 11: the engine-stated blocks reach delta_position 0.046343095 m (shipped "
         "0.0463429682) with a different z block (z position extent 0.00357 vs 0.0209 m); "
         "that file flies fbl-multi-mission in wind 0.5, seed 1 on the rotor-level plant to "

@@ -47,13 +47,13 @@ def _load(name: str) -> Certificate:
 
 
 def test_the_team_certificates_are_shipped():
-    expected = {"paper", "improved-map0", "improved-map0-wind025", "improved-map0-calm"}
-    assert expected | {"improved-map1", "improved-map1-calm"} <= set(SHIPPED)
+    expected = {"paper", "flat-map0", "improved-map0-wind025", "improved-map0-calm"}
+    assert expected | {"flat-map1", "improved-map1-calm"} <= set(SHIPPED)
 
 
 @pytest.mark.parametrize(
     "name",
-    ["improved-map0", "improved-map1", "improved-map0-wind025", "improved-map0-calm",
+    ["flat-map0", "flat-map1", "improved-map0-wind025", "improved-map0-calm",
      "improved-map1-calm"],
 )  # fmt: skip
 def test_per_axis_certificates_claim_a_proof(name):

@@ -74,7 +74,7 @@ def test_plan_holds_on_an_independent_dense_resampling(planned):
 
 #: Flights on the rotor-level plant that leave the certified set (measured), as strict xfails.
 #: Empty since issue 12: fbl-multi-mission flies flat-rate-map1-calm (the rotor-level model)
-#: calm, and its min-snap plan keeps improved-map1 inside its set in wind 0.5 (seed 1).
+#: calm, and its min-snap plan keeps flat-map1 inside its set in wind 0.5 (seed 1).
 LEAVE_THE_CERTIFIED_SET: dict[tuple[str, str, float], str] = {}
 
 
@@ -152,8 +152,8 @@ def test_wind_beyond_the_assumption_is_flagged(planned):
 
 ROTOR_LEVEL_WIND = [  # (mission, wind m/s^2, certificate, seeds): per-axis proofs
     ("fbl-reach-avoid", 0.25, "improved-map0-wind025", (1, 2)),  # improved mode
-    ("fbl-reach-avoid", 0.5, "improved-map0", (1, 2)),  # flat mode, map0 limits
-    ("fbl-multi-mission", 0.5, "improved-map1", (1,)),  # flat mode, map1 (a 2, min-snap j 5)
+    ("fbl-reach-avoid", 0.5, "flat-map0", (1, 2)),  # flat mode, map0 limits
+    ("fbl-multi-mission", 0.5, "flat-map1", (1,)),  # flat mode, map1 (a 2, min-snap j 5)
 ]
 
 

@@ -47,7 +47,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from drake_codesign.control.certificate import Certificate, shipped_certificates
+from drake_codesign.control.certificate import (
+    RENAMED,
+    Certificate,
+    current_name,
+    shipped_certificates,
+)
 from drake_codesign.errors import InputError
 from drake_codesign.mission import (
     Limits,
@@ -346,6 +351,8 @@ def _read_controller(read: _Reader, value: Any, base_dir: Path) -> tuple[str, Ce
     if value in CONTROLLER_CHOICES:
         return value, None
     shipped = shipped_certificates()
+    if value in RENAMED:
+        value = current_name(value)
     if value in shipped:
         return value, Certificate.load(shipped[value])
     file = Path(value) if Path(value).is_absolute() else base_dir / value
@@ -364,7 +371,7 @@ def synthesis_preset(mission: Mission, wind: float, overrides: dict[str, Any]) -
     from drake_codesign.pipeline import mission_certificate
 
     if "preset" in overrides:
-        return overrides["preset"]
+        return current_name(overrides["preset"])
     name, _ = mission_certificate(mission, wind=wind)
     return name
 

@@ -12,6 +12,7 @@ solver.
 from __future__ import annotations
 
 import json
+import logging
 import math
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -30,6 +31,10 @@ from drake_codesign.outputs import write_text_atomically
 
 FORMAT = "drake-codesign/certificate@1"
 CONTROLLER_OUTPUTS = ("thrust", "u_x", "u_y")
+RENAMED = {"improved-map0": "flat-map0", "improved-map1": "flat-map1"}
+"""Old names of shipped certificates and their presets -> today's (they are flat mode);
+the old names keep working (:func:`current_name`)."""
+_LOG = logging.getLogger(__name__)
 _LIMIT_TOLERANCE = 1e-9
 
 
@@ -348,8 +353,22 @@ def _assumptions_from_json(data: Any, source: str, number) -> Assumptions:
     )
 
 
+def current_name(name: str) -> str:
+    """Today's name of a shipped certificate or preset: ``name`` itself, or for an old name
+    (:data:`RENAMED`) its new one, with one notice line on the log (stderr)."""
+    new = RENAMED.get(name) if isinstance(name, str) else None
+    if new is None:
+        return name
+    _LOG.warning(
+        "note: '%s' is now named '%s' (a flat-mode certificate); the old name is an alias",
+        name,
+        new,
+    )
+    return new
+
+
 def shipped_certificates() -> dict[str, Path]:
-    """The certificates shipped as package data, by file stem (``paper``, ``improved-map0``...)."""
+    """The certificates shipped as package data, by file stem (``paper``, ``flat-map0``...)."""
     folder = Path(__file__).resolve().parent.parent / "data"
     return {path.stem: path for path in sorted(folder.glob("*.json"))}
 

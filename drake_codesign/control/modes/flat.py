@@ -31,7 +31,7 @@ class FlatMode(CoordinateMode):
     attitude_is_ratio = True
     attitude_description = "thrust-direction ratios"
     models = ("axes",)
-    default_preset = "improved-map1"
+    default_preset = "flat-map1"
     notes_variables = (
         "e1..e6 = [p - p_ref, v - v_ref]; e7 = tan(phi)/cos(theta) + a_y/gamma_v, "
         "e8 = tan(theta) - a_x/gamma_v (thrust-direction ratio errors, dimensionless; "

@@ -4,7 +4,7 @@ A settings file (YAML or JSON, ``drake-codesign synthesize --config FILE``) is a
 whose keys are the fields of :class:`SynthesisSettings`; ``preset`` names a starting
 point (:data:`PRESETS`) whose fields the other keys override::
 
-    preset: improved-map1
+    preset: flat-map1
     wind: 0.3
     solver: SCS
 
@@ -26,7 +26,7 @@ from typing import Any
 
 import yaml
 
-from drake_codesign.control.certificate import Assumptions
+from drake_codesign.control.certificate import Assumptions, current_name
 from drake_codesign.control.modes import MODE_NAMES, MODES
 from drake_codesign.errors import InputError
 
@@ -158,7 +158,7 @@ PRESETS: dict[str, SynthesisSettings] = {
         objective="delta",
         iterations=3,
     ),
-    "improved-map0": SynthesisSettings(
+    "flat-map0": SynthesisSettings(
         mode="flat",
         acceleration=1.0,
         jerk=5.0,
@@ -169,7 +169,7 @@ PRESETS: dict[str, SynthesisSettings] = {
         objective="position",
         max_pole_radius=20.0,
     ),
-    "improved-map1": SynthesisSettings(
+    "flat-map1": SynthesisSettings(
         mode="flat",
         acceleration=2.0,
         jerk=10.0,
@@ -285,7 +285,7 @@ def settings_from_mapping(data: dict[str, Any], source: str) -> SynthesisSetting
         # fields the config leaves out come from that mode's own measured choices
         preset = MODES[mode].default_preset
     else:
-        preset = data.pop("preset", "paper")
+        preset = current_name(data.pop("preset", "paper"))
     data.pop("preset", None)
     if preset not in PRESETS:
         raise InputError(source, "preset", f"expected one of {sorted(PRESETS)}, got {preset!r}")
