@@ -28,6 +28,7 @@ from drake_codesign.control.polynomial import (
 )
 from drake_codesign.errors import InputError
 from drake_codesign.outputs import write_text_atomically
+from drake_codesign.vehicle import DEFAULT_VEHICLE
 
 FORMAT = "drake-codesign/certificate@1"
 CONTROLLER_OUTPUTS = ("thrust", "u_x", "u_y")
@@ -48,7 +49,8 @@ class Assumptions:
         jerk: per-axis |j_hat| bound, m/s^3; None where the certificate does not depend on it.
         input_lower: (3,) lower bounds of [f_t (N), u_x (N m), u_y (N m)].
         input_upper: (3,) upper bounds of the same.
-        mass: kg.  Ix, Iy: roll and pitch inertia, kg m^2.  g: gravity, m/s^2.
+        mass: kg.  Ix, Iy: roll and pitch inertia, kg m^2.  g: gravity, m/s^2 (defaults:
+            :data:`~drake_codesign.vehicle.DEFAULT_VEHICLE`).
         wind: per-axis bound on the wind acceleration, m/s^2 (0: no wind assumed).
         snap: per-axis |s_hat| bound, m/s^4 (flat-rate certificates); None: not assumed
             (then not written to the file).
@@ -59,10 +61,10 @@ class Assumptions:
     jerk: float | None
     input_lower: tuple[float, float, float]
     input_upper: tuple[float, float, float]
-    mass: float = 0.5
-    Ix: float = 0.2
-    Iy: float = 0.2
-    g: float = 9.81
+    mass: float = DEFAULT_VEHICLE.mass
+    Ix: float = DEFAULT_VEHICLE.Ix
+    Iy: float = DEFAULT_VEHICLE.Iy
+    g: float = DEFAULT_VEHICLE.g
     wind: float = 0.0
     snap: float | None = None
 

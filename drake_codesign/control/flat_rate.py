@@ -51,6 +51,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from drake_codesign.errors import InputError
+from drake_codesign.vehicle import QuadrotorConstants
 
 _ROUND_UP = 1.0 + 1e-9
 
@@ -59,27 +60,17 @@ FLAT_RATE_VARIABLES = tuple(f"e{i}" for i in range(1, 11))
 
 
 @dataclass(frozen=True)
-class RateLawParameters:
+class RateLawParameters(QuadrotorConstants):
     """The constants of the flat-rate law and of the rotors it must fit (SI units).
 
     Attributes:
-        mass (kg), Ix, Iy, Iz (kg m^2), g (m/s^2): the rigid body.
-        thrust_coefficient (N s^2), arm_length (m), drag_coefficient (N m s^2),
-            max_rotor_speed (rad/s): the rotors (:mod:`drake_codesign.systems.mixer`).
+        the vehicle's, :class:`~drake_codesign.vehicle.QuadrotorConstants` (the rigid body
+            and the rotors of :mod:`drake_codesign.systems.mixer`), then:
         yaw_angle_gain: k_psi, 1/s: the yaw-rate command is clip(-k_psi psi, +-Omega).
         yaw_rate_gain: k_r, 1/s: dw_z = k_r (command - w_z).
         yaw_rate_limit: Omega, rad/s: the bound |w_z| <= Omega the budget assumes.
     """
 
-    mass: float = 0.5
-    Ix: float = 0.2
-    Iy: float = 0.2
-    Iz: float = 0.4
-    g: float = 9.81
-    thrust_coefficient: float = 2.98e-6
-    arm_length: float = 2.0
-    drag_coefficient: float = 1.14e-7
-    max_rotor_speed: float = math.sqrt(0.5 * 9.81 / 2.98e-6)
     yaw_angle_gain: float = 0.5
     yaw_rate_gain: float = 2.0
     yaw_rate_limit: float = 0.01

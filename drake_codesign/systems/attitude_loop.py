@@ -23,10 +23,12 @@ The loop is a direct function of its inputs; it runs at the rate at which the
 from __future__ import annotations
 
 import math
+from dataclasses import fields
 
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_codesign.systems.parameters import AttitudeLoopGains, QuadrotorParameters
+from drake_codesign.vehicle import QuadrotorConstants
 
 
 def attitude_wrench(
@@ -122,10 +124,7 @@ class RateLaw:
         from drake_codesign.systems.tracking_controller import CompiledPolynomials, clip3
 
         law = law_from_certificate(certificate, "certificate")
-        for name in (
-            "mass", "Ix", "Iy", "Iz", "g", "thrust_coefficient", "arm_length",
-            "drag_coefficient", "max_rotor_speed",
-        ):  # fmt: skip
+        for name in (f.name for f in fields(QuadrotorConstants)):  # the vehicle's constants
             if not math.isclose(getattr(law, name), getattr(parameters, name), rel_tol=1e-12):
                 raise InputError(
                     "certificate",

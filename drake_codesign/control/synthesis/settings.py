@@ -29,6 +29,7 @@ import yaml
 from drake_codesign.control.certificate import Assumptions, current_name
 from drake_codesign.control.modes import MODE_NAMES, MODES
 from drake_codesign.errors import InputError
+from drake_codesign.vehicle import DEFAULT_VEHICLE
 
 OBJECTIVES = ("volume", "position", "delta")
 MODELS = ("taylor", "sector", "hover", "axes")
@@ -53,7 +54,8 @@ class SynthesisSettings:
         jerk: per-axis |j_ref| bound, m/s^3 (improved/flat: bounds the feed-forward rates).
         wind: per-axis bound of the wind acceleration, m/s^2.
         input_lower, input_upper: (3,) bounds of [f_t (N), u_x, u_y (N m)].
-        mass (kg), Ix, Iy (kg m^2), g (m/s^2): the paper's model parameters.
+        mass (kg), Ix, Iy (kg m^2), g (m/s^2): the paper's model parameters (defaults:
+            :data:`~drake_codesign.vehicle.DEFAULT_VEHICLE`).
         angle_limit: bound of |e7|, |e8| on the set, rad (paper: |phi|, |theta|; improved:
             the attitude error against the reference; flat: the ratio errors, no unit).
         thrust_deviation: bound of |f_t - f_feedforward| on the set, N (paper:
@@ -98,10 +100,10 @@ class SynthesisSettings:
     wind: float = 0.0
     input_lower: tuple[float, float, float] = (0.0, -1.0, -1.0)
     input_upper: tuple[float, float, float] = (9.81, 1.0, 1.0)
-    mass: float = 0.5
-    Ix: float = 0.2
-    Iy: float = 0.2
-    g: float = 9.81
+    mass: float = DEFAULT_VEHICLE.mass
+    Ix: float = DEFAULT_VEHICLE.Ix
+    Iy: float = DEFAULT_VEHICLE.Iy
+    g: float = DEFAULT_VEHICLE.g
     angle_limit: float = 0.25
     thrust_deviation: float = 2.0
     model: str = "sector"
