@@ -61,16 +61,6 @@ CONFIGURATIONS = {
     "improved, axes, map0, wind 0.5": replace(
         PRESETS["improved-map0-wind025"], wind=0.5, angle_limit=0.16, thrust_deviation=1.0
     ),
-    "improved, hover, map0, wind 0.5": replace(  # the session-2 certificate, numeric only
-        PRESETS["improved-map0-wind025"],
-        angle_limit=0.22,
-        thrust_deviation=2.0,
-        wind=0.5,
-        model="hover",
-        allowance=0.5,
-        objective="delta",
-        max_pole_radius=None,
-    ),
     "improved-map0-wind025 (axes)": PRESETS["improved-map0-wind025"],
     "improved-map0-calm (axes)": PRESETS["improved-map0-calm"],
     "improved-map1-calm (axes)": PRESETS["improved-map1-calm"],

@@ -126,7 +126,7 @@ def test_bad_settings_are_one_line_errors(tmp_path, capsys, text, where):
         load_settings(config)
 
 
-@pytest.mark.parametrize("model", ["axes", "sector"])
+@pytest.mark.parametrize("model", ["axes"])
 def test_inconsistent_limits_are_one_line_errors(tmp_path, capsys, model):
     """A jerk limit whose feed-forward alone exceeds the rate inputs: exit 2, nothing written."""
     config = tmp_path / "settings.yaml"
@@ -138,6 +138,16 @@ def test_inconsistent_limits_are_one_line_errors(tmp_path, capsys, model):
     assert len(errors) == 1
     assert errors[0].startswith(f"error: {config}") and "feed-forward" in errors[0]
     assert not out.exists()
+
+
+@pytest.mark.parametrize("model", ["sector", "hover", "taylor"])
+def test_improved_mode_has_the_per_axis_model_only(tmp_path, model):
+    """The one-ellipsoid improved-mode paths (kept for comparison only) are gone."""
+    config = tmp_path / "settings.yaml"
+    config.write_text(f"preset: improved-map0-calm\nmodel: {model}\n")
+    with pytest.raises(InputError, match="improved mode has the model") as raised:
+        load_settings(config)
+    assert raised.value.where == "model"
 
 
 def test_infeasible_synthesis_writes_nothing(tmp_path, capsys):

@@ -65,15 +65,10 @@ def _interval_hull(model, error, feedback):
     [
         SynthesisSettings(mode="paper", acceleration=1.0, angle_limit=0.3, thrust_deviation=1.5),
         SynthesisSettings(
-            mode="improved",
-            acceleration=2.0,
-            jerk=10.0,
-            wind=0.5,
-            angle_limit=0.1,
-            thrust_deviation=1.0,
+            mode="paper", acceleration=2.0, wind=0.5, angle_limit=0.1, thrust_deviation=1.0
         ),
     ],
-    ids=["paper", "improved"],
+    ids=["paper", "paper-wind"],
 )
 def test_sector_model_contains_the_true_dynamics(settings):
     """Every true velocity derivative on the set lies in the model's interval hull."""

@@ -33,7 +33,7 @@ class ImprovedMode(CoordinateMode):
     name = "improved"
     variables = ERROR_VARIABLES + ("f_ref", "phi_ref_rate", "theta_ref_rate")
     attitude_description = "roll, pitch - reference attitude"
-    models = ("sector", "hover", "axes")
+    models = ("axes",)
     default_preset = "improved-map0-wind025"
     notes_variables = (
         "e1..e6 = [p - p_ref, v - v_ref]; e7 = phi - phi_ref, e8 = theta - theta_ref, where "

@@ -64,13 +64,15 @@ class SynthesisSettings:
         model: ``"taylor"`` (paper mode: the paper's SOS program with a degree-3 model of
             the trigonometric terms and proven remainder bounds,
             :mod:`drake_codesign.control.synthesis.paper_program`: a proof for the true dynamics),
-            ``"sector"`` (the polytopic model of
-            :mod:`drake_codesign.control.synthesis.uncertain_model`: a proof for the true dynamics),
-            ``"axes"`` (improved and flat modes: one ellipsoid per axis with the couplings as proven
-            bounds, :mod:`drake_codesign.control.synthesis.axes`: a proof for the true dynamics) or
-            ``"hover"`` (the hover linearization with the disturbance box widened by
-            ``allowance``: the true dynamics are then checked only numerically, by
-            :mod:`drake_codesign.control.verify`).
+            ``"sector"`` (paper mode: the polytopic model of
+            :mod:`~drake_codesign.control.synthesis.uncertain_model`, one ellipsoid: a proof
+            for the true dynamics), ``"axes"`` (improved, flat and flat-rate modes: one
+            ellipsoid per axis with the couplings as proven bounds,
+            :mod:`~drake_codesign.control.synthesis.axes`: a proof for the true dynamics) or
+            ``"hover"`` (paper mode: the hover linearization with the disturbance box widened
+            by ``allowance``: the true dynamics are then checked only numerically, by
+            :mod:`drake_codesign.control.verify`). Which mode offers which:
+            :attr:`~drake_codesign.control.modes.base.CoordinateMode.models`.
         allowance: hover model only: per-axis acceleration added to the disturbance box to
             absorb the neglected nonlinearity, m/s^2.
         objective: ``"volume"`` (the paper's; log det in the V step), ``"position"`` (the

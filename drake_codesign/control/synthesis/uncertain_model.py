@@ -30,21 +30,11 @@ The bound on r: with cos(x) in [1 - x^2/2, 1 - x^2/2 + x^4/24], the lower end is
 cos(x)(1 + x^2/2) <= 1 - 5x^4/24 + x^6/48 <= 1 gives r <= 0. The term g r is an
 additive disturbance.
 
-Improved mode (e7 = phi - phi_ref, e8 = theta - theta_ref, f = f_ref + k_t): with
-gamma = f_ref/m = |a + g e_z| in [g - a_max, sqrt(2 a_max^2 + (g + a_max)^2)] and the
-reference angles |phi_ref|, |theta_ref| <= beta = atan(a_max / (g - a_max)), so that the
-true angles are within Phi = Theta = beta + alpha::
-
-    dv_err = gamma (R(ref + e) - R(ref)) + (k_t/m) R(ref + e) + w
-    R_x: gamma (R_x(ref+e) - R_x(ref)) = a48 e8 + a47 e7,  a48 in [gamma_lo cos^2, gamma_hi],
-         |a47| <= gamma_hi sin(Phi) sin(Theta) (folded into the x disturbance: |a47 e7| <=
-         gamma_hi sin(Phi) sin(Theta) alpha);   k_t R_x / m: tau_x in [-sin Theta, sin Theta]
-    R_y: a57 e7, a57 in [-gamma_hi, -gamma_lo cos Phi];  tau_y in [-sin Phi, sin Phi]
-    R_z: a67 e7 + a68 e8, |a67| <= gamma_hi sin Phi, |a68| <= gamma_hi sin Theta;
-         rho = R_z in [cos Phi cos Theta, 1] on k_t/m
-    de7 = k_x / Ix, de8 = k_y / Iy   (exact: the feed-forward is Ix dphi_ref, Iy dtheta_ref)
-
-The feed-forward rates are bounded by |dtheta_ref| <= sqrt(2) j_max / (g - a_max) and
+Improved mode has the per-axis model only (:mod:`drake_codesign.control.synthesis.axes`);
+its reference ranges are here (:func:`reference_ranges`, :func:`improved_feedback_limits`):
+gamma = f_ref/m = |a + g e_z| in [g - a_max, sqrt(2 a_max^2 + (g + a_max)^2)], the
+reference angles |phi_ref|, |theta_ref| <= beta = atan(a_max / (g - a_max)). The
+feed-forward rates are bounded by |dtheta_ref| <= sqrt(2) j_max / (g - a_max) and
 |dphi_ref| <= j_max / (g - a_max) + sqrt(2) a_max j_max / (g - a_max)^2 (Cauchy-Schwarz
 on the formulas of :func:`drake_codesign.control.dynamics.reference_attitude_rates`);
 they use part of the u_x, u_y range, the feedback gets the rest.
@@ -59,6 +49,7 @@ from typing import Any
 
 import numpy as np
 
+from drake_codesign.control.modes import MODES
 from drake_codesign.control.synthesis.settings import SynthesisSettings
 
 N_ERRORS = 8
@@ -115,10 +106,9 @@ def build_model(settings: SynthesisSettings) -> UncertainLinearModel:
             f"model {settings.model!r} has no one-ellipsoid form "
             "(use drake_codesign.control.synthesis.assemble.synthesize_certificate)"
         )
-    build = {"paper": _paper_model, "improved": _improved_model}.get(settings.mode)
-    if build is None:
-        raise ValueError(f"mode {settings.mode!r} has no one-ellipsoid model")
-    model = build(settings)
+    if settings.model not in MODES[settings.mode].models:
+        raise ValueError(f"mode {settings.mode!r} has no {settings.model} model")
+    model = _paper_model(settings)  # the one mode that offers one
     return _hover_model(model, settings) if settings.model == "hover" else model
 
 
@@ -273,46 +263,3 @@ def improved_feedback_limits(s: SynthesisSettings) -> tuple[dict[str, float], np
             "the attitude feed-forward alone can exceed the u_x/u_y bounds at this jerk limit"
         )
     return ranges, limits
-
-
-def _improved_model(s: SynthesisSettings) -> UncertainLinearModel:
-    alpha, m = s.angle_limit, s.mass
-    ranges, limits = improved_feedback_limits(s)
-    gamma_lo, gamma_hi = ranges["gamma_lo"], ranges["gamma_hi"]
-    big = ranges["beta"] + alpha  # Phi = Theta
-    sin_big, cos_big = math.sin(big), math.cos(big)
-    intervals = {
-        "a48": (gamma_lo * cos_big**2, gamma_hi),
-        "tau_x": (-sin_big, sin_big),
-        "a57": (-gamma_hi, -gamma_lo * cos_big),
-        "tau_y": (-sin_big, sin_big),
-        "a67": (-gamma_hi * sin_big, gamma_hi * sin_big),
-        "a68": (-gamma_hi * sin_big, gamma_hi * sin_big),
-        "rho": (cos_big**2, 1.0),
-    }
-
-    def fill(A, B, p):
-        A[3, 7] = p["a48"]
-        B[3, 0] = p["tau_x"] / m
-        A[4, 6] = p["a57"]
-        B[4, 0] = p["tau_y"] / m
-        A[5, 6] = p["a67"]
-        A[5, 7] = p["a68"]
-        B[5, 0] = p["rho"] / m
-        B[6, 1] = 1.0 / s.Ix
-        B[7, 2] = 1.0 / s.Iy
-
-    As, Bs = _vertex_models(intervals, fill)
-    cross = gamma_hi * sin_big**2 * alpha  # |a47 e7|
-    upper = np.array([s.wind + cross, s.wind, s.wind])
-    rates = np.array([ranges["phi_rate"], ranges["theta_rate"]])
-    notes = {
-        "reference_ranges": ranges,
-        "sector_intervals": {name: list(bounds) for name, bounds in intervals.items()},
-        "disturbance_box": {"lower": (-upper).tolist(), "upper": upper.tolist()},
-        "hover_disturbance_box": {"lower": [-s.wind] * 3, "upper": [s.wind] * 3},
-        "cross_term_bound_x": cross,
-    }
-    return UncertainLinearModel(
-        As, Bs, _disturbance_vertices(-upper, upper), limits, alpha, 0.0, rates, notes
-    )
