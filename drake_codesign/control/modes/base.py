@@ -119,3 +119,11 @@ class CoordinateMode:
 ERROR_VARIABLES = ("e1", "e2", "e3", "e4", "e5", "e6", "e7", "e8")
 """e1..e8: position, velocity and attitude errors, the first 8 variables of every 8-state
 mode."""
+
+
+def state_error(state8: np.ndarray, ref_p: np.ndarray, ref_v: np.ndarray) -> np.ndarray:
+    """A copy of state8 (..., 8) with e1..e6 = p - ref_p, v - ref_v; e7, e8 still phi, theta."""
+    error = np.asarray(state8, dtype=float).copy()
+    error[..., :3] -= ref_p
+    error[..., 3:6] -= ref_v
+    return error

@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from drake_codesign.control import flat
-from drake_codesign.control.modes.base import ERROR_VARIABLES, CoordinateMode
+from drake_codesign.control.modes.base import ERROR_VARIABLES, CoordinateMode, state_error
 from drake_codesign.control.polynomial import SparsePolynomial
 
 if TYPE_CHECKING:
@@ -52,9 +52,7 @@ class FlatMode(CoordinateMode):
 
     def variables_from_state(self, state8, ref_p, ref_v, ref_a, ref_j, assumptions):
         state8 = np.asarray(state8, dtype=float)
-        error = state8.copy()
-        error[..., :3] -= ref_p
-        error[..., 3:6] -= ref_v
+        error = state_error(state8, ref_p, ref_v)
         g = assumptions.g
         phi, theta = state8[..., 6], state8[..., 7]
         error[..., 6], error[..., 7] = flat.error_from_attitude(phi, theta, ref_a, g)

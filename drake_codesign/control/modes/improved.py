@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from drake_codesign.control.dynamics import reference_attitude_rates, reference_thrust_attitude
-from drake_codesign.control.modes.base import ERROR_VARIABLES, CoordinateMode
+from drake_codesign.control.modes.base import ERROR_VARIABLES, CoordinateMode, state_error
 from drake_codesign.control.polynomial import SparsePolynomial
 
 if TYPE_CHECKING:
@@ -52,9 +52,7 @@ class ImprovedMode(CoordinateMode):
     )
 
     def variables_from_state(self, state8, ref_p, ref_v, ref_a, ref_j, assumptions):
-        error = np.asarray(state8, dtype=float).copy()
-        error[..., :3] -= ref_p
-        error[..., 3:6] -= ref_v
+        error = state_error(state8, ref_p, ref_v)
         _, phi_ref, theta_ref = reference_thrust_attitude(ref_a, assumptions)
         error[..., 6] -= phi_ref
         error[..., 7] -= theta_ref

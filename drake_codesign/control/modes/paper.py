@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from drake_codesign.control.modes.base import ERROR_VARIABLES, CoordinateMode
+from drake_codesign.control.modes.base import ERROR_VARIABLES, CoordinateMode, state_error
 from drake_codesign.control.polynomial import SparsePolynomial
 
 if TYPE_CHECKING:
@@ -36,9 +36,7 @@ class PaperMode(CoordinateMode):
     )
 
     def variables_from_state(self, state8, ref_p, ref_v, ref_a, ref_j, assumptions):
-        error = np.asarray(state8, dtype=float).copy()
-        error[..., :3] -= ref_p
-        error[..., 3:6] -= ref_v
+        error = state_error(state8, ref_p, ref_v)
         return error
 
     def variables_from_error(self, error, ref_a, ref_j, assumptions):
