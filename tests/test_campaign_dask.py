@@ -221,7 +221,7 @@ def test_synthesize_sweep_caches_certificates_by_settings(cluster, tmp_path, mon
         table = campaign.run(path, client, out=out, progress=False)
     assert len(table) == 2 and all(r.chain_holds for r in table), [r.error for r in table]
     names = {r.certificate for r in table}
-    assert len(names) == 2 and all(n.startswith("synthesized-improved-map0-") for n in names)
+    assert len(names) == 2 and all(n.startswith("synthesized-flat-map0-") for n in names)
     saved = sorted(p.name for p in (out / "certificates").glob("*.json"))
     assert len(saved) == 4  # two certificates, each with its settings
     # A smaller acceleration bound certifies a tighter tube (the jerk bound used to be swept
