@@ -17,11 +17,11 @@ import argparse
 import time
 from dataclasses import replace
 
-from drake_codesign.control.engine import SynthesisError
 from drake_codesign.control.hold_allowance import min_snap_crackle
-from drake_codesign.control.rate_axes import synthesize_rate_axes
-from drake_codesign.control.settings import PRESETS
-from drake_codesign.control.uncertain_model import InconsistentLimitsError
+from drake_codesign.control.synthesis.engine import SynthesisError
+from drake_codesign.control.synthesis.rate_axes import synthesize_rate_axes
+from drake_codesign.control.synthesis.settings import PRESETS
+from drake_codesign.control.synthesis.uncertain_model import InconsistentLimitsError
 
 
 def main() -> None:

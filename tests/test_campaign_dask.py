@@ -88,7 +88,7 @@ def test_cli_local_cluster_of_two_workers(tmp_path, capsys):
     }
     # auto: the calm certificate at wind 0, the wind certificate at 0.3 (as `run`).
     assert {r.certificate for r in rows if r.wind == 0.0} == {"improved-map0-calm"}
-    assert {r.certificate for r in rows if r.wind == 0.3} == {"improved-map0"}
+    assert {r.certificate for r in rows if r.wind == 0.3} == {"flat-map0"}
     # One plan per (mission, limits, certificate): the seeds share its robustness.
     for mission in ("hop", "pair"):
         for wind in (0.0, 0.3):
@@ -221,7 +221,7 @@ def test_synthesize_sweep_caches_certificates_by_settings(cluster, tmp_path, mon
         table = campaign.run(path, client, out=out, progress=False)
     assert len(table) == 2 and all(r.chain_holds for r in table), [r.error for r in table]
     names = {r.certificate for r in table}
-    assert len(names) == 2 and all(n.startswith("synthesized-improved-map0-") for n in names)
+    assert len(names) == 2 and all(n.startswith("synthesized-flat-map0-") for n in names)
     saved = sorted(p.name for p in (out / "certificates").glob("*.json"))
     assert len(saved) == 4  # two certificates, each with its settings
     # A smaller acceleration bound certifies a tighter tube (the jerk bound used to be swept

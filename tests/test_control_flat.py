@@ -10,22 +10,23 @@ import numpy as np
 import pytest
 
 from drake_codesign.control import flat
-from drake_codesign.control.assemble import flat_controller_polynomials, synthesize_certificate
-from drake_codesign.control.axes import axis_blocks, flat_limits
 from drake_codesign.control.certificate import (
     Certificate,
     select_certificate,
     shipped_certificates,
 )
-from drake_codesign.control.dynamics import error_derivative, state_derivative
-from drake_codesign.control.error_coordinates import (
-    MODE_VARIABLES,
+from drake_codesign.control.coordinates import (
     controller_variables,
+    error_derivative,
     error_to_variables,
     evaluate_controller,
 )
+from drake_codesign.control.dynamics import state_derivative
+from drake_codesign.control.modes import MODES
 from drake_codesign.control.polynomial import MaxOfPolynomials, SparsePolynomial
-from drake_codesign.control.settings import PRESETS, settings_from_mapping
+from drake_codesign.control.synthesis.assemble import synthesize_certificate
+from drake_codesign.control.synthesis.axes import axis_blocks, flat_limits
+from drake_codesign.control.synthesis.settings import PRESETS, settings_from_mapping
 from drake_codesign.control.verify import VerifyOptions, verify_certificate
 from drake_codesign.errors import InputError
 
@@ -63,7 +64,7 @@ def test_zero_error_is_the_reference_attitude():
 def test_error_derivative_matches_finite_differences_of_the_true_model():
     """The chain-rule attitude rows and the velocity rows against a central difference of
     the flat error along the true 8-state model and a cubic reference."""
-    certificate = _certificate(PRESETS["improved-map0"])
+    certificate = _certificate(PRESETS["flat-map0"])
     assumptions = certificate.assumptions
     rng = np.random.default_rng(2)
     h = 1e-6
@@ -88,10 +89,12 @@ def test_the_controller_makes_every_axis_an_exact_linear_chain():
     """With the flat controller polynomials, the true dynamics are the chains of
     drake_codesign.control.flat: de4 = gamma_v e8 + (k_t/m) tan(theta) + w_x, ...,
     de7 = v_x, de8 = v_y."""
-    s = PRESETS["improved-map0"]
+    s = PRESETS["flat-map0"]
     rng = np.random.default_rng(3)
     K = rng.normal(0, 3, (3, 8))
-    certificate = replace(_certificate(s), controller=flat_controller_polynomials(K, s))
+    certificate = replace(
+        _certificate(s), controller=MODES["flat"].controller_polynomials(K, s.assumptions())
+    )
     a_s = certificate.assumptions
     n = 5000
     error = rng.normal(0, 0.2, (n, 8))
@@ -112,7 +115,7 @@ def test_the_controller_makes_every_axis_an_exact_linear_chain():
     np.testing.assert_allclose(derivative[:, 6:], feedback[:, 1:], atol=1e-9)
 
 
-@pytest.mark.parametrize("preset", ["improved-map0", "improved-map1"])
+@pytest.mark.parametrize("preset", ["flat-map0", "flat-map1"])
 def test_leak_and_input_bounds_hold_on_the_box(preset):
     """Random points with |e7|, |e8| <= alpha (faces included), |k_t| <= kappa and the
     ratio-rate feedback at its limits: the tilt terms stay below T and the inputs inside
@@ -135,7 +138,9 @@ def test_leak_and_input_bounds_hold_on_the_box(preset):
     K = np.zeros((3, 8))
     K[0, 2], K[1, 0], K[2, 1] = s.thrust_deviation, limits["limit_x"], limits["limit_y"]
     error[:, :3] = np.sign(rng.uniform(-1, 1, (n, 3)))
-    controlled = replace(certificate, controller=flat_controller_polynomials(K, s))
+    controlled = replace(
+        certificate, controller=MODES["flat"].controller_polynomials(K, s.assumptions())
+    )
     inputs = evaluate_controller(controlled, error_to_variables(controlled, error, a, j))
     assert np.all(inputs >= np.asarray(s.input_lower) - 1e-12)
     assert np.all(inputs <= np.asarray(s.input_upper) + 1e-12)
@@ -143,7 +148,7 @@ def test_leak_and_input_bounds_hold_on_the_box(preset):
     assert inputs[:, 0].max() <= limits["thrust_high"] + 1e-12
 
 
-@pytest.mark.parametrize("preset", ["improved-map0", "improved-map1"])
+@pytest.mark.parametrize("preset", ["flat-map0", "flat-map1"])
 def test_wind_half_certificates_meet_the_target_and_verify(preset):
     """Issue 4's target: delta_position <= 0.05 m at w_max = 0.5, map0 and map1 limits,
     as a proof (the per-axis chains) that verify's sampling does not refute."""
@@ -157,7 +162,7 @@ def test_wind_half_certificates_meet_the_target_and_verify(preset):
 
 @pytest.mark.parametrize("how", ["controller scaled", "axis enlarged", "wind bound too large"])
 def test_broken_flat_certificates_fail(how):
-    s = PRESETS["improved-map0"]
+    s = PRESETS["flat-map0"]
     certificate, result = synthesize_certificate(s)
     if how == "controller scaled":
         controller = {name: _scaled(p, 0.3) if name != "thrust" else p
@@ -174,7 +179,7 @@ def test_broken_flat_certificates_fail(how):
 
 
 def test_flat_blocks_are_exact_chains_with_the_leak_bound():
-    s = PRESETS["improved-map1"]
+    s = PRESETS["flat-map1"]
     x, y, z = axis_blocks(s)
     T = flat.tilt_ratio_bound(s.acceleration, s.g, s.angle_limit)
     assert x.gains == (s.g - s.acceleration, s.g + s.acceleration)
@@ -185,12 +190,12 @@ def test_flat_blocks_are_exact_chains_with_the_leak_bound():
 
 def test_flat_mode_needs_the_per_axis_model():
     with pytest.raises(InputError, match="model"):
-        settings_from_mapping({"preset": "improved-map0", "model": "sector"}, "s.yaml")
+        settings_from_mapping({"preset": "flat-map0", "model": "sector"}, "s.yaml")
 
 
 def test_flat_variables_are_the_documented_ones():
-    assert MODE_VARIABLES["flat"][8:] == flat.FLAT_EXTRA_VARIABLES
-    assert len(MODE_VARIABLES["flat"]) == 15
+    assert MODES["flat"].variables[8:] == flat.FLAT_EXTRA_VARIABLES
+    assert len(MODES["flat"].variables) == 15
 
 
 def _certificate(s) -> Certificate:
@@ -204,7 +209,7 @@ def _scaled(polynomial: SparsePolynomial, factor: float) -> SparsePolynomial:
 
 @pytest.mark.parametrize(
     "acceleration, wind, expected",
-    [(1.0, 0.5, "improved-map0"), (2.0, 0.5, "improved-map1"), (2.0, 0.3, "improved-map1"),
+    [(1.0, 0.5, "flat-map0"), (2.0, 0.5, "flat-map1"), (2.0, 0.3, "flat-map1"),
      (1.0, 0.0, "improved-map0-calm"), (2.0, 0.0, "improved-map1-calm")],
 )  # fmt: skip
 def test_the_main_job_picks_the_flat_certificates_in_wind(acceleration, wind, expected):
@@ -213,7 +218,7 @@ def test_the_main_job_picks_the_flat_certificates_in_wind(acceleration, wind, ex
     assert name == expected
 
 
-@pytest.mark.parametrize("name", ["improved-map0", "improved-map1"])
+@pytest.mark.parametrize("name", ["flat-map0", "flat-map1"])
 def test_flat_certificates_claim_their_jerk_bound_and_fail_beyond_it(name):
     """The feed-forward ratio rates grow with the jerk: the certificate must record the jerk
     it was designed for, refuse a mission beyond it, and fail verify if it claimed more."""

@@ -6,16 +6,16 @@ import numpy as np
 import pytest
 from pydrake.symbolic import Variable
 
+from drake_codesign.control.coordinates import error_derivative
 from drake_codesign.control.dynamics import (
-    error_derivative,
     reference_attitude_rates,
     reference_thrust_attitude,
     state_derivative,
     symbolic_state_derivative,
     thrust_direction,
 )
-from drake_codesign.control.settings import SynthesisSettings
-from drake_codesign.control.uncertain_model import build_model
+from drake_codesign.control.synthesis.settings import SynthesisSettings
+from drake_codesign.control.synthesis.uncertain_model import build_model
 
 ASSUMPTIONS = SynthesisSettings().assumptions()
 
@@ -65,15 +65,10 @@ def _interval_hull(model, error, feedback):
     [
         SynthesisSettings(mode="paper", acceleration=1.0, angle_limit=0.3, thrust_deviation=1.5),
         SynthesisSettings(
-            mode="improved",
-            acceleration=2.0,
-            jerk=10.0,
-            wind=0.5,
-            angle_limit=0.1,
-            thrust_deviation=1.0,
+            mode="paper", acceleration=2.0, wind=0.5, angle_limit=0.1, thrust_deviation=1.0
         ),
     ],
-    ids=["paper", "improved"],
+    ids=["paper", "paper-wind"],
 )
 def test_sector_model_contains_the_true_dynamics(settings):
     """Every true velocity derivative on the set lies in the model's interval hull."""

@@ -8,15 +8,15 @@ import numpy as np
 import pytest
 
 from drake_codesign.control.certificate import Certificate, shipped_certificates
-from drake_codesign.control.dynamics import (
-    error_derivative,
-    reference_attitude_rates,
-    reference_thrust_attitude,
-)
-from drake_codesign.control.error_coordinates import (
+from drake_codesign.control.coordinates import (
     controller_inputs,
+    error_derivative,
     error_to_variables,
     evaluate_controller,
+)
+from drake_codesign.control.dynamics import (
+    reference_attitude_rates,
+    reference_thrust_attitude,
 )
 from drake_codesign.control.polynomial import (
     MaxOfPolynomials,
@@ -47,13 +47,13 @@ def _load(name: str) -> Certificate:
 
 
 def test_the_team_certificates_are_shipped():
-    expected = {"paper", "improved-map0", "improved-map0-wind025", "improved-map0-calm"}
-    assert expected | {"improved-map1", "improved-map1-calm"} <= set(SHIPPED)
+    expected = {"paper", "flat-map0", "improved-map0-wind025", "improved-map0-calm"}
+    assert expected | {"flat-map1", "improved-map1-calm"} <= set(SHIPPED)
 
 
 @pytest.mark.parametrize(
     "name",
-    ["improved-map0", "improved-map1", "improved-map0-wind025", "improved-map0-calm",
+    ["flat-map0", "flat-map1", "improved-map0-wind025", "improved-map0-calm",
      "improved-map1-calm"],
 )  # fmt: skip
 def test_per_axis_certificates_claim_a_proof(name):

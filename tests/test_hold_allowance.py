@@ -16,14 +16,14 @@ from drake_codesign.control.hold_allowance import (
     min_snap_crackle,
     ratio_jerk_bound,
 )
-from drake_codesign.control.rate_axes import (
+from drake_codesign.control.synthesis.rate_axes import (
     allowance_of,
     rate_blocks,
     recheck,
     synthesize_rate_axes,
 )
-from drake_codesign.control.rate_certificate import certificate_from_rate_axes
-from drake_codesign.control.settings import PRESETS
+from drake_codesign.control.synthesis.rate_certificate import certificate_from_rate_axes
+from drake_codesign.control.synthesis.settings import PRESETS
 from drake_codesign.control.verify import VerifyOptions, verify_certificate
 from drake_codesign.control.verify_rate import _Problem, feedback_gains, held_drift
 from drake_codesign.errors import InputError
@@ -216,7 +216,7 @@ def test_proven_hold_flight_from_the_boundary_stays_in_its_set(held_map0):
 
 
 def test_settings_need_both_hold_fields(tmp_path):
-    from drake_codesign.control.settings import load_settings
+    from drake_codesign.control.synthesis.settings import load_settings
 
     path = tmp_path / "held.yaml"
     path.write_text("mode: flat-rate\nhold_period: 0.002\ncrackle: 280\n")

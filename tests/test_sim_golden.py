@@ -48,16 +48,16 @@ class GoldenFlight:
 
 
 FLIGHTS = {
-    "flat_calm": GoldenFlight("improved-map0", 0.0),  # a flat-mode (8-state) certificate
-    "flat_wind": GoldenFlight("improved-map0", 0.5),
+    "flat_calm": GoldenFlight("flat-map0", 0.0),  # a flat-mode (8-state) certificate
+    "flat_wind": GoldenFlight("flat-map0", 0.5),
     "improved_wind": GoldenFlight("improved-map0-calm", 0.3, uavs=2),
-    "flat_wind_six": GoldenFlight("improved-map0", 0.3, uavs=6),
+    "flat_wind_six": GoldenFlight("flat-map0", 0.3, uavs=6),
     "flat_rate_calm": GoldenFlight("flat-rate-map0-calm", 0.0, spline="min-snap"),
     "flat_rate_wind": GoldenFlight("flat-rate-map0-calm", 0.3, spline="min-snap"),
     "paper_two_rate_separate_wind": GoldenFlight(
         "paper", 0.5, uavs=2, layout="separate", tracking_period=0.02
     ),
-    "flat_ideal_wind": GoldenFlight("improved-map0", 0.5, uavs=2, model="ideal"),
+    "flat_ideal_wind": GoldenFlight("flat-map0", 0.5, uavs=2, model="ideal"),
 }
 
 
@@ -113,7 +113,7 @@ def test_the_fleet_flies_the_same_in_groups_of_any_size():
     mission = fbl_reach_avoid(5)
     plan = {d.name: rest_to_rest_min_jerk(np.array([d.start, d.start + 0.3]), 2.0)
             for d in mission.drones}  # fmt: skip
-    certificate = Certificate.load(shipped_certificates()["improved-map0"])
+    certificate = Certificate.load(shipped_certificates()["flat-map0"])
     flights = [simulate(mission, plan, certificate, 0.3, seed=3, duration=1.5, group_size=size)
                for size in (1, 2, 5)]  # fmt: skip
     for flight in flights[1:]:

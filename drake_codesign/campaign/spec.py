@@ -21,7 +21,7 @@ Keys (only ``missions`` is required):
   else the shipped certificate with the smallest position bound covering the limits
   and the wind), a shipped certificate name, a certificate file (relative to the
   campaign file), or ``synthesize``: one certificate per (mission preset, sweep
-  point), made by :func:`drake_codesign.control.assemble.synthesize_certificate`.
+  point), made by :func:`drake_codesign.control.synthesis.assemble.synthesize_certificate`.
 - ``synthesis``: only with ``controller: synthesize``: settings overriding the preset
   (the keys of a ``synthesize --config`` file, e.g. ``preset``, ``wind``,
   ``angle_limit``, but not the limits, which come from the mission or the sweep
@@ -47,7 +47,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from drake_codesign.control.certificate import Certificate, shipped_certificates
+from drake_codesign.control.certificate import (
+    RENAMED,
+    Certificate,
+    current_name,
+    shipped_certificates,
+)
 from drake_codesign.errors import InputError
 from drake_codesign.mission import (
     Limits,
@@ -346,6 +351,8 @@ def _read_controller(read: _Reader, value: Any, base_dir: Path) -> tuple[str, Ce
     if value in CONTROLLER_CHOICES:
         return value, None
     shipped = shipped_certificates()
+    if value in RENAMED:
+        value = current_name(value)
     if value in shipped:
         return value, Certificate.load(shipped[value])
     file = Path(value) if Path(value).is_absolute() else base_dir / value
@@ -364,20 +371,20 @@ def synthesis_preset(mission: Mission, wind: float, overrides: dict[str, Any]) -
     from drake_codesign.pipeline import mission_certificate
 
     if "preset" in overrides:
-        return overrides["preset"]
+        return current_name(overrides["preset"])
     name, _ = mission_certificate(mission, wind=wind)
     return name
 
 
 def synthesis_settings(mission: Mission, limits: Limits, winds: tuple[float, ...], overrides):
-    """The :class:`~drake_codesign.control.settings.SynthesisSettings` for one mission at one
-    sweep point: its preset, the overrides, the limits and (unless overridden) the
+    """The :class:`~drake_codesign.control.synthesis.settings.SynthesisSettings` for one
+    mission at one sweep point: its preset, the overrides, the limits and (unless overridden) the
     campaign's largest wind.
 
     Raises:
         InputError: the settings are invalid or inconsistent (``where`` names the key).
     """
-    from drake_codesign.control.settings import PRESETS, settings_from_mapping
+    from drake_codesign.control.synthesis.settings import PRESETS, settings_from_mapping
 
     preset = synthesis_preset(mission, max(winds), overrides)
     if preset not in PRESETS:

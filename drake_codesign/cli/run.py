@@ -24,6 +24,7 @@ from drake_codesign.cli.certificates import resolve_certificate
 from drake_codesign.cli.progress import ProgressLine
 from drake_codesign.cluster import check_cluster_options
 from drake_codesign.control.certificate import Certificate, shipped_certificates
+from drake_codesign.control.modes import MODES
 from drake_codesign.errors import ChainFailedError, InputError, NoSolutionError
 from drake_codesign.mission import Mission, load_mission
 from drake_codesign.outputs import staged_output
@@ -157,9 +158,9 @@ def _synthesize(mission: Mission, wind: float) -> tuple[str, Certificate, float]
     """Synthesizes with the settings of the shipped certificate that covers the mission's
     limits (and the wind, when one does; else the one assuming the most wind, with the
     wind raised to the flight's)."""
-    from drake_codesign.control.assemble import synthesize_certificate
-    from drake_codesign.control.settings import PRESETS
-    from drake_codesign.control.synthesis import SynthesisError
+    from drake_codesign.control.synthesis.assemble import synthesize_certificate
+    from drake_codesign.control.synthesis.ellipsoid import SynthesisError
+    from drake_codesign.control.synthesis.settings import PRESETS
 
     try:
         name, _ = mission_certificate(mission, wind=wind)
@@ -271,7 +272,7 @@ def summary_table(result: CodesignResult) -> str:
     model = (
         f"rigid body under the continuous-time rate law; flown sampled every {period:g} s, "
         "which is checked, not proven"
-        if c.mode == "flat-rate"
+        if MODES[c.mode].rigid_body
         else "8-state model"
     )
     if c.mode == "flat-rate" and c.assumptions.hold_period is not None:
@@ -279,7 +280,7 @@ def summary_table(result: CodesignResult) -> str:
             f"rigid body under the rate law sampled and held for <= {c.assumptions.hold_period:g} s"
         )
     claim = f"proof for the {model}" if c.proof else "numerically checked, not a proof"
-    attitude_unit = "ratio" if c.mode in ("flat", "flat-rate") else "rad"
+    attitude_unit = MODES[c.mode].attitude_unit
     lines = [
         f"mission {result.mission.name}: certificate {result.certificate_name} "
         f"({c.mode}, {claim}), wind {result.wind:g} m/s^2 (assumed <= {c.assumptions.wind:g})",

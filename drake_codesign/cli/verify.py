@@ -14,6 +14,7 @@ import logging
 import time
 
 from drake_codesign.control.certificate import Certificate
+from drake_codesign.control.modes import MODES
 from drake_codesign.control.verify import verify_certificate
 
 EXIT_NOT_VERIFIED = 1
@@ -24,7 +25,7 @@ def claim_line(certificate: Certificate) -> str:
     """What the certificate claims: a proof or a numerically checked certificate."""
     if certificate.proof:
         hold = certificate.assumptions.hold_period
-        if certificate.mode != "flat-rate":
+        if not MODES[certificate.mode].rigid_body:
             model = "8-state model"
         elif hold is None:
             model = (

@@ -12,6 +12,7 @@ solver.
 from __future__ import annotations
 
 import json
+import logging
 import math
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -19,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from drake_codesign.control.modes import MODE_NAMES
 from drake_codesign.control.polynomial import (
     MaxOfPolynomials,
     SparsePolynomial,
@@ -26,10 +28,14 @@ from drake_codesign.control.polynomial import (
 )
 from drake_codesign.errors import InputError
 from drake_codesign.outputs import write_text_atomically
+from drake_codesign.vehicle import DEFAULT_VEHICLE
 
 FORMAT = "drake-codesign/certificate@1"
-MODES = ("paper", "improved", "flat", "flat-rate")
 CONTROLLER_OUTPUTS = ("thrust", "u_x", "u_y")
+RENAMED = {"improved-map0": "flat-map0", "improved-map1": "flat-map1"}
+"""Old names of shipped certificates and their presets -> today's (they are flat mode);
+the old names keep working (:func:`current_name`)."""
+_LOG = logging.getLogger(__name__)
 _LIMIT_TOLERANCE = 1e-9
 
 
@@ -43,7 +49,8 @@ class Assumptions:
         jerk: per-axis |j_hat| bound, m/s^3; None where the certificate does not depend on it.
         input_lower: (3,) lower bounds of [f_t (N), u_x (N m), u_y (N m)].
         input_upper: (3,) upper bounds of the same.
-        mass: kg.  Ix, Iy: roll and pitch inertia, kg m^2.  g: gravity, m/s^2.
+        mass: kg.  Ix, Iy: roll and pitch inertia, kg m^2.  g: gravity, m/s^2 (defaults:
+            :data:`~drake_codesign.vehicle.DEFAULT_VEHICLE`).
         wind: per-axis bound on the wind acceleration, m/s^2 (0: no wind assumed).
         snap: per-axis |s_hat| bound, m/s^4 (flat-rate certificates); None: not assumed
             (then not written to the file).
@@ -60,10 +67,10 @@ class Assumptions:
     jerk: float | None
     input_lower: tuple[float, float, float]
     input_upper: tuple[float, float, float]
-    mass: float = 0.5
-    Ix: float = 0.2
-    Iy: float = 0.2
-    g: float = 9.81
+    mass: float = DEFAULT_VEHICLE.mass
+    Ix: float = DEFAULT_VEHICLE.Ix
+    Iy: float = DEFAULT_VEHICLE.Iy
+    g: float = DEFAULT_VEHICLE.g
     wind: float = 0.0
     snap: float | None = None
     hold_period: float | None = None
@@ -75,11 +82,11 @@ class Certificate:
     """A tracking controller with its forward-invariant error set and error bounds.
 
     Attributes:
-        mode: ``"paper"`` (k(e) only, variables e1..e8), ``"improved"`` (feed-forward of
-            the reference; the extra variables are listed after e and documented in notes)
-            or ``"flat"`` (an extension of DESIGN.md: e7, e8 are thrust-direction ratio
-            errors and the controller linearizes the dynamics, see
-            :mod:`drake_codesign.control.flat`).
+        mode: the name of its coordinate mode, :data:`drake_codesign.control.modes.MODES`
+            (``"paper"``: k(e) only, variables e1..e8; ``"improved"``: feed-forward of the
+            reference, the extra variables listed after e and documented in notes;
+            ``"flat"``, ``"flat-rate"``: extensions of DESIGN.md, thrust-direction ratio
+            errors).
         variables: names of the controller's and V's variables, in column order.
         V: the Lyapunov-like function, a polynomial in ``variables``, or the maximum of
             several (the set is then the intersection of their sublevel sets; file form
@@ -306,8 +313,8 @@ def certificate_from_json(data: Any, source: str) -> Certificate:
     if unknown:
         raise InputError(source, unknown[0], "unknown key")
     mode = data.get("mode", "paper")
-    if mode not in MODES:
-        raise InputError(source, "mode", f"expected one of {MODES}, got {mode!r}")
+    if mode not in MODE_NAMES:
+        raise InputError(source, "mode", f"expected one of {MODE_NAMES}, got {mode!r}")
     variables = data.get("variables")
     if not (
         isinstance(variables, list) and variables and all(isinstance(v, str) for v in variables)
@@ -424,8 +431,22 @@ def _assumptions_from_json(data: Any, source: str, number) -> Assumptions:
     )
 
 
+def current_name(name: str) -> str:
+    """Today's name of a shipped certificate or preset: ``name`` itself, or for an old name
+    (:data:`RENAMED`) its new one, with one notice line on the log (stderr)."""
+    new = RENAMED.get(name) if isinstance(name, str) else None
+    if new is None:
+        return name
+    _LOG.warning(
+        "note: '%s' is now named '%s' (a flat-mode certificate); the old name is an alias",
+        name,
+        new,
+    )
+    return new
+
+
 def shipped_certificates() -> dict[str, Path]:
-    """The certificates shipped as package data, by file stem (``paper``, ``improved-map0``...)."""
+    """The certificates shipped as package data, by file stem (``paper``, ``flat-map0``...)."""
     folder = Path(__file__).resolve().parent.parent / "data"
     return {path.stem: path for path in sorted(folder.glob("*.json"))}
 
@@ -443,7 +464,8 @@ def select_certificate(
     Args:
         limits: the mission's :class:`~drake_codesign.mission.Limits`.
         wind: the wind bound it must also cover, m/s^2.
-        mode: only certificates of this mode (``"paper"``, ``"improved"``); None: any.
+        mode: only certificates of this mode (a name of
+            :data:`~drake_codesign.control.modes.MODES`); None: any.
         spline, segment_duration, control_period: the plan's spline family, segment
             duration and the flight's control period (see :meth:`Certificate.check_covers`).
 

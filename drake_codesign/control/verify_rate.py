@@ -22,7 +22,7 @@ A certificate that proves the sample-and-hold (``assumptions.hold_period``,
 
 * hold allowance, a numpy re-check of the proof: the blocks rebuilt from the certificate
   with the allowance it carries (``notes.hold_allowance``) pass the vertex re-check of
-  :func:`~drake_codesign.control.rate_axes.recheck`, and the allowance recomputed from V's
+  :func:`~drake_codesign.control.synthesis.rate_axes.recheck`, and the allowance recomputed from V's
   and the controller's matrices is within the carried one;
 * the held law on the rigid body, sampled: from points of the set and references at their
   bounds (crackle at its vertices), the wrench of the sample is held for one hold period
@@ -245,8 +245,8 @@ def held_drift(
 
 def _hold_checks(problem: _Problem, options: VerifyOptions, source: str, rng, say):
     """The two hold checks of the module docstring (a certificate with hold_period)."""
-    from drake_codesign.control.rate_axes import allowance_of, rate_blocks, recheck
-    from drake_codesign.control.settings import SynthesisSettings
+    from drake_codesign.control.synthesis.rate_axes import allowance_of, rate_blocks, recheck
+    from drake_codesign.control.synthesis.settings import SynthesisSettings
 
     c, a = problem.c, problem.a
     notes = c.notes
@@ -263,7 +263,7 @@ def _hold_checks(problem: _Problem, options: VerifyOptions, source: str, rng, sa
     except (KeyError, TypeError, ValueError) as error:
         raise InputError(source, "notes.hold_allowance", f"bad or missing: {error}") from None
     say("hold allowance: numpy re-check of the blocks with it, and recomputed from V and K")
-    from drake_codesign.control.rate_axes import law_parameters
+    from drake_codesign.control.synthesis.rate_axes import law_parameters
 
     gains = feedback_gains(c)
     blocks = rate_blocks(settings, carried)

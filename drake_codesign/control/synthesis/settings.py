@@ -4,7 +4,7 @@ A settings file (YAML or JSON, ``drake-codesign synthesize --config FILE``) is a
 whose keys are the fields of :class:`SynthesisSettings`; ``preset`` names a starting
 point (:data:`PRESETS`) whose fields the other keys override::
 
-    preset: improved-map1
+    preset: flat-map1
     wind: 0.3
     solver: SCS
 
@@ -12,7 +12,7 @@ Input bounds (u = [f_t (N), u_x, u_y (N m)]) are the team's fixed choice
 ``[0, -1, -1] .. [9.81, 1, 1]`` (f_t up to 2 m g); the paper does not give them.
 ``angle_limit`` and ``thrust_deviation`` bound the attitude error and the thrust
 feedback on the certified set; the sector bounds of
-:mod:`drake_codesign.control.uncertain_model` hold inside these limits, and the
+:mod:`drake_codesign.control.synthesis.uncertain_model` hold inside these limits, and the
 synthesis enforces them, so they are design choices, not assumptions.
 """
 
@@ -26,8 +26,10 @@ from typing import Any
 
 import yaml
 
-from drake_codesign.control.certificate import MODES, Assumptions
+from drake_codesign.control.certificate import Assumptions, current_name
+from drake_codesign.control.modes import MODE_NAMES, MODES
 from drake_codesign.errors import InputError
+from drake_codesign.vehicle import DEFAULT_VEHICLE
 
 OBJECTIVES = ("volume", "position", "delta")
 MODELS = ("taylor", "sector", "hover", "axes")
@@ -52,7 +54,8 @@ class SynthesisSettings:
         jerk: per-axis |j_ref| bound, m/s^3 (improved/flat: bounds the feed-forward rates).
         wind: per-axis bound of the wind acceleration, m/s^2.
         input_lower, input_upper: (3,) bounds of [f_t (N), u_x, u_y (N m)].
-        mass (kg), Ix, Iy (kg m^2), g (m/s^2): the paper's model parameters.
+        mass (kg), Ix, Iy (kg m^2), g (m/s^2): the paper's model parameters (defaults:
+            :data:`~drake_codesign.vehicle.DEFAULT_VEHICLE`).
         angle_limit: bound of |e7|, |e8| on the set, rad (paper: |phi|, |theta|; improved:
             the attitude error against the reference; flat: the ratio errors, no unit).
         thrust_deviation: bound of |f_t - f_feedforward| on the set, N (paper:
@@ -60,14 +63,16 @@ class SynthesisSettings:
             thrust feedback).
         model: ``"taylor"`` (paper mode: the paper's SOS program with a degree-3 model of
             the trigonometric terms and proven remainder bounds,
-            :mod:`drake_codesign.control.paper_program`: a proof for the true dynamics),
-            ``"sector"`` (the polytopic model of
-            :mod:`drake_codesign.control.uncertain_model`: a proof for the true dynamics),
-            ``"axes"`` (improved and flat modes: one ellipsoid per axis with the couplings as proven
-            bounds, :mod:`drake_codesign.control.axes`: a proof for the true dynamics) or
-            ``"hover"`` (the hover linearization with the disturbance box widened by
-            ``allowance``: the true dynamics are then checked only numerically, by
-            :mod:`drake_codesign.control.verify`).
+            :mod:`drake_codesign.control.synthesis.paper_program`: a proof for the true dynamics),
+            ``"sector"`` (paper mode: the polytopic model of
+            :mod:`~drake_codesign.control.synthesis.uncertain_model`, one ellipsoid: a proof
+            for the true dynamics), ``"axes"`` (improved, flat and flat-rate modes: one
+            ellipsoid per axis with the couplings as proven bounds,
+            :mod:`~drake_codesign.control.synthesis.axes`: a proof for the true dynamics) or
+            ``"hover"`` (paper mode: the hover linearization with the disturbance box widened
+            by ``allowance``: the true dynamics are then checked only numerically, by
+            :mod:`drake_codesign.control.verify`). Which mode offers which:
+            :attr:`~drake_codesign.control.modes.base.CoordinateMode.models`.
         allowance: hover model only: per-axis acceleration added to the disturbance box to
             absorb the neglected nonlinearity, m/s^2.
         objective: ``"volume"`` (the paper's; log det in the V step), ``"position"`` (the
@@ -103,10 +108,10 @@ class SynthesisSettings:
     wind: float = 0.0
     input_lower: tuple[float, float, float] = (0.0, -1.0, -1.0)
     input_upper: tuple[float, float, float] = (9.81, 1.0, 1.0)
-    mass: float = 0.5
-    Ix: float = 0.2
-    Iy: float = 0.2
-    g: float = 9.81
+    mass: float = DEFAULT_VEHICLE.mass
+    Ix: float = DEFAULT_VEHICLE.Ix
+    Iy: float = DEFAULT_VEHICLE.Iy
+    g: float = DEFAULT_VEHICLE.g
     angle_limit: float = 0.25
     thrust_deviation: float = 2.0
     model: str = "sector"
@@ -129,10 +134,10 @@ class SynthesisSettings:
         return Assumptions(
             velocity=self.velocity,
             acceleration=self.acceleration,
-            jerk=self.jerk if self.mode != "paper" else None,
-            snap=self.snap if self.mode == "flat-rate" else None,
-            hold_period=self.hold_period if self.mode == "flat-rate" else None,
-            crackle=self.crackle if self.mode == "flat-rate" else None,
+            jerk=self.jerk if MODES[self.mode].feeds_forward else None,
+            snap=self.snap if MODES[self.mode].needs_snap else None,
+            hold_period=self.hold_period if MODES[self.mode].needs_snap else None,
+            crackle=self.crackle if MODES[self.mode].needs_snap else None,
             input_lower=tuple(self.input_lower),
             input_upper=tuple(self.input_upper),
             mass=self.mass,
@@ -156,7 +161,7 @@ class SynthesisSettings:
 # tighter ones (flat mode at 20: 0.5 mm) would be below what the rotor-level plant flies
 # (about 1 mm, from the jerk steps of the min-jerk plans).
 PRESETS: dict[str, SynthesisSettings] = {
-    # The paper's program as a proof (drake_codesign.control.paper_program): degree-2 V
+    # The paper's program as a proof (drake_codesign.control.synthesis.paper_program): degree-2 V
     # and k, angle range 0.4 rad (certified by the set), three alternations.
     "paper": SynthesisSettings(
         mode="paper",
@@ -167,7 +172,7 @@ PRESETS: dict[str, SynthesisSettings] = {
         objective="delta",
         iterations=3,
     ),
-    "improved-map0": SynthesisSettings(
+    "flat-map0": SynthesisSettings(
         mode="flat",
         acceleration=1.0,
         jerk=5.0,
@@ -178,7 +183,7 @@ PRESETS: dict[str, SynthesisSettings] = {
         objective="position",
         max_pole_radius=20.0,
     ),
-    "improved-map1": SynthesisSettings(
+    "flat-map1": SynthesisSettings(
         mode="flat",
         acceleration=2.0,
         jerk=10.0,
@@ -257,14 +262,6 @@ PRESETS: dict[str, SynthesisSettings] = {
 }
 
 
-# The preset a config of a given mode starts from when it names none: fields the config
-# leaves out then come from that mode's own measured choices, never from another mode's.
-MODE_PRESETS = {
-    "paper": "paper",
-    "improved": "improved-map0-wind025",
-    "flat": "improved-map1",
-    "flat-rate": "flat-rate-map0-calm",
-}
 # V of degree 4 is measured by analysis/bench_sos.py --degrees (its controller step alone
 # is over the time budget) but not offered: its V step is not implemented.
 DEGREES = {"v_degree": (2,), "k_degree": (1, 2)}
@@ -297,10 +294,12 @@ def settings_from_mapping(data: dict[str, Any], source: str) -> SynthesisSetting
     """Validates a settings mapping (see :func:`load_settings`)."""
     data = dict(data)
     mode = data.get("mode")
-    if "preset" not in data and mode in MODE_PRESETS:
-        preset = MODE_PRESETS[mode]
+    mode = mode if isinstance(mode, str) else None  # _validated reports a bad one
+    if "preset" not in data and mode in MODES:
+        # fields the config leaves out come from that mode's own measured choices
+        preset = MODES[mode].default_preset
     else:
-        preset = data.pop("preset", "paper")
+        preset = current_name(data.pop("preset", "paper"))
     data.pop("preset", None)
     if preset not in PRESETS:
         raise InputError(source, "preset", f"expected one of {sorted(PRESETS)}, got {preset!r}")
@@ -330,7 +329,7 @@ def settings_from_mapping(data: dict[str, Any], source: str) -> SynthesisSetting
 def _validated(key: str, value: Any, source: str) -> Any:
     if key == "mode":
         if value not in MODES:
-            raise InputError(source, key, f"expected one of {MODES}, got {value!r}")
+            raise InputError(source, key, f"expected one of {MODE_NAMES}, got {value!r}")
         return value
     if key == "model":
         if value not in MODELS:
@@ -379,23 +378,28 @@ def _check_consistency(settings: SynthesisSettings, source: str) -> None:
         raise InputError(source, "acceleration", "must be below g (the reference thrust > 0)")
     if settings.angle_limit >= 1.0:
         raise InputError(source, "angle_limit", "must be below 1 rad")
-    if settings.mode != "paper" and settings.jerk is None:
+    mode = MODES[settings.mode]
+    if mode.feeds_forward and settings.jerk is None:
         raise InputError(
             source, "jerk", f"{settings.mode} mode needs a jerk bound (feed-forward rates)"
         )
-    if settings.model == "taylor" and settings.mode != "paper":
-        raise InputError(source, "model", "model taylor is the paper-mode program only")
-    if settings.mode in ("flat", "flat-rate") and settings.model != "axes":
+    if settings.model not in mode.models:
+        offered = [name for name, m in MODES.items() if settings.model in m.models]
         raise InputError(
-            source, "model", f"{settings.mode} mode has the per-axis model only ('axes')"
+            source,
+            "model",
+            f"{settings.mode} mode has the model(s) {', '.join(mode.models)}; model "
+            f"{settings.model} is offered in mode(s) {', '.join(offered)}",
         )
-    if settings.mode == "flat-rate" and settings.snap is None:
-        raise InputError(source, "snap", "flat-rate mode needs a snap bound (min-snap plans)")
+    if mode.needs_snap and settings.snap is None:
+        raise InputError(
+            source, "snap", f"{settings.mode} mode needs a snap bound (min-snap plans)"
+        )
     if (settings.hold_period is None) != (settings.crackle is None):
         raise InputError(
             source,
             "hold_period" if settings.hold_period is None else "crackle",
             "the inter-sample allowance needs both hold_period and crackle",
         )
-    if settings.hold_period is not None and settings.mode != "flat-rate":
+    if settings.hold_period is not None and not mode.needs_snap:
         raise InputError(source, "hold_period", "a hold allowance is a flat-rate setting")

@@ -1,0 +1,170 @@
+"""From a synthesis result to a certificate: polynomials, bounds delta, notes.
+
+:func:`synthesize_certificate` is the one entry point for every model of the settings
+(``sector``/``hover``: one ellipsoid, :mod:`drake_codesign.control.synthesis.ellipsoid`; ``axes``:
+one ellipsoid per axis, :mod:`drake_codesign.control.synthesis.axes`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from drake_codesign.control.certificate import Certificate
+from drake_codesign.control.delta import error_bounds, group_bounds
+from drake_codesign.control.flat import attitude_angle_bound
+from drake_codesign.control.modes import MODES
+from drake_codesign.control.polynomial import MaxOfPolynomials, SparsePolynomial
+from drake_codesign.control.synthesis.axes import AxesSynthesisResult, flat_limits, synthesize_axes
+from drake_codesign.control.synthesis.ellipsoid import SynthesisResult, synthesize
+from drake_codesign.control.synthesis.engine import step_notes
+from drake_codesign.control.synthesis.settings import SynthesisSettings
+
+NUMERIC_ONLY_MODELS = ("hover",)
+"""Synthesis models whose certificates are checked numerically only (every other model a
+mode offers, :attr:`~drake_codesign.control.modes.base.CoordinateMode.models`, is a proof
+for the true dynamics of the mode's model; flat-rate: the 12-state rigid body under the
+rate law, :mod:`drake_codesign.control.flat_rate`)."""
+
+
+def is_proof(settings: SynthesisSettings) -> bool:
+    """True when a certificate of ``settings`` is a proof for the true dynamics (not hover)."""
+    offered = settings.model in MODES[settings.mode].models
+    return offered and settings.model not in NUMERIC_ONLY_MODELS
+
+
+def quadratic_form_polynomial(P: np.ndarray, n_vars: int) -> SparsePolynomial:
+    """e' P e as a polynomial in the first 8 of ``n_vars`` variables."""
+    exponents, coefficients = [], []
+    for i in range(8):
+        for j in range(i, 8):
+            row = np.zeros(n_vars, dtype=np.int64)
+            row[i] += 1
+            row[j] += 1
+            exponents.append(row)
+            coefficients.append(P[i, i] if i == j else 2.0 * P[i, j])
+    return SparsePolynomial(np.array(exponents), np.array(coefficients))
+
+
+def controller_polynomials(
+    result: SynthesisResult | AxesSynthesisResult,
+) -> dict[str, SparsePolynomial]:
+    """Feed-forward plus feedback K e for thrust, u_x, u_y: the mode's controller."""
+    s = result.settings
+    return MODES[s.mode].controller_polynomials(result.K, s.assumptions())
+
+
+def _certificate(result, V, groups: dict[str, float], notes: dict) -> Certificate:
+    """A certificate at level 1 with the controller of ``result`` and the bounds ``groups``."""
+    s = result.settings
+    return Certificate(
+        mode=s.mode,
+        variables=MODES[s.mode].variables,
+        V=V,
+        eta=1.0,
+        controller=controller_polynomials(result),
+        delta=groups["all"],
+        delta_position=groups["position"],
+        delta_velocity=groups["velocity"],
+        delta_attitude=groups["attitude"],
+        assumptions=s.assumptions(),
+        solver=result.solver,
+        solve_time_s=round(result.wall_time_s, 3),
+        notes=notes,
+    )
+
+
+def certificate_from_result(result: SynthesisResult) -> Certificate:
+    """The certificate of a synthesis result: set {e' P e <= 1}, delta from P exactly."""
+    s = result.settings
+    variables = MODES[s.mode].variables
+    bounds = error_bounds(result.P, 1.0)
+    groups = group_bounds(bounds)
+    soundness = (
+        "proof for the true trigonometric dynamics: vertex conditions of a sector-bounded "
+        "polytopic model, re-checked with numpy"
+        if s.model == "sector"
+        else "hover-linearized model with a widened disturbance box; the true dynamics are "
+        "checked numerically only (drake-codesign verify)"
+    )
+    notes = {
+        "proof": is_proof(s),
+        "synthesis_model": s.model,
+        "variables": MODES[s.mode].notes_variables,
+        "set": "{V <= eta}, V = e' P e in e1..e8",
+        "soundness": soundness,
+        "model": {k: v for k, v in result.model.notes.items()},
+        "angle_limit_rad": s.angle_limit,
+        "thrust_deviation_N": s.thrust_deviation,
+        "feedback_limits": result.model.feedback_limits.tolist(),
+        "n_vertices": result.model.n_vertices,
+        "objective": s.objective,
+        "worst_vertex_margin": result.check.invariance,
+        "steps": step_notes(result.steps),
+    }
+    return _certificate(result, quadratic_form_polynomial(result.P, len(variables)), groups, notes)
+
+
+def certificate_from_axes(result: AxesSynthesisResult) -> Certificate:
+    """The certificate of a per-axis synthesis: V = max(V_x, V_y, V_z), eta = 1."""
+    s = result.settings
+    variables = MODES[s.mode].variables
+    parts = []
+    for solution in result.blocks:
+        P = np.zeros((8, 8))
+        P[np.ix_(solution.block.indices, solution.block.indices)] = solution.P
+        parts.append(quadratic_form_polynomial(P, len(variables)))
+    groups = group_bounds(result.error_bounds() * (1.0 + 1e-7))
+    notes = {
+        "proof": is_proof(s),
+        "synthesis_model": s.model,
+        "variables": MODES[s.mode].notes_variables,
+        "set": "{V <= eta}, V = max(V_x, V_y, V_z): the product of one ellipsoid per axis "
+        "(x: e1, e4, e8; y: e2, e5, e7; z: e3, e6)",
+        "soundness": MODES[s.mode].axes_soundness,
+        "angle_limit_rad": s.angle_limit,
+        "thrust_deviation_N": s.thrust_deviation,
+        "max_pole_radius": s.max_pole_radius,
+        "axes": {
+            solution.block.name: {
+                "gain_interval": list(solution.block.gains),
+                "disturbance_bound": solution.block.disturbance,
+                "feedback_limit": solution.block.feedback_limit,
+                "angle_limit": solution.block.angle_limit,
+                "multiplier": solution.multiplier,
+                "worst_margin": solution.margin,
+                "extents": solution.extents.tolist(),
+            }
+            for solution in result.blocks
+        },
+        "steps": step_notes(result.steps),
+    }
+    if MODES[s.mode].attitude_is_ratio:  # what the ratio bound means for the angles
+        notes["attitude_angle_bound_rad"] = attitude_angle_bound(s.acceleration, s.g, s.angle_limit)
+        notes["flat_limits"] = flat_limits(s)
+    return _certificate(result, MaxOfPolynomials(tuple(parts)), groups, notes)
+
+
+def synthesize_certificate(
+    settings: SynthesisSettings, progress=None
+) -> tuple[Certificate, SynthesisResult | AxesSynthesisResult]:
+    """Synthesizes with ``settings`` (any model) and returns the certificate and the result.
+
+    Raises the synthesis' SynthesisError / InconsistentLimitsError.
+    """
+    if settings.model == "taylor":
+        from drake_codesign.control.synthesis.paper_certificate import certificate_from_paper
+        from drake_codesign.control.synthesis.paper_program import synthesize_paper
+
+        result = synthesize_paper(settings, progress)
+        return certificate_from_paper(result), result
+    if MODES[settings.mode].rigid_body:
+        from drake_codesign.control.synthesis.rate_axes import synthesize_rate_axes
+        from drake_codesign.control.synthesis.rate_certificate import certificate_from_rate_axes
+
+        result = synthesize_rate_axes(settings, progress)
+        return certificate_from_rate_axes(result), result
+    if settings.model == "axes":
+        result = synthesize_axes(settings, progress)
+        return certificate_from_axes(result), result
+    result = synthesize(settings, progress)
+    return certificate_from_result(result), result
