@@ -1,0 +1,402 @@
+"""A sampled-data (discrete-time) certificate of the flat-rate law flown with a held wrench.
+
+The flight computer evaluates the flat-rate law at t_k = k h and holds the wrench (the
+rotor speeds) until t_k + h. On one hold, with s = t - t_k in [0, h] and the feedback
+u_k = K e_k read at the sample, the errors of each block of
+:mod:`~drake_codesign.control.rate_axes` obey exactly::
+
+    de = A(gamma_k) e + B u_k + E d(s),     e(0) = e_k
+
+where gamma_k is the chain gain at the sample (x/y: g + a_z(t_k), z: 1/m) and d collects
+what is not the held law at the sample, bounded GROWING from the sample (all per axis):
+
+* x/y velocity row: wind + kappa T / m (the held k_t leaking through the tilt) +
+  T |delta_f(s)| (the held thrust's vertical share against m gamma(t_k + s) + k_t) +
+  |gamma(t_k + s) - gamma_k| |e8| <= d0 + d1 s with d1 = T f' + alpha J;
+* x/y last row: w(s) = (r'' - rho'')(t_k + s) - u_k, w(0) = 0, |dw/ds| <= g0 + E3 + g1 |w|
+  (:mod:`~drake_codesign.control.hold_allowance`'s geometry and rho''' bounds WITHOUT its
+  feedback-rate terms: the held u_k does not move), so |w(s)| <= R s with
+  R = g0 + E3 + g1 h (g0 + E3) / (1 - h g1);
+* z velocity row: wind + |delta_f(s)| with |delta_f(s)| <= f' s,
+  f' = thrust_high rho1 / m + J (delta_f(0) = 0: the law is exact at the sample).
+
+A is strictly upper triangular (nilpotent), so e^{A h} = sum_k A^k h^k / k! and
+Bd = sum_k A^k B h^{k+1} / (k+1)! are exact and AFFINE in gamma (every product of A's has
+at most one gamma entry). The one-hold map is
+
+    e_{k+1} = (Ad(gamma_k) + Bd(gamma_k) K) e_k + w_k,   |w_k,j| <= W_j (componentwise)
+
+with W = sum_k |A|^k (d0 h^{k+1}/(k+1)! + d1 h^{k+2}/(k+2)!) (|A| at max |gamma|): the
+integrated effect of every admissible d(s). **Sample-time invariance**: V(e_{k+1}) <= 1
+whenever V(e_k) <= 1, for both gain vertices and every vertex of the box W (the condition
+is convex in (Ad, Bd, w), all affine in gamma), through the S-lemma (lossless for one
+quadratic constraint) as the linear matrix inequality in Q = P^-1, Y = K Q::
+
+    [[lam Q, 0, (Ad Q + Bd Y)'], [0, 1 - lam, w'], [Ad Q + Bd Y, w, Q]] >= 0
+
+a genuine matrix inequality (a PSD constraint), for lam on a grid in (0, 1).
+
+**In-between set.** For s in [0, h]: e(s) = M(s) e_k + w(s), M(s) = e^{A s} + (int_0^s
+e^{A t} dt) B K and |w(s)| <= W componentwise (W grows with s). With ||.||_P the norm of
+P^{1/2} (.) P^{-1/2}, sqrt(V(e(s))) <= ||M(s)||_P + max_{w in box} |P^{1/2} w| =: sqrt(c).
+The sup over s is bounded rigorously by a grid of N points plus the Lipschitz bound
+||dM/ds||_P = ||e^{A s}(A + B K)||_P <= e^{h ||A||_P} ||A + B K||_P (half a grid step);
+M is affine in gamma, so the gain vertices bound it. **What the certificate's set means**:
+the samples stay in {V <= 1} (the sample-time set), the flight between samples in
+{V <= c} (the in-between set); the deltas a continuous-time chain checks are those of
+{V <= c} (sqrt(c) times the sample-time extents) and the design bounds the drift and the
+rotor budget use (|e7|, |e8| <= alpha, |e9|, |e10| <= beta) hold on {V <= c}; the feedback
+limits |K e| <= V and |k_t| <= kappa are needed only at the samples (the law is read
+there and held). The argument is the usual first-exit induction: while the errors are in
+{V <= c}, which lies strictly inside the design bounds, every drift bound holds.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.solvers import MathematicalProgram
+
+from drake_codesign.control import engine
+from drake_codesign.control.engine import SynthesisError
+from drake_codesign.control.hold_allowance import HoldInfeasibleError, ratio_jerk_bound
+from drake_codesign.control.hold_allowance import _geometry as _geometry_rate
+from drake_codesign.control.lmi import golden_section_argmax
+from drake_codesign.control.rate_axes import RateBlock, budget, law_parameters, rate_blocks
+from drake_codesign.control.settings import SynthesisSettings
+
+_TIGHTEN = 1e-5
+_ROUND_UP = 1.0 + 1e-9
+#: 1 - lam of the S-lemma multiplier grid (the contraction per hold is O(h)).
+_ONE_MINUS_LAMBDA = tuple(np.geomspace(5e-4, 0.1, 14))
+_LEVEL_ROUNDS = 6  # in-between level fixed-point rounds
+_GRID = 400  # in-between grid points on [0, h]
+
+
+@dataclass(frozen=True)
+class SampledDrift:
+    """The proven growth of what is not the held law within one hold (module docstring).
+
+    Attributes:
+        hold_period: h, s.  crackle: C, m/s^5.
+        ratio_rate: R, 1/s^3: |w(s)| <= R s in the x/y last rows.
+        thrust_rate: f', m/s^3: |delta_f(s)| <= f' s.
+        xy_velocity: (d0 m/s^2, d1 m/s^3): the x/y velocity rows' bound d0 + d1 s.
+        z_velocity: (d0, d1): the z velocity row's.
+        max_gain: max |gamma| of the x/y chains, 1/s^2.
+    """
+
+    hold_period: float
+    crackle: float
+    ratio_rate: float
+    thrust_rate: float
+    xy_velocity: tuple[float, float]
+    z_velocity: tuple[float, float]
+    max_gain: float
+
+    def rows(self, block: RateBlock) -> tuple[np.ndarray, np.ndarray]:
+        """(d0 (n,), d1 (n,)): the per-row bound d0 + d1 s of ``block``'s disturbance."""
+        d0, d1 = np.zeros(block.size), np.zeros(block.size)
+        if block.size == 2:
+            d0[1], d1[1] = self.z_velocity
+        else:
+            d0[1], d1[1] = self.xy_velocity
+            d1[3] = self.ratio_rate
+        return d0, d1
+
+    def to_json(self) -> dict:
+        """As a JSON object (``notes.sampled_drift``)."""
+        return {
+            "hold_period": self.hold_period, "crackle": self.crackle,
+            "ratio_rate": self.ratio_rate, "thrust_rate": self.thrust_rate,
+            "xy_velocity": list(self.xy_velocity), "z_velocity": list(self.z_velocity),
+            "max_gain": self.max_gain,
+        }  # fmt: skip
+
+
+def sampled_drift(settings: SynthesisSettings) -> SampledDrift:
+    """The drift bounds of ``settings.hold_period`` and ``settings.crackle`` on the design set.
+
+    Raises:
+        HoldInfeasibleError: the ratio drift's self-amplification h g1 reaches 1.
+    """
+    s = settings
+    h, C = s.hold_period, s.crackle
+    law, rotors = law_parameters(s), budget(s)
+    m, omega = law.mass, law.yaw_rate_limit
+    T, R, D, V = rotors.tilt, rotors.rate, rotors.ratio_acceleration, rotors.feedback_limit
+    W = math.sqrt(2.0) * (s.rate_limit + R)
+    rho1 = 2.0 * T * (s.rate_limit + R)
+    thrust_rate = (rotors.thrust_high * rho1 / m + s.jerk) * _ROUND_UP
+    E3 = ratio_jerk_bound(s.acceleration, s.jerk, s.snap, C, law.g)
+    g0 = _geometry_rate(W, T, rho1, D + V, omega, law, rotors.yaw_torque)
+    g1 = _geometry_rate(W, T, rho1, D + V + 1.0, omega, law, rotors.yaw_torque) - g0
+    if h * g1 >= 1.0:
+        raise HoldInfeasibleError(f"ratio drift: h g1 = {h * g1:.3g} >= 1")
+    sup_w = h * (g0 + E3) / (1.0 - h * g1)
+    ratio_rate = (g0 + E3 + g1 * sup_w) * _ROUND_UP
+    xy = (
+        (s.wind + s.thrust_deviation * T / m) * _ROUND_UP,
+        (T * thrust_rate + s.angle_limit * s.jerk) * _ROUND_UP,
+    )
+    return SampledDrift(h, C, ratio_rate, thrust_rate, xy, (s.wind, thrust_rate),
+                        law.g + s.acceleration)  # fmt: skip
+
+
+def hold_map(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
+    """(e^{A h} (n, n), int_0^h e^{A t} dt B (n, 1)) for a nilpotent A: exact finite sums."""
+    n = A.shape[0]
+    Ad, Bd, power = np.zeros((n, n)), np.zeros_like(B, dtype=float), np.eye(n)
+    for k in range(n):
+        Ad += power * h**k / math.factorial(k)
+        Bd += power @ B * h ** (k + 1) / math.factorial(k + 1)
+        power = power @ A
+    return Ad, Bd
+
+
+def effect_box(block: RateBlock, drift: SampledDrift, h: float) -> np.ndarray:
+    """(n,) W: componentwise bound of the disturbance's effect at the end of a hold of h s
+    (and at every s <= h: the bound grows with s)."""
+    d0, d1 = drift.rows(block)
+    A_abs = np.abs(block.vertex_matrices()[0][0])
+    if block.size == 4:
+        A_abs[1, 2] = drift.max_gain
+    box, power = np.zeros(block.size), np.eye(block.size)
+    for k in range(block.size):
+        box += power @ (d0 * h ** (k + 1) / math.factorial(k + 1)
+                        + d1 * h ** (k + 2) / math.factorial(k + 2))  # fmt: skip
+        power = power @ A_abs
+    return box * _ROUND_UP
+
+
+def box_vertices(box: np.ndarray) -> list[np.ndarray]:
+    """The box's vertices up to a global sign (the ellipsoid is symmetric)."""
+    vertices = []
+    for signs in itertools.product((1.0, -1.0), repeat=len(box) - 1):
+        vertices.append(box * np.array((1.0, *signs)))
+    return vertices
+
+
+def discrete_vertices(block: RateBlock, h: float) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(Ad, Bd) of the one-hold map at each end of the gain interval."""
+    return [hold_map(A, B, h) for A, B in block.vertex_matrices()]
+
+
+def _lemma_margin(P, closed, w, lam) -> float:
+    """Min eigenvalue of [[lam P, 0], [0, 1 - lam]] - [closed w]' P [closed w]."""
+    n = P.shape[0]
+    G = np.zeros((n + 1, n + 1))
+    G[:n, :n] = lam * P
+    G[n, n] = 1.0 - lam
+    F = np.hstack([closed, w[:, None]])
+    return float(np.linalg.eigvalsh(G - F.T @ P @ F)[0])
+
+
+def recheck_sampled(block: RateBlock, P, K, drift: SampledDrift, level: float) -> float:
+    """Worst margin (>= 0: all hold) of the sample-time conditions, numpy only: invariance
+    (S-lemma, best lam per vertex), |K e| <= feedback limit on {V <= 1}, and every state
+    bound on the in-between set {V <= level}."""
+    if np.linalg.eigvalsh(P)[0] <= 0:
+        return -1.0
+    P_inv = np.linalg.inv(P)
+    margins = [block.feedback_limit - math.sqrt(max(K @ P_inv @ K, 0.0))]
+    margins += [bound - math.sqrt(level * P_inv[i, i]) for i, bound in block.state_limits]
+    box = effect_box(block, drift, drift.hold_period)
+    for Ad, Bd in discrete_vertices(block, drift.hold_period):
+        closed = Ad + Bd @ K[None, :]
+        for w in box_vertices(box):
+
+            def f(lam, closed=closed, w=w):
+                return _lemma_margin(P, closed, w, lam)
+
+            margins.append(f(golden_section_argmax(f, 0.0, 1.0, 80)))
+    return float(min(margins))
+
+
+def _p_norm(P_half, P_half_inv, M) -> float:
+    return float(np.linalg.norm(P_half @ M @ P_half_inv, 2))
+
+
+def in_between_level(block: RateBlock, P, K, drift: SampledDrift, grid: int = _GRID) -> float:
+    """c >= sup over s in [0, h], both gain vertices, of V(e(t_k + s)) from {V <= 1}
+    (module docstring: grid plus Lipschitz bound, plus the disturbance box)."""
+    h = drift.hold_period
+    eigenvalues, vectors = np.linalg.eigh(P)
+    P_half = vectors @ np.diag(np.sqrt(eigenvalues)) @ vectors.T
+    P_half_inv = vectors @ np.diag(1.0 / np.sqrt(eigenvalues)) @ vectors.T
+    box = effect_box(block, drift, h)
+    w_norm = max(float(np.linalg.norm(P_half @ w)) for w in box_vertices(box))
+    worst = 0.0
+    steps = np.linspace(0.0, h, grid + 1)
+    for A, B in block.vertex_matrices():
+        closed = A + B @ K[None, :]
+        lipschitz = math.exp(h * _p_norm(P_half, P_half_inv, A)) * _p_norm(
+            P_half, P_half_inv, closed
+        )
+        peak = 0.0
+        for s in steps:
+            Ad, Bd = hold_map(A, B, s)
+            peak = max(peak, _p_norm(P_half, P_half_inv, Ad + Bd @ K[None, :]))
+        worst = max(worst, peak + lipschitz * h / (2.0 * grid))
+    return ((worst + w_norm) ** 2) * _ROUND_UP
+
+
+def _solve(block: RateBlock, drift: SampledDrift, level: float, lam: float, settings, solvers):
+    """The (Q, Y) program for one multiplier: (P, K) or (None, None), status, solver."""
+    n, h = block.size, drift.hold_period
+    prog = MathematicalProgram()
+    Q = prog.NewSymmetricContinuousVariables(n, "Q")
+    Y = prog.NewContinuousVariables(1, n, "Y")
+    box = effect_box(block, drift, h)
+    margin = settings.lmi_margin
+    for Ad, Bd in discrete_vertices(block, h):
+        closed = Ad @ Q + Bd @ Y
+        for w in box_vertices(box):
+            M = np.block([
+                [lam * Q, np.zeros((n, 1)), closed.T],
+                [np.zeros((1, n)), np.array([[1.0 - lam]]), w[None, :]],
+                [closed, w[:, None], Q],
+            ])  # fmt: skip
+            # A genuine matrix inequality (S-lemma of one quadratic constraint).
+            prog.AddPositiveSemidefiniteConstraint(M - margin * np.eye(2 * n + 1))
+    c = block.feedback_limit * (1.0 - _TIGHTEN)
+    prog.AddPositiveSemidefiniteConstraint(np.block([[np.array([[c * c]]), Y], [Y.T, Q]]))
+    for i, bound in block.state_limits:
+        prog.AddLinearConstraint(Q[i, i] <= bound**2 * (1.0 - _TIGHTEN) / level)
+    prog.AddLinearCost(Q[0, 0])
+    result, used = engine.solve(prog, solvers)
+    status = result.get_solution_result().name
+    if not result.is_success():
+        return None, None, status, used
+    Qv = result.GetSolution(Q)
+    P = np.linalg.inv((Qv + Qv.T) / 2.0)
+    P = (P + P.T) / 2.0
+    return P, (result.GetSolution(Y) @ P).reshape(n), status, used
+
+
+@dataclass(frozen=True)
+class SampledBlockSolution:
+    """One block's sampled-data certificate.
+
+    Attributes:
+        block: the chain.  P: (n, n), the sample-time set {e' P e <= 1}.  K: (n,).
+        multiplier: lam.  margin: :func:`recheck_sampled`'s worst margin.
+        level: c, the in-between set {e' P e <= c}.
+    """
+
+    block: RateBlock
+    P: np.ndarray
+    K: np.ndarray
+    multiplier: float
+    margin: float
+    level: float
+
+    @property
+    def sample_extents(self) -> np.ndarray:
+        """(n,) max |e_i| on the sample-time set."""
+        return np.sqrt(np.diag(np.linalg.inv(self.P)))
+
+    @property
+    def extents(self) -> np.ndarray:
+        """(n,) max |e_i| on the in-between set (what a continuous-time check uses)."""
+        return math.sqrt(self.level) * self.sample_extents
+
+
+def solve_sampled_block(block: RateBlock, drift: SampledDrift, settings, solvers, log=None):
+    """The smallest in-between position extent over the multiplier grid.
+
+    The program tightens the state bounds by a guessed level c (they must hold on
+    {V <= c}); every candidate's own level is then computed (:func:`in_between_level`) and
+    the candidate kept only when :func:`recheck_sampled` passes at that level. When none
+    passes, the guess is raised to the smallest level seen and the grid solved again.
+
+    Returns the :class:`SampledBlockSolution`, or None when nothing passes the re-checks.
+    """
+    guess = 1.2
+    for _ in range(_LEVEL_ROUNDS):
+        best = None
+        needed = math.inf
+        for one_minus in _ONE_MINUS_LAMBDA:
+            lam = 1.0 - one_minus
+            P, K, status, _used = _solve(block, drift, guess, lam, settings, solvers)
+            if P is None or not (np.all(np.isfinite(P)) and np.all(np.isfinite(K))):
+                if log:
+                    log(f"  {block.name} c={guess:.3f} lam=1-{one_minus:.2g}: {status}")
+                continue
+            level = in_between_level(block, P, K, drift)
+            margin = recheck_sampled(block, P, K, drift, level)
+            extent = math.sqrt(level * np.linalg.inv(P)[0, 0])
+            if log:
+                log(f"  {block.name} c={guess:.3f} lam=1-{one_minus:.2g}: extent {extent:.4g}"
+                    f" level {level:.4f} margin {margin:.2g}")  # fmt: skip
+            needed = min(needed, level)
+            if margin >= 0 and (best is None or extent < best[0]):
+                best = (extent, SampledBlockSolution(block, P, K, lam, margin, level))
+        if best is not None:
+            return best[1]
+        if not math.isfinite(needed) or needed <= guess:
+            return None
+        guess = needed * 1.02
+    return None
+
+
+@dataclass(frozen=True)
+class SampledSynthesisResult:
+    """The x, y, z sampled-data certificates of a flat-rate ``settings`` with a hold.
+
+    Attributes:
+        settings, drift, blocks (x, y, z), K (3, 10), wall_time_s.
+    """
+
+    settings: SynthesisSettings
+    drift: SampledDrift
+    blocks: tuple[SampledBlockSolution, SampledBlockSolution, SampledBlockSolution]
+    K: np.ndarray
+    wall_time_s: float
+
+    def error_bounds(self) -> np.ndarray:
+        """(10,) max |e_i| on the in-between set."""
+        bounds = np.zeros(10)
+        for b in self.blocks:
+            bounds[list(b.block.indices)] = b.extents
+        return bounds
+
+    def sample_bounds(self) -> np.ndarray:
+        """(10,) max |e_i| on the sample-time set."""
+        bounds = np.zeros(10)
+        for b in self.blocks:
+            bounds[list(b.block.indices)] = b.sample_extents
+        return bounds
+
+
+def synthesize_sampled(settings: SynthesisSettings, log=None) -> SampledSynthesisResult:
+    """Sampled-data certificates of the three blocks at ``settings.hold_period``.
+
+    Raises:
+        SynthesisError: no drift bound at this hold, or a block has no certificate.
+    """
+    if settings.hold_period is None or settings.crackle is None:
+        raise SynthesisError("a sampled-data certificate needs hold_period and crackle")
+    start = time.perf_counter()
+    try:
+        drift = sampled_drift(settings)
+    except HoldInfeasibleError as error:
+        raise SynthesisError(f"hold drift: {error}") from None
+    solvers = engine.choose_solvers(settings.solver)
+    solutions = []
+    K = np.zeros((3, 10))
+    for block in rate_blocks(settings):
+        solution = solve_sampled_block(block, drift, settings, solvers, log)
+        if solution is None:
+            raise SynthesisError(
+                f"block {block.name}: no sampled-data certificate at hold "
+                f"{settings.hold_period:g} s"
+            )
+        solutions.append(solution)
+        K[block.output, list(block.indices)] = solution.K
+    return SampledSynthesisResult(settings, drift, tuple(solutions), K,
+                                  time.perf_counter() - start)  # fmt: skip
