@@ -63,6 +63,12 @@ from pydrake.solvers import MathematicalProgram
 
 from drake_codesign.control import engine
 from drake_codesign.control.engine import SynthesisError
+from drake_codesign.control.flat_rate import (
+    flat_rate_error,
+    flat_rate_wrench,
+    rigid_body_rates,
+    state_from_error,
+)
 from drake_codesign.control.hold_allowance import HoldInfeasibleError, ratio_jerk_bound
 from drake_codesign.control.hold_allowance import _geometry as _geometry_rate
 from drake_codesign.control.lmi import golden_section_argmax
@@ -249,25 +255,26 @@ def _solve(block: RateBlock, drift: SampledDrift, level: float, lam: float, sett
     """The (Q, Y) program for one multiplier: (P, K) or (None, None), status, solver."""
     n, h = block.size, drift.hold_period
     prog = MathematicalProgram()
-    Q = prog.NewSymmetricContinuousVariables(n, "Q")
-    Y = prog.NewContinuousVariables(1, n, "Y")
     box = effect_box(block, drift, h)
     margin = settings.lmi_margin
-    for Ad, Bd in discrete_vertices(block, h):
-        closed = Ad @ Q + Bd @ Y
-        for w in box_vertices(box):
-            M = np.block([
-                [lam * Q, np.zeros((n, 1)), closed.T],
-                [np.zeros((1, n)), np.array([[1.0 - lam]]), w[None, :]],
-                [closed, w[:, None], Q],
-            ])  # fmt: skip
-            # A genuine matrix inequality (S-lemma of one quadratic constraint).
-            prog.AddPositiveSemidefiniteConstraint(M - margin * np.eye(2 * n + 1))
-    c = block.feedback_limit * (1.0 - _TIGHTEN)
-    prog.AddPositiveSemidefiniteConstraint(np.block([[np.array([[c * c]]), Y], [Y.T, Q]]))
-    for i, bound in block.state_limits:
-        prog.AddLinearConstraint(Q[i, i] <= bound**2 * (1.0 - _TIGHTEN) / level)
-    prog.AddLinearCost(Q[0, 0])
+    with np.errstate(invalid="ignore"):  # numpy's NaN checks on symbolic entries
+        Q = prog.NewSymmetricContinuousVariables(n, "Q")
+        Y = prog.NewContinuousVariables(1, n, "Y")
+        for Ad, Bd in discrete_vertices(block, h):
+            closed = Ad @ Q + Bd @ Y
+            for w in box_vertices(box):
+                M = np.block([
+                    [lam * Q, np.zeros((n, 1)), closed.T],
+                    [np.zeros((1, n)), np.array([[1.0 - lam]]), w[None, :]],
+                    [closed, w[:, None], Q],
+                ])  # fmt: skip
+                # A genuine matrix inequality (S-lemma of one quadratic constraint).
+                prog.AddPositiveSemidefiniteConstraint(M - margin * np.eye(2 * n + 1))
+        c = block.feedback_limit * (1.0 - _TIGHTEN)
+        prog.AddPositiveSemidefiniteConstraint(np.block([[np.array([[c * c]]), Y], [Y.T, Q]]))
+        for i, bound in block.state_limits:
+            prog.AddLinearConstraint(Q[i, i] <= bound**2 * (1.0 - _TIGHTEN) / level)
+        prog.AddLinearCost(Q[0, 0])
     result, used = engine.solve(prog, solvers)
     status = result.get_solution_result().name
     if not result.is_success():
@@ -400,3 +407,58 @@ def synthesize_sampled(settings: SynthesisSettings, log=None) -> SampledSynthesi
         K[block.output, list(block.indices)] = solution.K
     return SampledSynthesisResult(settings, drift, tuple(solutions), K,
                                   time.perf_counter() - start)  # fmt: skip
+
+
+def check_sampled_block(solution: SampledBlockSolution, drift: SampledDrift) -> dict[str, float]:
+    """The numpy re-check of one block's stored certificate (verify's discrete checks).
+
+    Returns ``margin``: :func:`recheck_sampled` at the stored level (>= 0: invariance at the
+    samples, the feedback limit on {V <= 1} and the state bounds on {V <= c} hold) and
+    ``level``: the in-between level recomputed from (P, K), which must be <= the stored c.
+    """
+    b = solution
+    return {
+        "margin": recheck_sampled(b.block, b.P, b.K, drift, b.level),
+        "level": in_between_level(b.block, b.P, b.K, drift),
+    }
+
+
+def held_errors(
+    error: np.ndarray,
+    reference: tuple[np.ndarray, ...],
+    crackle: np.ndarray,
+    gains: np.ndarray,
+    law,
+    period: float,
+    substeps: int = 20,
+) -> np.ndarray:
+    """(n, substeps + 1, 10) errors of the rigid body flown with the law's wrench held.
+
+    From plant states with errors ``error`` (n, 10) and the reference (a, j, s (n, 3), yaw
+    psi (n,), body yaw rate w_z (n,)) at the sample, the wrench of the law with feedback
+    ``gains`` (3, 10) is held for ``period`` s while the reference moves with constant
+    ``crackle`` (n, 3), m/s^5; RK4 with ``substeps`` steps, the errors at every step.
+    """
+    acceleration, jerk, snap, psi, w_z = reference
+    zero = np.zeros((len(error), 3))
+    state = state_from_error(error, zero, zero, acceleration, jerk, psi, w_z, law.g)
+    held = flat_rate_wrench(state, error @ gains.T, acceleration, jerk, snap, law)
+
+    def flow(x):
+        return rigid_body_rates(x, held, zero, law)
+
+    dt = period / substeps
+    x, out = state, [error]
+    for k in range(substeps):
+        k1 = flow(x)
+        k2 = flow(x + 0.5 * dt * k1)
+        k3 = flow(x + 0.5 * dt * k2)
+        k4 = flow(x + dt * k3)
+        x = x + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+        t, c = (k + 1) * dt, crackle
+        p = acceleration * t**2 / 2 + jerk * t**3 / 6 + snap * t**4 / 24 + c * t**5 / 120
+        v = acceleration * t + jerk * t**2 / 2 + snap * t**3 / 6 + c * t**4 / 24
+        a = acceleration + jerk * t + snap * t**2 / 2 + c * t**3 / 6
+        j = jerk + snap * t + c * t**2 / 2
+        out.append(flat_rate_error(x, p, v, a, j, law.g))
+    return np.stack(out, axis=1)
