@@ -22,6 +22,7 @@ from drake_codesign.control.engine import step_notes
 from drake_codesign.control.flat_rate import FLAT_RATE_VARIABLES
 from drake_codesign.control.polynomial import MaxOfPolynomials, SparsePolynomial
 from drake_codesign.control.rate_axes import RateSynthesisResult, law_parameters
+from drake_codesign.control.rate_axes import budget as rate_axes_budget
 
 _COMMON = (
     "proof for the true rigid-body dynamics (12 states, Newton-Euler, any yaw) under the "
@@ -140,6 +141,103 @@ def certificate_from_rate_axes(result: RateSynthesisResult) -> Certificate:
         notes["hold_allowance_required"] = result.required.to_json()
         for b in result.blocks:
             notes["axes"][b.block.name]["ratio_drift_bound"] = b.block.input_disturbance
+    controller = {
+        "thrust": linear_polynomial(result.K[0]),
+        "u_x": linear_polynomial(result.K[1]),
+        "u_y": linear_polynomial(result.K[2]),
+    }
+    assumptions = replace(s.assumptions(), input_lower=(-kappa, -V, -V), input_upper=(kappa, V, V))
+    return Certificate(
+        mode="flat-rate",
+        variables=FLAT_RATE_VARIABLES,
+        V=MaxOfPolynomials(parts),
+        eta=1.0,
+        controller=controller,
+        delta=groups["all"],
+        delta_position=groups["position"],
+        delta_velocity=groups["velocity"],
+        delta_attitude=groups["attitude"],
+        assumptions=assumptions,
+        solver=result.solver,
+        solve_time_s=round(result.wall_time_s, 3),
+        notes=notes,
+    )
+
+
+def sampled_soundness(hold_period: float, crackle: float, levels) -> str:
+    """notes.soundness of a sampled-data certificate (drake_codesign.control.sampled_rate)."""
+    return (
+        _COMMON.replace(
+            "stated as SOS conditions through Drake's native SOS",
+            "of the one-hold map stated as PSD constraints (S-lemma)",
+        )  # fmt: skip
+        + f"The sample-and-hold is proven in discrete time: with the wrench held for at most "
+        f"{hold_period:g} s (assumptions.hold_period) and a reference whose snap jumps only "
+        f"at sample instants and changes by at most {crackle:g} m/s^5 per axis in between "
+        "(assumptions.crackle; a min-snap plan with every segment break on the sample grid "
+        "and 7 snap / segment_duration within it), the exact one-hold map of every chain "
+        "(affine in the gain at the sample) with the held feedback, plus the proven bound "
+        "of the integrated drift (held thrust and torque against the law's, the gain's "
+        "change within the hold; notes.sampled.drift, analytic, not sampled), maps the "
+        "sample-time set into itself; between samples the errors stay in the in-between "
+        "set, which is V's set {V <= eta} (the sample-time set is {V_k <= 1 / c_k}, c = "
+        f"notes.sampled.levels = {[round(c, 4) for c in levels]}, bounded by a grid plus a "
+        "Lipschitz bound over the hold). The deltas and error_bounds are those of {V <= "
+        "eta}; the feedback bounds (assumptions.input_lower/upper) and the rotor budget are "
+        "needed, and proven, at the samples only (the law is read there and held); the "
+        "design bounds |e7|, |e8| <= angle_limit, |e9|, |e10| <= rate_limit hold on "
+        "{V <= eta}. A flight must start in the sample-time set. " + _SIMULATION
+    )
+
+
+def certificate_from_sampled(result) -> Certificate:
+    """The flat-rate certificate of a :class:`~drake_codesign.control.sampled_rate.
+    SampledSynthesisResult`: V = max_k e' P_k e / c_k with eta = 1 (the in-between set),
+    ``notes.sampled`` the levels c_k, the drift bounds and the sample-time bounds."""
+    s = result.settings
+    n = len(FLAT_RATE_VARIABLES)
+    # The stored levels are rounded up (V's parts are P / c: the round trip through the
+    # file must not shrink c below what the proof needs); the extents grow by sqrt of it.
+    levels = {b.block.name: b.level * (1.0 + 1e-9) for b in result.blocks}
+    parts = tuple(
+        quadratic_form(b.P / levels[b.block.name], b.block.indices, n) for b in result.blocks
+    )
+    bounds = result.error_bounds() * (1.0 + 1e-7)
+    groups = group_bounds(bounds[:8])
+    kappa = s.thrust_deviation
+    V = result.blocks[0].block.feedback_limit
+    rotors = rate_axes_budget(s)
+    notes = {
+        "proof": True,
+        "synthesis_model": "axes-sampled",
+        "variables": "as every flat-rate certificate (drake_codesign.control.flat_rate)",
+        "set": "{V <= eta}, V = max(V_x, V_y, V_z), is the in-between set (every time); the "
+        "samples stay in {V_k <= 1 / c_k} (notes.sampled)",
+        "soundness": sampled_soundness(s.hold_period, s.crackle, [b.level for b in result.blocks]),
+        "rate_law": law_parameters(s).to_json(),
+        "rotor_budget": rotors.to_json(),
+        "angle_limit": s.angle_limit,
+        "rate_limit_per_s": s.rate_limit,
+        "thrust_deviation_N": kappa,
+        "max_pole_radius": None,
+        "delta_rate_per_s": float(bounds[8:].max()),
+        "error_bounds": bounds.tolist(),
+        "sampled": {
+            "levels": levels,
+            "drift": result.drift.to_json(),
+            "sample_bounds": result.sample_bounds().tolist(),
+        },
+        "axes": {
+            b.block.name: {
+                "gain_interval": list(b.block.gains),
+                "feedback_limit": b.block.feedback_limit,
+                "multiplier": b.multiplier,
+                "worst_margin": b.margin,
+                "extents": b.extents.tolist(),
+            }
+            for b in result.blocks
+        },
+    }
     controller = {
         "thrust": linear_polynomial(result.K[0]),
         "u_x": linear_polynomial(result.K[1]),

@@ -313,7 +313,9 @@ class SampledBlockSolution:
         return math.sqrt(self.level) * self.sample_extents
 
 
-def solve_sampled_block(block: RateBlock, drift: SampledDrift, settings, solvers, log=None):
+def solve_sampled_block(
+    block: RateBlock, drift: SampledDrift, settings, solvers, log=None, used: set | None = None
+):
     """The smallest in-between position extent over the multiplier grid.
 
     The program tightens the state bounds by a guessed level c (they must hold on
@@ -329,7 +331,9 @@ def solve_sampled_block(block: RateBlock, drift: SampledDrift, settings, solvers
         needed = math.inf
         for one_minus in _ONE_MINUS_LAMBDA:
             lam = 1.0 - one_minus
-            P, K, status, _used = _solve(block, drift, guess, lam, settings, solvers)
+            P, K, status, name = _solve(block, drift, guess, lam, settings, solvers)
+            if used is not None:
+                used.add(name)
             if P is None or not (np.all(np.isfinite(P)) and np.all(np.isfinite(K))):
                 if log:
                     log(f"  {block.name} c={guess:.3f} lam=1-{one_minus:.2g}: {status}")
@@ -356,7 +360,7 @@ class SampledSynthesisResult:
     """The x, y, z sampled-data certificates of a flat-rate ``settings`` with a hold.
 
     Attributes:
-        settings, drift, blocks (x, y, z), K (3, 10), wall_time_s.
+        settings, drift, blocks (x, y, z), K (3, 10), wall_time_s, solver (names used).
     """
 
     settings: SynthesisSettings
@@ -364,6 +368,7 @@ class SampledSynthesisResult:
     blocks: tuple[SampledBlockSolution, SampledBlockSolution, SampledBlockSolution]
     K: np.ndarray
     wall_time_s: float
+    solver: str = ""
 
     def error_bounds(self) -> np.ndarray:
         """(10,) max |e_i| on the in-between set."""
@@ -394,10 +399,10 @@ def synthesize_sampled(settings: SynthesisSettings, log=None) -> SampledSynthesi
     except HoldInfeasibleError as error:
         raise SynthesisError(f"hold drift: {error}") from None
     solvers = engine.choose_solvers(settings.solver)
-    solutions = []
+    solutions, used = [], set()
     K = np.zeros((3, 10))
     for block in rate_blocks(settings):
-        solution = solve_sampled_block(block, drift, settings, solvers, log)
+        solution = solve_sampled_block(block, drift, settings, solvers, log, used)
         if solution is None:
             raise SynthesisError(
                 f"block {block.name}: no sampled-data certificate at hold "
@@ -406,7 +411,7 @@ def synthesize_sampled(settings: SynthesisSettings, log=None) -> SampledSynthesi
         solutions.append(solution)
         K[block.output, list(block.indices)] = solution.K
     return SampledSynthesisResult(settings, drift, tuple(solutions), K,
-                                  time.perf_counter() - start)  # fmt: skip
+                                  time.perf_counter() - start, ", ".join(sorted(used)))  # fmt: skip
 
 
 def check_sampled_block(solution: SampledBlockSolution, drift: SampledDrift) -> dict[str, float]:

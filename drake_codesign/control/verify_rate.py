@@ -329,6 +329,136 @@ def _hold_checks(problem: _Problem, options: VerifyOptions, source: str, rng, sa
     return proof, sampled
 
 
+def _settings_of(problem: _Problem, source: str, field: str):
+    """The synthesis settings a hold certificate's assumptions and notes describe."""
+    from drake_codesign.control.settings import SynthesisSettings
+
+    a, notes = problem.a, problem.c.notes
+    try:
+        return SynthesisSettings(
+            mode="flat-rate", model="axes", acceleration=a.acceleration, jerk=a.jerk,
+            snap=a.snap, wind=a.wind, mass=a.mass, Ix=a.Ix, Iy=a.Iy, g=a.g,
+            angle_limit=float(notes["angle_limit"]), rate_limit=float(notes["rate_limit_per_s"]),
+            thrust_deviation=float(notes["thrust_deviation_N"]),
+            max_pole_radius=notes.get("max_pole_radius"), hold_period=a.hold_period,
+            crackle=a.crackle,
+        )  # fmt: skip
+    except (KeyError, TypeError, ValueError) as error:
+        raise InputError(source, field, f"bad or missing: {error}") from None
+
+
+def _sampled_checks(problem: _Problem, options: VerifyOptions, source: str, rng, say):
+    """A sampled-data certificate's checks (:mod:`~drake_codesign.control.sampled_rate`):
+    the discrete conditions and the in-between level re-checked in numpy from V, K and the
+    drift recomputed from the assumptions; rotor range and feedback bounds on the
+    sample-time set; the delta box; held flights on the rigid body from the sample-time
+    set's boundary (they stay in {V <= eta} and end in the sample-time set)."""
+    from drake_codesign.control.rate_axes import law_parameters, rate_blocks
+    from drake_codesign.control.sampled_rate import (
+        SampledBlockSolution,
+        check_sampled_block,
+        held_errors,
+        sampled_drift,
+    )
+
+    c, a = problem.c, problem.a
+    if a.hold_period is None or a.crackle is None:
+        raise InputError(source, "assumptions.hold_period", "a sampled certificate needs it")
+    settings = _settings_of(problem, source, "notes")
+    try:
+        levels = {k: float(v) for k, v in c.notes["sampled"]["levels"].items()}
+        blocks = rate_blocks(settings)
+        drift = sampled_drift(settings)
+    except (KeyError, TypeError, ValueError, AttributeError) as error:
+        raise InputError(source, "notes.sampled", f"bad or missing: {error}") from None
+    parts = {tuple(support): B for support, B in problem.blocks}
+    if any(tuple(b.indices) not in parts for b in blocks) or set(levels) != {"x", "y", "z"}:
+        raise InputError(source, "V", "a sampled certificate needs V = max(V_x, V_y, V_z)")
+    say("sampled-data proof: one-hold conditions and in-between level, numpy")
+    gains = feedback_gains(c)
+    margins, details = [], []
+    sample_scale = np.ones(10)
+    for b in blocks:
+        level = levels[b.name]
+        P = parts[tuple(b.indices)] * level
+        K = gains[b.output, list(b.indices)]
+        check = check_sampled_block(SampledBlockSolution(b, P, K, 0.0, 0.0, level), drift)
+        margins += [check["margin"], level - check["level"]]
+        details.append(f"{b.name}: c {level:.4f} needs {check['level']:.4f}")
+        sample_scale[list(b.indices)] = 1.0 / np.sqrt(level)
+    if law_parameters(settings) != problem.law:
+        margins.append(-1.0)
+        details.append("notes.rate_law differs from the law the proof is computed for")
+    proof = CheckResult(
+        f"sampled-data proof (numpy): {a.hold_period:g} s one-hold map keeps the sample-time "
+        "set, in-between level within c",
+        len(margins),
+        float(min(margins)),
+        "; ".join(details),
+    )
+    n = options.n_boundary
+    samples = problem.boundary(n, rng) * sample_scale
+    inside = problem.evaluate(samples, problem.references(n, rng))
+    rotor = CheckResult(
+        "rotor speeds inside [0, w_max] on the sample-time set (no mixer clamp)",
+        n,
+        float(inside["rotor"].min()),
+        "margin as a fraction of w_max^2",
+    )
+    feedback = CheckResult(
+        "feedback bounds on the sample-time set",
+        n,
+        float(inside["feedback"].min()),
+        f"bounds {problem.lower.tolist()} .. {problem.upper.tolist()}",
+    )
+    bounds = np.zeros(8)
+    for name, part in GROUPS.items():
+        bounds[part] = getattr(c, f"delta_{name}")
+    bounds = np.minimum(bounds, c.delta)
+    exact = np.zeros(10)
+    for support, B in problem.blocks:
+        exact[support] = np.maximum(exact[support], np.sqrt(np.diag(np.linalg.inv(B))))
+    box = CheckResult(
+        "delta box contains the in-between set {V <= eta} (exact extents)",
+        8,
+        float((bounds - exact[:8]).min()),
+        f"extents {np.round(exact, 4).tolist()}",
+    )
+    m = max(options.n_boundary // 4, 8)
+    say(f"held law: {m} holds of {a.hold_period:g} s on the rigid body")
+    start = problem.boundary(m, rng) * sample_scale
+    h = a.hold_period
+    keep = {
+        "acceleration": a.acceleration - (a.jerk * h + a.snap * h**2 / 2 + a.crackle * h**3 / 6),
+        "jerk": a.jerk - (a.snap * h + a.crackle * h**2 / 2),
+        "snap": a.snap - a.crackle * h,
+    }
+    acceleration, jerk, snap, psi, w_z = problem.references(m, rng)
+    reference = (
+        acceleration * max(keep["acceleration"], 0.0) / a.acceleration,
+        jerk * max(keep["jerk"], 0.0) / a.jerk,
+        snap * max(keep["snap"], 0.0) / a.snap,
+        psi,
+        w_z,
+    )
+    crackle = rng.choice([-1.0, 1.0], (m, 3)) * a.crackle
+    flights = held_errors(start, reference, crackle, gains, problem.law, h, _HOLD_SUBSTEPS)
+    between = problem.values(flights.reshape(-1, 10)).max()
+    last = flights[:, -1]
+    end = np.stack([
+        levels[b.name] * np.einsum("ni,ij,nj->n", last[:, list(b.indices)],
+                                   parts[tuple(b.indices)], last[:, list(b.indices)])
+        for b in blocks
+    ])  # fmt: skip
+    held = CheckResult(
+        "held law on the rigid body (sampled): stays in {V <= eta}, ends in the sample set",
+        m * _HOLD_SUBSTEPS,
+        float(min(1.0 - between, 1.0 - end.max())),
+        f"max V/eta between samples {between:.4f}, max c_k V_k at the next sample {end.max():.4f}",
+    )
+    return VerificationReport((proof, rotor, feedback, box, held))
+
+
 def verify_flat_rate(
     certificate: Certificate,
     options: VerifyOptions | None = None,
@@ -345,6 +475,8 @@ def verify_flat_rate(
             return VerificationReport(
                 (CheckResult("V positive definite", 1, float(np.linalg.eigvalsh(B)[0]), ""),)
             )
+    if "sampled" in certificate.notes:
+        return _sampled_checks(problem, options, source, rng, say)
     repeats = 4
     boundary = np.vstack([problem.boundary(options.n_boundary, rng), problem.special_points()])
     boundary = np.repeat(boundary, repeats, axis=0)
