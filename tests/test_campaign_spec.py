@@ -64,9 +64,10 @@ def test_full_example_parses_and_expands(tmp_path, hop):
     # auto picks the calm certificate at wind 0 and the wind-0.3 one at 0.3: one plan per
     # (mission, limits, certificate), shared by the seeds.
     assert len(graph.plans) == 2 * 2 * 2
-    # (fbl-reach-avoid plans min-snap since issue 12: calm, its default is flat-rate.)
+    # (fbl-reach-avoid plans min-snap since issue 12: calm, its default is flat-rate, the
+    # certificate that proves the 100 Hz hold.)
     names = {p.certificate_name for p in graph.plans.values()}
-    assert names == {"improved-map0-calm", "improved-map0", "flat-rate-map0-calm"}
+    assert names == {"improved-map0-calm", "improved-map0", "flat-rate-map0-calm-100hz"}
     assert graph.flights[0].limits == Limits(0.75, 1.0, 5.0)
     assert {f.limits.jerk for f in graph.flights} == {5.0, 4.0}
     assert not graph.syntheses

@@ -187,12 +187,12 @@ def test_plan_without_options_plans_at_the_default_certificate_margin(
     monkeypatch.chdir(tmp_path)
     assert main(["plan", "fbl-reach-avoid"]) == 0
     err = capsys.readouterr().err
-    assert "(the mission's default certificate flat-rate-map0-calm" in err.splitlines()[0]
+    assert "(the mission's default certificate flat-rate-map0-calm-100hz" in err.splitlines()[0]
     folder = tmp_path / "runs" / "fbl-reach-avoid-plan"  # not run's runs/fbl-reach-avoid
     assert sorted(p.name for p in folder.iterdir()) == ["plan.csv", "report.json"]
     assert not (tmp_path / "runs" / "fbl-reach-avoid").exists()
     report = json.loads((folder / "report.json").read_text())
-    certificate = Certificate.load(shipped_certificates()["flat-rate-map0-calm"])
+    certificate = Certificate.load(shipped_certificates()["flat-rate-map0-calm-100hz"])
     assert report["delta_position"] == certificate.delta_position
     from drake_codesign.mission import load_mission
 

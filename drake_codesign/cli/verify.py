@@ -35,7 +35,13 @@ def claim_line(certificate: Certificate) -> str:
             model = (
                 f"12-state rigid body under the certificate's rate law sampled and held for "
                 f"at most {hold:g} s (snap jumps only at samples, |d snap/dt| <= "
-                f"{certificate.assumptions.crackle:g} m/s^5: the hold allowance is proven)"
+                f"{certificate.assumptions.crackle:g} m/s^5: "
+                + (
+                    "proven in discrete time, the samples in {V_k <= 1/c_k}, the flight "
+                    "between them in {V <= eta})"
+                    if "sampled" in certificate.notes
+                    else "the hold allowance is proven)"
+                )
             )
         return (
             f"claim: a proof for the true dynamics of the {model} (notes.proof true); "

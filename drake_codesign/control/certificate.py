@@ -438,7 +438,9 @@ def select_certificate(
     segment_duration: float | None = None,
     control_period: float | None = None,
 ) -> tuple[str, Certificate]:
-    """The shipped certificate with the smallest delta_position that covers ``limits``.
+    """The shipped certificate with the smallest delta_position that covers ``limits``,
+    one that proves the sample-and-hold (``assumptions.hold_period``, which covers the
+    plan only when the flight's sampling meets it) before one that does not.
 
     Args:
         limits: the mission's :class:`~drake_codesign.mission.Limits`.
@@ -457,7 +459,8 @@ def select_certificate(
         if certificate.covers(limits, wind=wind, spline=spline,
                               segment_duration=segment_duration,
                               control_period=control_period):  # fmt: skip
-            candidates.append((certificate.delta_position, name, certificate))
+            unproven_hold = certificate.assumptions.hold_period is None
+            candidates.append((unproven_hold, certificate.delta_position, name, certificate))
     if not candidates:
         raise InputError(
             "mission",
@@ -465,5 +468,5 @@ def select_certificate(
             "no shipped certificate covers these limits; synthesize one "
             "(drake-codesign synthesize) and pass it with --controller",
         )
-    _, name, certificate = min(candidates, key=lambda c: (c[0], c[1]))
+    *_, name, certificate = min(candidates, key=lambda c: c[:3])
     return name, certificate
