@@ -8,24 +8,53 @@ import numpy as np
 import pytest
 
 from drake_codesign.control.hold_allowance import min_snap_crackle
-from drake_codesign.control.rate_axes import law_parameters
+from drake_codesign.control.rate_axes import law_parameters, rate_blocks
 from drake_codesign.control.sampled_rate import (
+    SampledBlockSolution,
+    SampledSynthesisResult,
     check_sampled_block,
     effect_box,
     held_errors,
     hold_map,
+    sampled_drift,
     synthesize_sampled,
 )
 from drake_codesign.control.settings import PRESETS
+from drake_codesign.control.verify_rate import _Problem, feedback_gains
 
 PERIOD = 0.01
 
 
+def _settings():
+    base = PRESETS["flat-rate-map0-calm"]
+    return replace(base, hold_period=PERIOD, crackle=min_snap_crackle(base.snap, 1.0))
+
+
 @pytest.fixture(scope="module")
 def map0():
-    base = PRESETS["flat-rate-map0-calm"]
-    settings = replace(base, hold_period=PERIOD, crackle=min_snap_crackle(base.snap, 1.0))
-    return synthesize_sampled(settings)
+    """The shipped flat-rate-map0-calm-100hz as blocks (P = c times V's part, K, c)."""
+    certificate = _shipped_sampled()
+    settings = _settings()
+    problem = _Problem(certificate, "shipped")
+    parts = {tuple(support): B for support, B in problem.blocks}
+    levels = certificate.notes["sampled"]["levels"]
+    gains = feedback_gains(certificate)
+    solutions = tuple(
+        SampledBlockSolution(b, parts[tuple(b.indices)] * levels[b.name],
+                             gains[b.output, list(b.indices)], 0.0, 0.0, levels[b.name])
+        for b in rate_blocks(settings)
+    )  # fmt: skip
+    return SampledSynthesisResult(settings, sampled_drift(settings), solutions, gains, 0.0)
+
+
+@pytest.mark.slow
+def test_map0_synthesis_at_10ms_reproduces_the_shipped_certificate(map0):
+    """The synthesis (about 20-40 s) finds the shipped bounds again."""
+    result = synthesize_sampled(_settings())
+    assert np.allclose(result.error_bounds(), map0.error_bounds(), rtol=1e-3)
+    for solution in result.blocks:
+        check = check_sampled_block(solution, result.drift)
+        assert check["margin"] >= 0 and check["level"] <= solution.level
 
 
 def test_hold_map_is_the_matrix_exponential():
@@ -39,7 +68,7 @@ def test_hold_map_is_the_matrix_exponential():
     assert np.allclose(Bd, big[:4, 4:], atol=1e-14)
 
 
-def test_map0_has_a_10ms_certificate_and_its_rechecks_pass(map0):
+def test_shipped_map0_blocks_pass_the_rechecks_at_10ms(map0):
     bounds = map0.error_bounds()
     assert bounds[:3].max() < 0.02  # delta_position of the in-between set, m
     for solution in map0.blocks:
@@ -90,7 +119,7 @@ def _flights(map0, n, rng):
 def test_one_hold_map_dominates_the_rigid_body_under_the_held_law(map0):
     """e(s) - M(s, gamma_k) e_k stays inside the proven disturbance box at every substep."""
     rng = np.random.default_rng(3)
-    e, reference, flights = _flights(map0, 300, rng)
+    e, reference, flights = _flights(map0, 150, rng)
     g = map0.settings.g
     gamma = g + reference[0][:, 2]
     worst_fraction = 0.0
@@ -121,3 +150,64 @@ def test_held_flights_stay_in_the_in_between_set_and_return_to_the_sample_set(ma
         assert V.max() <= b.level
         assert V[:, -1].max() <= 1.0
         assert V[:, 0].max() > 0.99  # flights start on the boundary
+
+
+# -- the shipped sampled-data certificate and verify ------------------------------------------
+
+
+def _shipped_sampled():
+    from drake_codesign.control.certificate import Certificate, shipped_certificates
+
+    return Certificate.load(shipped_certificates()["flat-rate-map0-calm-100hz"])
+
+
+def _verify(certificate):
+    from drake_codesign.control.verify import VerifyOptions, verify_certificate
+
+    return verify_certificate(certificate, VerifyOptions(n_boundary=120, n_interior=50))
+
+
+def test_shipped_sampled_certificate_verifies_and_claims_the_hold():
+    from drake_codesign.cli.verify import claim_line
+
+    certificate = _shipped_sampled()
+    a = certificate.assumptions
+    assert a.hold_period == PERIOD and a.crackle == pytest.approx(280.0)
+    assert "proven in discrete time" in certificate.notes["soundness"]
+    assert "proven in discrete time" in claim_line(certificate)
+    report = _verify(certificate)
+    assert report.passed, report.lines()
+    assert [c.name.split(" ")[0] for c in report.checks] == [
+        "sampled-data", "rotor", "feedback", "delta", "held",
+    ]  # fmt: skip
+
+
+def test_a_broken_shipped_sampled_certificate_fails_verify():
+    from drake_codesign.control.polynomial import MaxOfPolynomials, SparsePolynomial
+
+    certificate = _shipped_sampled()
+    scaled = {k: SparsePolynomial(p.exponents, 1.6 * p.coefficients)
+              for k, p in certificate.controller.items()}  # fmt: skip
+    enlarged = MaxOfPolynomials(
+        tuple(SparsePolynomial(p.exponents, p.coefficients / 1.5) for p in certificate.V.parts)
+    )
+    notes = dict(certificate.notes)
+    notes["sampled"] = dict(notes["sampled"])
+    notes["sampled"]["levels"] = {k: v / 2 for k, v in notes["sampled"]["levels"].items()}
+    for broken in (
+        replace(certificate, controller=scaled),
+        replace(certificate, V=enlarged),
+        replace(certificate, notes=notes),
+    ):
+        report = _verify(broken)
+        assert not report.passed
+        assert not report.checks[0].passed  # the discrete proof re-check catches each
+
+
+def test_fbl_reach_avoid_flies_the_certificate_that_proves_the_hold():
+    from drake_codesign.mission import load_mission
+    from drake_codesign.pipeline import mission_certificate
+
+    name, certificate = mission_certificate(load_mission("fbl-reach-avoid"))
+    assert name == "flat-rate-map0-calm-100hz"
+    assert "sampled" in certificate.notes

@@ -338,9 +338,16 @@ def solve_sampled_block(
                 if log:
                     log(f"  {block.name} c={guess:.3f} lam=1-{one_minus:.2g}: {status}")
                 continue
-            level = in_between_level(block, P, K, drift)
-            margin = recheck_sampled(block, P, K, drift, level)
-            extent = math.sqrt(level * np.linalg.inv(P)[0, 0])
+            try:
+                if np.linalg.eigvalsh(P)[0] <= 0:
+                    raise np.linalg.LinAlgError("P is not positive definite")
+                level = in_between_level(block, P, K, drift)
+                margin = recheck_sampled(block, P, K, drift, level)
+                extent = math.sqrt(level * np.linalg.inv(P)[0, 0])
+            except np.linalg.LinAlgError as error:
+                if log:
+                    log(f"  {block.name} c={guess:.3f} lam=1-{one_minus:.2g}: rejected ({error})")
+                continue
             if log:
                 log(f"  {block.name} c={guess:.3f} lam=1-{one_minus:.2g}: extent {extent:.4g}"
                     f" level {level:.4f} margin {margin:.2g}")  # fmt: skip
