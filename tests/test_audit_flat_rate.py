@@ -117,10 +117,12 @@ def test_100_hz_flight_with_snap_jumps_on_the_grid_stays_in_its_set():
 
 @pytest.mark.xfail(
     strict=True,
-    reason="audit: the 100 Hz sample-and-hold of the flat-rate law is not proven "
+    reason="audit: the 100 Hz sample-and-hold of the flat-rate law is not proven at map1 "
     "(flat-rate-map1-calm has no assumptions.hold_period: the proven allowance of "
     "control/hold_allowance.py has no fixed point at 100 Hz at these limits, the smallest "
-    "proven hold at map1 is 2 ms with delta_position 86 mm). This counterexample's reference "
+    "proven hold at map1 is 2 ms with delta_position 86 mm; the sampled-data certificate of "
+    "control/sampled_rate.py proves 10 ms at map0, flat-rate-map0-calm-100hz, 9.9 mm, but "
+    "has no solution at map1 at 10 or 5 ms). This counterexample's reference "
     "breaks the hold assumption (snap jumps at t = 0.1806 s, 0.6 ms after a sample; a hold "
     "certificate refuses it, test above) and reaches V/eta = 1.291 at t = 0.19 s (zero "
     "clamps, zero clips; at 500 Hz and 1 kHz it stays <= 1); with the snap jumps on the "

@@ -211,3 +211,31 @@ def test_fbl_reach_avoid_flies_the_certificate_that_proves_the_hold():
     name, certificate = mission_certificate(load_mission("fbl-reach-avoid"))
     assert name == "flat-rate-map0-calm-100hz"
     assert "sampled" in certificate.notes
+
+
+def test_100_hz_flight_of_an_admissible_reference_from_the_sample_set_boundary():
+    """The flight stack (FlightComputer at 100 Hz, rigid body) with the shipped sampled
+    certificate, from a point on the sample-time set's boundary, a bang-bang snap reference
+    that jumps only on the 10 ms grid (crackle 0 in between: admissible): V/eta <= 1 on a
+    1 ms log (the in-between set, proven), no clamp, no clip."""
+    import importlib.util
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    spec = importlib.util.spec_from_file_location("audit", root / "analysis" / "audit_flat_rate.py")
+    audit_flat_rate = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(audit_flat_rate)
+    audit = audit_flat_rate.Audit("flat-rate-map0-calm-100hz")
+    levels = audit.certificate.notes["sampled"]["levels"]
+    rng = np.random.default_rng(5)
+    e = rng.standard_normal(10)
+    e = e / np.sqrt(audit.values(e).max() * levels["x"])  # V/eta = 1 / c on the worst block
+    trajectory = audit_flat_rate.bang_bang_reference(audit.box, 0.6, 0.03, rng)
+    a = trajectory.derivative(2).value(0.0)[:, 0]
+    j = trajectory.derivative(3).value(0.0)[:, 0]
+    start = audit_flat_rate.state_of(e, a, j, 0.7, 0.0, audit.params.g)
+    peak, clamps, clips, _ = audit_flat_rate.fly(
+        audit, start, trajectory, 0.37, PERIOD, 0.6, np.random.default_rng(2), "python"
+    )
+    assert peak <= 1.0 and clamps == 0 and clips == 0
+    assert peak > 0.5  # the flight starts near the boundary of its set
