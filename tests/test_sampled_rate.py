@@ -26,8 +26,10 @@ PERIOD = 0.01
 
 
 def _settings():
-    base = PRESETS["flat-rate-map0-calm"]
-    return replace(base, hold_period=PERIOD, crackle=min_snap_crackle(base.snap, 1.0))
+    settings = PRESETS["flat-rate-map0-calm-100hz"]
+    assert settings.crackle >= min_snap_crackle(settings.snap, 1.0)  # 1 s min-snap segments
+    assert settings.hold_period == PERIOD and settings.model == "sampled"
+    return settings
 
 
 @pytest.fixture(scope="module")

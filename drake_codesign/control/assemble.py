@@ -25,6 +25,7 @@ PROOF_MODELS = {
     "taylor": ("paper",),
     "sector": ("paper", "improved"),
     "axes": ("improved", "flat", "flat-rate"),
+    "sampled": ("flat-rate",),
 }
 
 
@@ -256,6 +257,12 @@ def synthesize_certificate(
 
         result = synthesize_paper(settings, progress)
         return certificate_from_paper(result), result
+    if settings.mode == "flat-rate" and settings.model == "sampled":
+        from drake_codesign.control.rate_certificate import certificate_from_sampled
+        from drake_codesign.control.sampled_rate import synthesize_sampled
+
+        result = synthesize_sampled(settings)
+        return certificate_from_sampled(result), result
     if settings.mode == "flat-rate":
         from drake_codesign.control.rate_axes import synthesize_rate_axes
         from drake_codesign.control.rate_certificate import certificate_from_rate_axes

@@ -30,7 +30,7 @@ from drake_codesign.control.certificate import MODES, Assumptions
 from drake_codesign.errors import InputError
 
 OBJECTIVES = ("volume", "position", "delta")
-MODELS = ("taylor", "sector", "hover", "axes")
+MODELS = ("taylor", "sector", "hover", "axes", "sampled")
 SOLVERS = ("auto", "Clarabel", "SCS", "CSDP")
 
 
@@ -65,6 +65,9 @@ class SynthesisSettings:
             :mod:`drake_codesign.control.uncertain_model`: a proof for the true dynamics),
             ``"axes"`` (improved and flat modes: one ellipsoid per axis with the couplings as proven
             bounds, :mod:`drake_codesign.control.axes`: a proof for the true dynamics) or
+            ``"sampled"`` (flat-rate mode with ``hold_period``: the axes' chains as a
+            sampled-data certificate of the held law,
+            :mod:`drake_codesign.control.sampled_rate`: a proof of the hold) or
             ``"hover"`` (the hover linearization with the disturbance box widened by
             ``allowance``: the true dynamics are then checked only numerically, by
             :mod:`drake_codesign.control.verify`).
@@ -241,6 +244,21 @@ PRESETS: dict[str, SynthesisSettings] = {
         objective="position",
         max_pole_radius=20.0,
     ),
+    # The 100 Hz hold proven in discrete time (min-snap, 1 s segments: crackle 7 * 40).
+    "flat-rate-map0-calm-100hz": SynthesisSettings(
+        mode="flat-rate",
+        acceleration=1.0,
+        jerk=5.0,
+        snap=40.0,
+        wind=0.0,
+        angle_limit=0.1,
+        rate_limit=0.5,
+        thrust_deviation=0.1,
+        model="sampled",
+        objective="position",
+        hold_period=0.01,
+        crackle=280.0,
+    ),
     "flat-rate-map1-calm": SynthesisSettings(
         mode="flat-rate",
         acceleration=2.0,
@@ -385,7 +403,9 @@ def _check_consistency(settings: SynthesisSettings, source: str) -> None:
         )
     if settings.model == "taylor" and settings.mode != "paper":
         raise InputError(source, "model", "model taylor is the paper-mode program only")
-    if settings.mode in ("flat", "flat-rate") and settings.model != "axes":
+    if settings.model == "sampled" and settings.mode != "flat-rate":
+        raise InputError(source, "model", "model sampled is a flat-rate model")
+    if settings.mode in ("flat", "flat-rate") and settings.model not in ("axes", "sampled"):
         raise InputError(
             source, "model", f"{settings.mode} mode has the per-axis model only ('axes')"
         )
@@ -397,5 +417,7 @@ def _check_consistency(settings: SynthesisSettings, source: str) -> None:
             "hold_period" if settings.hold_period is None else "crackle",
             "the inter-sample allowance needs both hold_period and crackle",
         )
+    if settings.model == "sampled" and settings.hold_period is None:
+        raise InputError(source, "hold_period", "model sampled proves a hold: set its period")
     if settings.hold_period is not None and settings.mode != "flat-rate":
         raise InputError(source, "hold_period", "a hold allowance is a flat-rate setting")
