@@ -174,7 +174,7 @@ def test_run_synthesize_resynthesizes_the_default_certificate(tmp_path):
         main(["-q", "run", "fbl-reach-avoid", "--synthesize", "--no-html", "--out", str(out)]) == 0
     )
     report = json.loads((out / "report.json").read_text())
-    shipped = Certificate.load(shipped_certificates()["flat-rate-map0-calm"])  # issue 12
+    shipped = Certificate.load(shipped_certificates()["flat-rate-map0-calm-100hz"])
     assert report["delta_position"] == pytest.approx(shipped.delta_position, rel=0.02)
     assert 0 < report["times_s"]["synthesis"] < 60
     assert report["satisfied"]
