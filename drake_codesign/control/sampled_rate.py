@@ -143,6 +143,8 @@ def sampled_drift(settings: SynthesisSettings) -> SampledDrift:
     g1 = _geometry_rate(W, T, rho1, D + V + 1.0, omega, law, rotors.yaw_torque) - g0
     if h * g1 >= 1.0:
         raise HoldInfeasibleError(f"ratio drift: h g1 = {h * g1:.3g} >= 1")
+    if h * law.yaw_rate_gain > 1.0:  # |w_z| <= Omega survives the hold only when h k_r <= 1
+        raise HoldInfeasibleError(f"yaw hold: h k_r = {h * law.yaw_rate_gain:.3g} > 1")
     sup_w = h * (g0 + E3) / (1.0 - h * g1)
     ratio_rate = (g0 + E3 + g1 * sup_w) * _ROUND_UP
     xy = (
