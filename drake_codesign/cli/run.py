@@ -275,7 +275,7 @@ def summary_table(result: CodesignResult) -> str:
         if MODES[c.mode].rigid_body
         else "8-state model"
     )
-    if c.mode == "flat-rate" and c.assumptions.hold_period is not None:
+    if MODES[c.mode].rigid_body and c.assumptions.hold_period is not None:
         model = (
             f"rigid body under the rate law sampled and held for <= {c.assumptions.hold_period:g} s"
         )

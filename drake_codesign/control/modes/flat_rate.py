@@ -23,5 +23,5 @@ class FlatRateMode(CoordinateMode):
     needs_snap = True
     attitude_is_ratio = True
     attitude_description = "thrust-direction ratios"
-    models = ("axes",)
+    models = ("axes", "sampled")
     default_preset = "flat-rate-map0-calm"

@@ -157,6 +157,12 @@ def synthesize_certificate(
 
         result = synthesize_paper(settings, progress)
         return certificate_from_paper(result), result
+    if settings.model == "sampled":
+        from drake_codesign.control.synthesis.rate_certificate import certificate_from_sampled
+        from drake_codesign.control.synthesis.sampled_rate import synthesize_sampled
+
+        result = synthesize_sampled(settings)
+        return certificate_from_sampled(result), result
     if MODES[settings.mode].rigid_body:
         from drake_codesign.control.synthesis.rate_axes import synthesize_rate_axes
         from drake_codesign.control.synthesis.rate_certificate import certificate_from_rate_axes
