@@ -176,5 +176,5 @@ def test_run_synthesize_resynthesizes_the_default_certificate(tmp_path):
     report = json.loads((out / "report.json").read_text())
     shipped = Certificate.load(shipped_certificates()["flat-rate-map0-calm-100hz"])
     assert report["delta_position"] == pytest.approx(shipped.delta_position, rel=0.02)
-    assert 0 < report["times_s"]["synthesis"] < 60
+    assert report["times_s"]["synthesis"] > 0  # recorded (its speed is analysis/bench_sos.py's)
     assert report["satisfied"]
