@@ -133,3 +133,243 @@ def test_100_hz_flight_with_snap_jumps_on_the_grid_stays_in_its_set():
 def test_100_hz_law_stays_in_its_set_from_the_boundary():
     peak, _, _ = _fly_counterexample(0.01)
     assert peak <= 1.0 + 1e-9
+
+
+# --- audit of the sampled-data certificate (analysis/audit_sampled_rate.py)
+
+SAMPLED = "flat-rate-map0-calm-100hz"
+
+
+def _sampled_script():
+    spec = importlib.util.spec_from_file_location("audit_sampled_rate", ROOT / "analysis" /
+                                                  "audit_sampled_rate.py")  # fmt: skip
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.fixture(scope="module")
+def sampled():
+    module = _sampled_script()
+    return module, module.SampledAudit(SAMPLED)
+
+
+def _s_lemma_margin(P, M, w, lams) -> float:
+    """max over lam of min eig([[lam P, 0], [0, 1 - lam]] - [M w]' P [M w])."""
+    n = len(P)
+    F = np.hstack([M, w[:, None]])
+    FPF = F.T @ P @ F
+    best = -np.inf
+    for lam in lams:
+        G = np.zeros((n + 1, n + 1))
+        G[:n, :n], G[n, n] = lam * P, 1.0 - lam
+        best = max(best, float(np.linalg.eigvalsh(G - FPF)[0]))
+    return best
+
+
+def test_sampled_one_hold_map_and_levels(sampled):
+    """The one-hold map (sampled_rate.hold_map's finite sums) equals scipy's expm of the
+    augmented matrix; ||M(h)||_P < 1 at both gain ends; the stored in-between levels c are
+    at least the dense (s grid of 100 points) sup_s ||M(s)||_P^2 of the undisturbed map."""
+    module, audit = sampled
+    rows = module.arithmetic(audit, grid=100)
+    assert len(rows) == 5
+    for _block, _gain, mismatch, contraction, dense, level, short in rows:
+        assert mismatch < 1e-12
+        assert contraction < 0.99
+        assert dense <= level
+        assert max(short) < 1.0
+
+
+@pytest.mark.parametrize("fraction", [1, pytest.param(2, marks=pytest.mark.slow)])
+def test_sampled_invariance_by_own_s_lemma(sampled, fraction):
+    """The sample-time invariance re-derived: this test's own S-lemma margin (lam grid),
+    with the audit's own quadrature of the stored drift rates (effect box W), at the hold
+    (10 ms) and at half of it (check_covers accepts a 5 ms period under a 10 ms hold: not
+    proven by the certificate, but it holds: margins ~3.6e-3 at 10 ms, ~5.6e-3 at 5 ms)."""
+    import itertools
+
+    module, audit = sampled
+    h = audit.h / fraction
+    saved, audit.h = audit.h, h
+    try:
+        lams = 1.0 - np.geomspace(1e-4, 0.3, 250)
+        for k in range(3):
+            W, P = module.effect_box(audit, k), audit.P_sample[k]
+            for gain in audit.gains(k):
+                M = module.one_hold(*audit.chain(k, gain), h)
+                for signs in itertools.product((1.0, -1.0), repeat=len(W) - 1):
+                    assert _s_lemma_margin(P, M, W * np.array((1.0, *signs)), lams) > 1e-4
+    finally:
+        audit.h = saved
+
+
+def test_sampled_one_hold_of_the_real_stack_stays_in_its_sets(sampled):
+    """One 10 ms hold of the real stack (RateLaw -> mix -> rotor_wrench -> the plant's
+    derivative, RK4 at 0.05 ms) from points with every block on its sample-time boundary,
+    references at the corners of the a/j/s/crackle boxes, any yaw: the next sample in
+    {c_k V_k <= 1}, every point in between in {V <= eta}, the residual against the exact
+    chain map inside the drift box W (audit run: worst 0.58 of W)."""
+    module, audit = sampled
+    audit.boxes = [module.effect_box(audit, k) for k in range(3)]
+    rng = np.random.default_rng(7)
+    for i in range(6):
+        x = rng.standard_normal(24)
+        x[10:22] = rng.choice([-4.0, 4.0], 12)
+        if i < 4:
+            at = 0
+            for P in audit.P_sample:
+                x[at : at + len(P)] = np.linalg.eigh(P)[1][:, i % len(P)]
+                at += len(P)
+        point = module.decode(audit, x)
+        assert np.allclose(audit.sample_values(point[0]), 1.0)
+        end, within, residual = module.hold_report(audit, *point, steps=100)
+        assert end <= 1.0 and within <= 1.0 and residual <= 1.0
+
+
+def test_sampled_certificate_coverage():
+    """check_covers refuses what the proof does not cover (off-grid snap jumps, crackle too
+    high, a longer hold, wind, no segment duration, min-jerk), accepts the mission's plan;
+    run fbl-reach-avoid picks the 100 Hz certificate when calm; the crackle ratio 7 of the
+    min-snap shape, re-derived from the shape polynomial."""
+    certificate = Certificate.load(shipped_certificates()[SAMPLED])
+    limits = Limits(velocity=0.75, acceleration=1.0, jerk=5.0, snap=40.0)
+    ok = {"spline": "min-snap", "segment_duration": 1.0, "control_period": 0.01}
+    certificate.check_covers(limits, wind=0.0, **ok)
+    refused = [
+        ({**ok, "segment_duration": 1.005}, "off the 0.01 s sample grid"),
+        ({**ok, "segment_duration": 0.5}, "assumptions.crackle"),
+        ({**ok, "control_period": 0.02}, "hold of at most 0.01"),
+        ({**ok, "control_period": 0.003}, "off the 0.003 s sample grid"),
+        ({**ok, "wind": 0.1}, "assumptions.wind"),
+        ({**ok, "segment_duration": None}, "segment duration must be given"),
+        ({**ok, "spline": "min-jerk"}, "min-snap plans only"),
+    ]
+    for kwargs, message in refused:
+        with pytest.raises(InputError, match=message):
+            certificate.check_covers(limits, **kwargs)
+    with pytest.raises(InputError, match="assumptions.crackle"):
+        certificate.check_covers(replace(limits, snap=41.0), **ok)
+    name, chosen = mission_certificate(load_mission(str(MISSIONS / "fbl-reach-avoid.yaml")))
+    assert name == SAMPLED and chosen.assumptions.hold_period == 0.01
+    shape = np.polynomial.Polynomial([0, 0, 0, 0, 35 / 6, -49 / 6, 35 / 9, -5 / 9])
+    s = np.linspace(0.0, 1.0, 100001)
+    ratio = np.abs(shape.deriv(5)(s)).max() / np.abs(shape.deriv(4)(s)).max()
+    assert abs(ratio - 7.0) < 1e-9 and certificate.assumptions.crackle >= 7.0 * 40.0 / 1.0
+
+
+def _sampled_flight(module, audit, seed: int, duration: float, direction: str):
+    rng = np.random.default_rng(seed)
+    a0 = rng.uniform(-1, 1, 3) * audit.box[0]
+    j0 = rng.uniform(-1, 1, 3) * audit.box[1]
+    trajectory = module.grid_reference(audit, duration + 0.1, rng, a0, j0)
+    peaks = module.reference_peaks(audit, trajectory)
+    assert peaks[0] <= 1.0 and peaks[1] <= 5.0 and peaks[2] <= 40.0 and peaks[3] <= 280.0
+    start = module.boundary_start(audit, rng, trajectory, direction)
+    return module.fly(audit, start, trajectory, duration)
+
+
+def test_sampled_100_hz_flight_from_the_boundary(sampled):
+    """The FlightComputer at 100 Hz from the sample-time boundary (largest-extent
+    eigenvectors), snap +-40 jumping at sample instants, crackle up to 280: max V/eta on a
+    0.1 ms log <= 1, the samples in {c_k V_k <= 1}, no clamp, no clip."""
+    module, audit = sampled
+    dense, samples, clamps, clips = _sampled_flight(module, audit, 3, 0.15, "eigen")
+    assert dense <= 1.0 and samples <= 1.0 + 1e-9 and clamps == 0 and clips == 0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [11, 12, 13])
+def test_sampled_100_hz_long_flights_from_the_boundary(sampled, seed):
+    module, audit = sampled
+    dense, samples, clamps, clips = _sampled_flight(module, audit, seed, 1.5, "random")
+    assert dense <= 1.0 and samples <= 1.0 + 1e-9 and clamps == 0 and clips == 0
+
+
+def test_sampled_audit_script_smoke(capsys, monkeypatch):
+    module = _sampled_script()
+    argv = ["audit_sampled_rate.py", "--random", "2", "--climb", "0", "--flights", "1"]
+    monkeypatch.setattr("sys.argv", [*argv, "--duration", "0.03", "--grid", "20"])
+    module.main()
+    out = capsys.readouterr().out
+    assert "| x | 8.81 |" in out and "| 0 | eigen |" in out
+
+
+def _break_sample_reads(segment_duration: float, segments: int = 8) -> list[tuple]:
+    """(t_k, segment index read, segment index due) at every sample that should be a break:
+    a Drake periodic update at 10 ms reads a TrajectorySource of the plan's snap, whose
+    breaks are T * j as the planner makes them (planning/minjerk.py)."""
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder, LeafSystem
+    from pydrake.systems.primitives import TrajectorySource
+    from pydrake.trajectories import PiecewisePolynomial
+
+    breaks = segment_duration * np.arange(segments + 1, dtype=float)
+    steps = PiecewisePolynomial.ZeroOrderHold(breaks, np.arange(segments + 1.0)[None, :])
+
+    class Reader(LeafSystem):
+        def __init__(self):
+            super().__init__()
+            self.port = self.DeclareVectorInputPort("snap", 1)
+            self.DeclareDiscreteState(1)
+            self.reads = []
+            self.DeclarePeriodicDiscreteUpdateEvent(0.01, 0.0, self._read)
+
+        def _read(self, context, state):
+            self.reads.append((context.get_time(), self.port.Eval(context)[0]))
+
+    builder = DiagramBuilder()
+    source = builder.AddSystem(TrajectorySource(steps))
+    reader = builder.AddSystem(Reader())
+    builder.Connect(source.get_output_port(), reader.port)
+    Simulator(builder.Build()).AdvanceTo(segments * segment_duration - 0.5)
+    per = round(segment_duration / 0.01)
+    return [(t, read, round(t / 0.01) // per) for t, read in reader.reads
+            if round(t / 0.01) % per == 0]  # fmt: skip
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="audit: check_covers (and check_segment_grid, relative tolerance 1e-9) accepts "
+    "segment_duration 1.05 s at a 10 ms period, but the plan's break 3 * 1.05 = "
+    "3.1500000000000004 s lies 1 ulp after Drake's 315th sample time 3.15 s: that sample "
+    "reads the OLD segment's snap and holds it for the whole 10 ms (also at 6.3 s; 288 of "
+    "the decimal durations 1.00..10.00 s have such breaks within 40 segments). The proof "
+    "assumes the law reads the new snap at the break (snap jumps only at sample instants)",
+)
+def test_every_accepted_break_is_read_as_the_new_segment():
+    certificate = Certificate.load(shipped_certificates()[SAMPLED])
+    limits = Limits(velocity=0.75, acceleration=1.0, jerk=5.0, snap=40.0)
+    certificate.check_covers(limits, spline="min-snap", segment_duration=1.05,
+                             control_period=0.01, wind=0.0)  # fmt: skip
+    assert all(_break_sample_reads(1.0)[k][1] == _break_sample_reads(1.0)[k][2]
+               for k in range(7))  # fmt: skip
+    for t, read, due in _break_sample_reads(1.05):
+        assert read == due, f"sample at t = {t!r} s reads segment {read:g}, due {due}"
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="audit: one 10 ms hold with the stale snap of the break above (the law reads the "
+    "end of segment j-1, -93.33/140 of the new segment's start snap, here +-26.67 against "
+    "+-40 m/s^4, |a| ~ 1, |j| ~ 5, crackle ~ 280, all inside the assumptions) from a point "
+    "with every block on its sample-time boundary: the next sample reaches max c_k V_k = "
+    "1.369 (claimed <= 1), V/eta = 1.20 in between (claimed <= 1), residual 19 times the "
+    "drift box W (the stale snap is no admissible drift)",
+)
+def test_a_stale_break_snap_hold_stays_in_the_sets(sampled):
+    module, audit = sampled
+    audit.boxes = [module.effect_box(audit, k) for k in range(3)]
+    e = np.array([-0.002818, -0.002855, 0.000807, -0.002009, -0.001168, -0.021151, 0.003762,
+                  -0.002615, -0.006059, -0.002542])  # fmt: skip
+    for support, P in zip(audit.supports, audit.P_sample, strict=True):
+        e[support] /= np.sqrt(e[support] @ P @ e[support])
+    a = np.array([-0.999672, -0.999947, -0.999898])
+    j = np.array([-4.907371, 4.996911, 4.990232])
+    s = np.array([40.0, -40.0, 40.0])
+    crackle = np.array([279.941492, 279.95716, -279.807108])
+    end, within, residual = module.hold_report(audit, e, a, j, s, crackle, 0.40039, -0.000146,
+                                               steps=100, law_snap=-s * 93.333 / 140)  # fmt: skip
+    fresh = module.hold_report(audit, e, a, j, s, crackle, 0.40039, -0.000146, steps=100)
+    assert max(fresh) <= 1.0  # the same hold with the new snap read: inside (a control)
+    assert end <= 1.0 and within <= 1.0, (end, within, residual)
