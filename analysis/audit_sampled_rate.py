@@ -278,10 +278,13 @@ def holds(audit: SampledAudit, n_random: int, n_climb: int, iterations: int, rng
 # --- flights of the FlightComputer ----------------------------------------------------------
 
 
-def grid_reference(audit: SampledAudit, duration: float, rng, a0, j0) -> PiecewisePolynomial:
+def grid_reference(
+    audit: SampledAudit, duration: float, rng, a0, j0, late: bool = False
+) -> PiecewisePolynomial:
     """Position (3, 1): on each 10 ms sample interval a snap s0 +- C t (quintic), s0 = +-snap
     (jumping only at sample instants), crackle +-C; |a|, |j| kept in their boxes by a
-    limiter, then the whole plan scaled into the a/j/s boxes if it overshoots."""
+    limiter, then the whole plan scaled into the a/j/s boxes if it overshoots. ``late``:
+    every break 1 ulp after its sample instant (as T * j can be after Drake's k * h)."""
     A, J, S = audit.box
     C, h = audit.crackle, audit.h
     n = int(round(duration / h))
@@ -309,7 +312,7 @@ def grid_reference(audit: SampledAudit, duration: float, rng, a0, j0) -> Piecewi
                        a + j * h + s0 * h**2 / 2 + c * h**3 / 6,
                        j + s0 * h + c * h**2 / 2]  # fmt: skip
         segments.append(np.array(rows, dtype=object))
-        breaks.append((i + 1) * h)
+        breaks.append(np.nextafter((i + 1) * h, np.inf) if late else (i + 1) * h)
     trajectory = PiecewisePolynomial(segments, breaks)
     t = np.linspace(0, duration, 40001)
     peaks = [np.abs(trajectory.derivative(k).vector_values(t)).max() for k in (2, 3, 4)]

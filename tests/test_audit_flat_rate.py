@@ -373,3 +373,23 @@ def test_a_stale_break_snap_hold_stays_in_the_sets(sampled):
     fresh = module.hold_report(audit, e, a, j, s, crackle, 0.40039, -0.000146, steps=100)
     assert max(fresh) <= 1.0  # the same hold with the new snap read: inside (a control)
     assert end <= 1.0 and within <= 1.0, (end, within, residual)
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(
+    strict=True,
+    reason="audit: the FlightComputer at 100 Hz, the same boundary start and reference as "
+    "test_sampled_100_hz_flight_from_the_boundary but every snap break 1 ulp after its "
+    "sample instant (what T * j against Drake's k * 0.01 gives, test above): every sample "
+    "reads the stale snap, and the samples leave their set, max c_k V_k = 1.076 within "
+    "0.3 s (max V/eta 0.945 on the 0.1 ms log; on-grid breaks: 1.000)",
+)
+def test_sampled_100_hz_flight_with_breaks_one_ulp_late(sampled):
+    module, audit = sampled
+    rng = np.random.default_rng(3)
+    a0 = rng.uniform(-1, 1, 3) * audit.box[0]
+    j0 = rng.uniform(-1, 1, 3) * audit.box[1]
+    trajectory = module.grid_reference(audit, 0.4, rng, a0, j0, late=True)
+    start = module.boundary_start(audit, rng, trajectory, "eigen")
+    dense, samples, clamps, clips = module.fly(audit, start, trajectory, 0.3)
+    assert dense <= 1.0 and samples <= 1.0 + 1e-9, (dense, samples)
