@@ -18,6 +18,7 @@ from drake_codesign.control.certificate import Certificate, shipped_certificates
 from drake_codesign.errors import InputError
 from drake_codesign.mission import Limits, load_mission
 from drake_codesign.pipeline import mission_certificate
+from drake_codesign.systems.reference import on_sample_grid
 
 ROOT = Path(__file__).resolve().parents[1]
 MISSIONS = ROOT / "drake_codesign" / "missions"
@@ -295,7 +296,9 @@ def test_sampled_audit_script_smoke(capsys, monkeypatch):
     assert "| x | 8.81 |" in out and "| 0 | eigen |" in out
 
 
-def _break_sample_reads(segment_duration: float, segments: int = 8) -> list[tuple]:
+def _break_sample_reads(
+    segment_duration: float, segments: int = 8, on_grid: bool = False
+) -> list[tuple]:
     """(t_k, segment index read, segment index due) at every sample that should be a break:
     a Drake periodic update at 10 ms reads a TrajectorySource of the plan's snap, whose
     breaks are T * j as the planner makes them (planning/minjerk.py)."""
@@ -306,6 +309,8 @@ def _break_sample_reads(segment_duration: float, segments: int = 8) -> list[tupl
 
     breaks = segment_duration * np.arange(segments + 1, dtype=float)
     steps = PiecewisePolynomial.ZeroOrderHold(breaks, np.arange(segments + 1.0)[None, :])
+    if on_grid:  # as the flight stack builds its sources (systems/diagram.py)
+        steps = on_sample_grid(steps, 0.01)
 
     class Reader(LeafSystem):
         def __init__(self):
@@ -328,15 +333,6 @@ def _break_sample_reads(segment_duration: float, segments: int = 8) -> list[tupl
             if round(t / 0.01) % per == 0]  # fmt: skip
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="audit: check_covers (and check_segment_grid, relative tolerance 1e-9) accepts "
-    "segment_duration 1.05 s at a 10 ms period, but the plan's break 3 * 1.05 = "
-    "3.1500000000000004 s lies 1 ulp after Drake's 315th sample time 3.15 s: that sample "
-    "reads the OLD segment's snap and holds it for the whole 10 ms (also at 6.3 s; 288 of "
-    "the decimal durations 1.00..10.00 s have such breaks within 40 segments). The proof "
-    "assumes the law reads the new snap at the break (snap jumps only at sample instants)",
-)
 def test_every_accepted_break_is_read_as_the_new_segment():
     certificate = Certificate.load(shipped_certificates()[SAMPLED])
     limits = Limits(velocity=0.75, acceleration=1.0, jerk=5.0, snap=40.0)
@@ -344,20 +340,24 @@ def test_every_accepted_break_is_read_as_the_new_segment():
                              control_period=0.01, wind=0.0)  # fmt: skip
     assert all(_break_sample_reads(1.0)[k][1] == _break_sample_reads(1.0)[k][2]
                for k in range(7))  # fmt: skip
-    for t, read, due in _break_sample_reads(1.05):
+    # The audit's finding: check_covers (and check_segment_grid, relative tolerance 1e-9)
+    # accept 1.05 s at 10 ms, but the plan's break 3 * 1.05 = 3.1500000000000004 s lies 1 ulp
+    # after Drake's 315th sample 3.15 s, which reads the OLD segment (also at 6.3 s; 288 of
+    # the decimal durations 1.00..10.00 s have such breaks within 40 segments).
+    raw = _break_sample_reads(1.05)
+    assert any(read != due for _, read, due in raw)
+    # The fix: the flight stack moves such breaks onto the sample instants.
+    for t, read, due in _break_sample_reads(1.05, on_grid=True):
         assert read == due, f"sample at t = {t!r} s reads segment {read:g}, due {due}"
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="audit: one 10 ms hold with the stale snap of the break above (the law reads the "
-    "end of segment j-1, -93.33/140 of the new segment's start snap, here +-26.67 against "
-    "+-40 m/s^4, |a| ~ 1, |j| ~ 5, crackle ~ 280, all inside the assumptions) from a point "
-    "with every block on its sample-time boundary: the next sample reaches max c_k V_k = "
-    "1.369 (claimed <= 1), V/eta = 1.20 in between (claimed <= 1), residual 19 times the "
-    "drift box W (the stale snap is no admissible drift)",
-)
-def test_a_stale_break_snap_hold_stays_in_the_sets(sampled):
+def test_a_stale_break_snap_hold_would_leave_the_sets(sampled):
+    """Why breaks must be read on the grid (the flight stack's on_sample_grid): one 10 ms hold
+    with the stale snap of a break read 1 ulp late (the law reads the end of segment j-1,
+    -93.33/140 of the new segment's start snap, +-26.67 against +-40 m/s^4, |a| ~ 1, |j| ~ 5,
+    crackle ~ 280, all inside the assumptions) from a point with every block on its
+    sample-time boundary leaves the sets (audit: max c_k V_k 1.369, V/eta 1.20, residual 19
+    times the drift box W); the same hold with the new snap read stays inside."""
     module, audit = sampled
     audit.boxes = [module.effect_box(audit, k) for k in range(3)]
     e = np.array([-0.002818, -0.002855, 0.000807, -0.002009, -0.001168, -0.021151, 0.003762,
@@ -372,7 +372,7 @@ def test_a_stale_break_snap_hold_stays_in_the_sets(sampled):
                                                steps=100, law_snap=-s * 93.333 / 140)  # fmt: skip
     fresh = module.hold_report(audit, e, a, j, s, crackle, 0.40039, -0.000146, steps=100)
     assert max(fresh) <= 1.0  # the same hold with the new snap read: inside (a control)
-    assert end <= 1.0 and within <= 1.0, (end, within, residual)
+    assert end > 1.0 or within > 1.0, (end, within, residual)  # the stale read: outside
 
 
 @pytest.mark.slow
@@ -382,7 +382,9 @@ def test_a_stale_break_snap_hold_stays_in_the_sets(sampled):
     "test_sampled_100_hz_flight_from_the_boundary but every snap break 1 ulp after its "
     "sample instant (what T * j against Drake's k * 0.01 gives, test above): every sample "
     "reads the stale snap, and the samples leave their set, max c_k V_k = 1.076 within "
-    "0.3 s (max V/eta 0.945 on the 0.1 ms log; on-grid breaks: 1.000)",
+    "0.3 s (max V/eta 0.945 on the 0.1 ms log; on-grid breaks: 1.000). The flight stack "
+    "no longer flies such breaks (systems/reference.on_sample_grid moves them onto the "
+    "samples); this flight builds its own Diagram with the raw breaks",
 )
 def test_sampled_100_hz_flight_with_breaks_one_ulp_late(sampled):
     module, audit = sampled

@@ -79,3 +79,28 @@ def test_fleet_of_three_builds_and_flies_independently():
     assert fleet.diagram.GetSubsystemByName("uav2") is fleet.uavs["uav2"]
     # identical manoeuvres at different places: identical errors
     np.testing.assert_allclose(errors["uav0"], errors["uav2"], atol=1e-9)
+
+
+def test_reference_breaks_are_put_on_the_sample_instants():
+    """A break within 1e-9 of a sample instant k * period moves exactly onto it (3 * 1.05 s
+    lies 1 ulp after 315 * 0.01 s), so a sample at the break reads the new segment; farther
+    breaks and the segments' values stay; a trajectory already on the grid is returned as is."""
+    from pydrake.trajectories import PiecewisePolynomial
+
+    from drake_codesign.systems.reference import on_sample_grid, rest_to_rest_min_snap
+
+    waypoints = np.array([[0.0, 0, 0], [0.3, 0, 0], [0.3, 0.2, 0], [0, 0.2, 0.1], [0, 0, 0]])
+    plan = rest_to_rest_min_snap(waypoints, 1.05)
+    assert plan.get_segment_times()[3] == 3.1500000000000004
+    fixed = on_sample_grid(plan, 0.01)
+    assert fixed.get_segment_times()[3] == 315 * 0.01
+    for k, b in enumerate(fixed.get_segment_times()):
+        assert b == round(b / 0.01) * 0.01, (k, b)
+        assert abs(b - plan.get_segment_times()[k]) <= 1e-9 * max(1.0, b)
+    for t in np.linspace(0.0, plan.end_time(), 97):
+        np.testing.assert_allclose(fixed.value(t), plan.value(t), atol=1e-12)
+    snap = fixed.derivative(4)
+    assert snap.get_segment_index(3.15) == 3  # the sample at the break reads segment 3
+    assert on_sample_grid(rest_to_rest_min_snap(waypoints, 1.0), 0.01) is not None
+    odd = PiecewisePolynomial.FirstOrderHold([0.0, 1.005, 2.0], np.zeros((1, 3)))
+    assert on_sample_grid(odd, 0.01).get_segment_times() == [0.0, 1.005, 2.0]

@@ -47,7 +47,7 @@ from drake_codesign.systems.parameters import (
     QuadrotorParameters,
 )
 from drake_codesign.systems.quadrotor import FULL_TO_IDEAL, IdealQuadrotor8, QuadrotorPlant
-from drake_codesign.systems.reference import make_reference_source
+from drake_codesign.systems.reference import make_reference_source, on_sample_grid
 from drake_codesign.systems.rigid_body import make_rigid_body_plant
 from drake_codesign.systems.tracking_controller import TrackingController
 
@@ -121,6 +121,9 @@ def make_uav_closed_loop(
     rigid_body = MODES[stack.certificate.mode].rigid_body
     if rigid_body and (stack.model, stack.layout) != ("full", "fused"):
         raise ValueError("a flat-rate certificate flies the full model in the fused layout")
+    # Breaks on the flight computer's sample instants exactly: a sample at a break reads the
+    # new segment (the sampled-data certificates assume snap jumps only at samples).
+    trajectory = on_sample_grid(trajectory, stack.timing.attitude_period)
     builder = DiagramBuilder()
     reference = builder.AddNamedSystem("reference", make_reference_source(trajectory))
     if stack.model == "ideal":

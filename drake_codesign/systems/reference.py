@@ -52,6 +52,33 @@ def check_position_trajectory(
         )
 
 
+def on_sample_grid(trajectory: PiecewisePolynomial, period: float) -> PiecewisePolynomial:
+    """``trajectory`` with every break that lies within a relative 1e-9 of a sample instant
+    ``k * period`` (s) moved exactly onto it, the segments' polynomials unchanged.
+
+    Drake's periodic update of period ``period`` (offset 0) fires at ``k * period``, and a
+    ``PiecewisePolynomial`` evaluated exactly at a break reads the segment that starts there.
+    A break computed as ``j * T`` can land one ulp after its sample (3 * 1.05 =
+    3.1500000000000004 against 315 * 0.01 = 3.15), and the flight computer then holds the
+    OLD segment's value for a whole period: for a min-snap plan's snap that breaks the
+    sampled-data certificate's assumption that snap jumps only at samples (audit:
+    analysis/audit_sampled_rate.py). Breaks farther from the grid are left where they are
+    (a certificate that needs them on the grid refuses such a plan). The segments'
+    polynomials are in local time, so a moved break shifts its segment by at most that
+    tolerance. Returns ``trajectory`` itself when nothing moves.
+    """
+    breaks = np.asarray(trajectory.get_segment_times(), dtype=float)
+    grid = np.round(breaks / period) * period
+    close = np.abs(breaks - grid) <= _TIME_TOLERANCE * np.maximum(1.0, np.abs(breaks))
+    moved = np.where(close, grid, breaks)
+    if np.array_equal(moved, breaks):
+        return trajectory
+    segments = [
+        trajectory.getPolynomialMatrix(i) for i in range(trajectory.get_number_of_segments())
+    ]
+    return PiecewisePolynomial(segments, moved.tolist())
+
+
 def make_reference_source(trajectory: PiecewisePolynomial) -> TrajectorySource:
     """A ``TrajectorySource`` whose output (12,) is [p, v, a, j] of the position ``trajectory``."""
     return TrajectorySource(trajectory, output_derivative_order=3)
