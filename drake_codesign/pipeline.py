@@ -13,7 +13,9 @@ the flown trajectories and checks every link of the guarantee chain:
 Each link is checked independently on the simulated flight, so a broken link is
 reported, not assumed. The tracking link holds only when the flight stayed in the
 certified set: V(z) <= eta (``max_V_ratio`` <= 1) and every error group (position,
-velocity, attitude, in the certificate's coordinates) within its delta. The position
+velocity, attitude, in the certificate's coordinates) within its delta; for a sampled-data
+certificate also in its sample-time set at every sample instant (``max_sample_V_ratio``
+<= 1, the hypothesis of its proof's induction). The position
 error is bounded in continuous time (dense log at the control period plus a
 between-samples allowance); velocity, attitude and V are checked at the dense log's
 samples only (:data:`SAMPLED_ONLY`), and the report says so. Inputs are checked
@@ -37,6 +39,7 @@ from drake_codesign.control.certificate import (
     shipped_certificates,
 )
 from drake_codesign.control.modes import MODES
+from drake_codesign.control.sample_set import sample_levels
 from drake_codesign.errors import InputError
 from drake_codesign.mission import Mission
 from drake_codesign.stl import required_margin, robustness
@@ -46,13 +49,25 @@ log = logging.getLogger(__name__)
 SAMPLED_ONLY = ("velocity", "attitude", "V")
 """What the tracking link checks at the dense log's samples only (no between-samples
 allowance is claimed for them); the position error is bounded in continuous time.
-Flat-rate certificates add ``yaw_rate`` (:func:`sampled_only`)."""
+Flat-rate certificates add ``yaw_rate``, sampled-data ones ``sample_V`` (:func:`sampled_only`)."""
 
 
 def sampled_only(certificate: Certificate) -> tuple[str, ...]:
     """The groups the tracking link checks at the dense samples only for ``certificate``:
-    :data:`SAMPLED_ONLY`, plus ``yaw_rate`` (|w_z| <= Omega) for a flat-rate one."""
-    return SAMPLED_ONLY + (("yaw_rate",) if MODES[certificate.mode].rigid_body else ())
+    :data:`SAMPLED_ONLY`, plus ``yaw_rate`` (|w_z| <= Omega) for a flat-rate one and
+    ``sample_V`` (the sample-time set, :func:`is_sampled_data`) for a sampled-data one."""
+    return (
+        SAMPLED_ONLY
+        + (("yaw_rate",) if MODES[certificate.mode].rigid_body else ())
+        + (("sample_V",) if is_sampled_data(certificate) else ())
+    )
+
+
+def is_sampled_data(certificate: Certificate) -> bool:
+    """Whether ``certificate`` is a sampled-data one (``notes.sampled``): its proof's
+    induction needs the errors the law samples in the sample-time set {V_k <= 1 / c_k} at
+    every sample instant (:mod:`drake_codesign.control.sample_set`), the start included."""
+    return isinstance(certificate.notes, dict) and "sampled" in certificate.notes
 
 
 _RATIO_TOLERANCE = 1e-9
@@ -105,6 +120,10 @@ class DroneOutcome:
             at every dense sample); NaN when not recorded.
         max_yaw_rate: max over the dense log of the body yaw rate |w_z|, rad/s (checked
             against a flat-rate certificate's Omega); NaN when not recorded.
+        max_sample_V_ratio: max over the flight computer's sample instants (the dense log)
+            of max_k c_k V_k, a sampled-data certificate's sample-time set ratio (no unit;
+            <= 1: in the set the proof's induction assumes at every sample, the start
+            included); NaN when not recorded.
     """
 
     position_error: float
@@ -115,12 +134,15 @@ class DroneOutcome:
     mixer_clamps: int
     max_V_ratio: float = math.nan
     max_yaw_rate: float = math.nan
+    max_sample_V_ratio: float = math.nan
 
     def within(self, certificate: Certificate) -> dict[str, bool]:
         """group -> within its bound: ``position`` (the continuous-time bound against
         delta_position), ``velocity``, ``attitude`` (dense maxima against their deltas),
         ``V`` (max_V_ratio <= 1; False when not recorded) and, for a flat-rate certificate,
-        ``yaw_rate`` (max |w_z| <= Omega, :func:`yaw_rate_limit`; False when not recorded)."""
+        ``yaw_rate`` (max |w_z| <= Omega, :func:`yaw_rate_limit`; False when not recorded)
+        and, for a sampled-data certificate, ``sample_V`` (max_sample_V_ratio <= 1; False
+        when not recorded)."""
         checks = {
             "position": self.position_error_bound <= certificate.delta_position,
             "velocity": self.velocity_error <= certificate.delta_velocity,
@@ -130,6 +152,8 @@ class DroneOutcome:
         omega = yaw_rate_limit(certificate)
         if omega is not None:
             checks["yaw_rate"] = self.max_yaw_rate <= omega * (1.0 + _RATIO_TOLERANCE)
+        if is_sampled_data(certificate):
+            checks["sample_V"] = self.max_sample_V_ratio <= 1.0 + _RATIO_TOLERANCE
         return checks
 
 
@@ -363,6 +387,7 @@ def run_codesign(
         InputError: the certificate does not cover the mission's limits.
     """
     check_segment_grid(mission, certificate, control_period(options))
+    sample_levels(certificate, certificate_name)  # malformed notes.sampled: before any work
     margin, planned, planning_s = plan_for_certificate(
         mission, certificate, certificate_name, options.planner_options
     )
@@ -466,6 +491,7 @@ def fly_and_check(
     errors, bounds = flown.max_tracking_error(), flown.position_error_bound()
     ratios = flown.max_lyapunov_ratio(certificate.eta)
     yaw_rates = flown.max_yaw_rate()
+    sample_ratios = flown.max_sample_ratio()
     drones = {
         name: DroneOutcome(
             position_error=errors[name]["position"],
@@ -476,6 +502,7 @@ def fly_and_check(
             mixer_clamps=int(flown.mixer_clamps[name]),
             max_V_ratio=ratios.get(name, math.nan),
             max_yaw_rate=yaw_rates.get(name, math.nan),
+            max_sample_V_ratio=sample_ratios.get(name, math.nan),
         )
         for name in mission.drone_names
     }

@@ -7,7 +7,7 @@ from importlib.metadata import PackageNotFoundError, version
 from typing import Any
 
 from drake_codesign import __version__
-from drake_codesign.pipeline import CodesignResult, sampled_only, yaw_rate_limit
+from drake_codesign.pipeline import CodesignResult, is_sampled_data, sampled_only, yaw_rate_limit
 
 
 def versions() -> dict[str, str]:
@@ -74,11 +74,22 @@ def build_report(result: CodesignResult) -> dict[str, Any]:
             "attitude": certificate.delta_attitude,
             "V_ratio": 1.0,
             **({} if omega is None else {"yaw_rate": omega}),
+            **({"sample_V_ratio": 1.0} if is_sampled_data(certificate) else {}),
         },
         **(
             {}
             if omega is None
             else {"max_yaw_rate": {n: _number(o.max_yaw_rate) for n, o in result.drones.items()}}
+        ),
+        # sampled-data: max_k c_k V_k at the flight computer's samples
+        **(
+            {
+                "max_sample_V_ratio": {
+                    n: _number(o.max_sample_V_ratio) for n, o in result.drones.items()
+                }
+            }
+            if is_sampled_data(certificate)
+            else {}
         ),
         "tracking_checks": result.tracking_checks,
         "checked_at_samples_only": list(sampled_only(certificate)),

@@ -60,6 +60,7 @@ from drake_codesign.control.certificate import Certificate
 from drake_codesign.control.coordinates import controller_variables
 from drake_codesign.control.flat_rate import body_rates, flat_rate_error
 from drake_codesign.control.modes import MODES
+from drake_codesign.control.sample_set import sample_levels, sample_time_ratio
 from drake_codesign.errors import InputError
 from drake_codesign.systems.diagram import Fleet, FleetLog, FlightStack, make_fleet_diagram
 from drake_codesign.systems.parameters import (
@@ -169,6 +170,11 @@ class SimulationResult:
         dense_yaw_rate: drone -> (m,) |w_z|, the body yaw rate at dense_trace.t, rad/s (the
             flat-rate certificates assume |w_z| <= Omega); empty when the log has no full
             plant state.
+        dense_sample_ratio: drone -> (m,) max_k c_k V_k at dense_trace.t, the per-block ratio
+            of a sampled-data certificate's sample-time set (:mod:`drake_codesign.control.
+            sample_set`; <= 1: inside it); the dense log's instants are the flight
+            computer's samples and its states the ones the law sampled. Empty for a
+            certificate without ``notes.sampled``.
     """
 
     trace: Trace
@@ -185,6 +191,7 @@ class SimulationResult:
     dense_lyapunov: dict[str, np.ndarray] = field(default_factory=dict)
     cpu_time_s: float = math.nan
     dense_yaw_rate: dict[str, np.ndarray] = field(default_factory=dict)
+    dense_sample_ratio: dict[str, np.ndarray] = field(default_factory=dict)
 
     def max_tracking_error(self) -> dict[str, dict[str, float]]:
         """drone -> max inf-norm of the position, velocity and attitude errors (m, m/s, rad).
@@ -223,6 +230,12 @@ class SimulationResult:
         certified set at every dense sample). Checked at the samples only: no between-samples
         allowance is claimed for V."""
         return {name: float(np.max(values) / eta) for name, values in self.dense_lyapunov.items()}
+
+    def max_sample_ratio(self) -> dict[str, float]:
+        """drone -> max over the dense log's samples (the flight computer's sample instants)
+        of max_k c_k V_k (no unit; <= 1: the sample-time set of a sampled-data certificate
+        held at every sample, the start included); empty without ``notes.sampled``."""
+        return {name: float(np.max(v)) for name, v in self.dense_sample_ratio.items()}
 
     def max_yaw_rate(self) -> dict[str, float]:
         """drone -> max over the dense log of the body yaw rate |w_z|, rad/s (at the samples
@@ -362,6 +375,7 @@ def simulate(
     duration = float(mission.horizon if duration is None else duration)
     sample_period = float(mission.planner.sample_period)
     check_parameters(certificate, parameters, certificate_source)
+    sample_levels(certificate, certificate_source)  # a malformed notes.sampled: one line
     if not (math.isfinite(wind) and wind >= 0):
         raise InputError("--wind", "", f"must be a finite number >= 0, got {wind!r}")
     if not duration >= sample_period:
@@ -476,12 +490,12 @@ def _result(
     """Turns the logs of the ``flown`` (fleet, root context) pairs into a SimulationResult: the
     sampled logs' first ``n_samples`` samples as the trace, the dense logs' (``stride`` per
     sample period) up to the same time as the dense trace; UAVs in the pairs' order."""
-    sampled, errors, commands, _, _ = _log_trace(
+    sampled, errors, commands, _, _, _ = _log_trace(
         _read_logs([(fleet.sampled, context) for fleet, context in flown]), certificate,
         n_samples, sample_period,
     )  # fmt: skip
     n_dense = (n_samples - 1) * stride + 1
-    dense, dense_errors, _, dense_lyapunov, dense_yaw_rate = _log_trace(
+    dense, dense_errors, _, dense_lyapunov, dense_yaw_rate, dense_ratio = _log_trace(
         _read_logs([(fleet.dense, context) for fleet, context in flown]), certificate,
         n_dense, sample_period / stride,
     )  # fmt: skip
@@ -509,6 +523,7 @@ def _result(
         wind=wind,
         dense_lyapunov=dense_lyapunov,
         dense_yaw_rate=dense_yaw_rate,
+        dense_sample_ratio=dense_ratio,
     )
 
 
@@ -529,18 +544,19 @@ def _read_logs(logs: list[tuple[FleetLog, object]]) -> tuple[np.ndarray, dict]:
 def _log_trace(
     read: tuple[np.ndarray, dict], certificate: Certificate, n: int, period: float
 ) -> tuple[Trace, dict[str, np.ndarray], dict[str, np.ndarray], dict[str, np.ndarray],
-           dict[str, np.ndarray]]:  # fmt: skip
+           dict[str, np.ndarray], dict[str, np.ndarray]]:  # fmt: skip
     """The first ``n`` samples (every ``period`` s) of a fleet log ``read`` (:func:`_read_logs`)
     as a Trace (accelerations NaN, i.e. absent, when the log has none), tracking errors (n, 8),
     when logged, commands (n, 3), the certificate's V at the controller's variables (n,) and,
-    when the full plant state is logged, the body yaw rate |w_z| (n,), rad/s."""
+    when the full plant state is logged, the body yaw rate |w_z| (n,), rad/s, and, for a
+    sampled-data certificate, max_k c_k V_k (n,) (:func:`sample_time_ratio`)."""
     t = period * np.arange(n)
     times, logged = read
     if times.shape[0] < n or not np.allclose(times[:n], t, atol=1e-9):
         raise RuntimeError(f"logger sampled at {times[:5]}..., expected {t[:5]}...")
     names = tuple(logged)
     states = np.full((len(names), n, 9), np.nan)
-    extra, errors, commands, lyapunov, yaw_rate = {}, {}, {}, {}, {}
+    extra, errors, commands, lyapunov, yaw_rate, ratio = {}, {}, {}, {}, {}, {}
     for i, name in enumerate(names):
         logs = {port: values[:, :n].T for port, values in logged[name].items()}
         state8, reference = logs["state8"], logs["reference"]
@@ -563,9 +579,12 @@ def _log_trace(
             )  # fmt: skip
         errors[name] = variables[:, 0:8]
         lyapunov[name] = np.asarray(certificate.V(variables), dtype=float).reshape(n)
+        at_samples = sample_time_ratio(certificate, variables)
+        if at_samples is not None:
+            ratio[name] = at_samples.reshape(n)
         if "command" in logs:
             commands[name] = logs["command"]
         if "state" in logs and logs["state"].shape[-1] == 12:
             yaw_rate[name] = np.abs(body_rates(logs["state"])[:, 2])
     trace = Trace(t=t, drone_names=names, states=states, extra=extra)
-    return trace, errors, commands, lyapunov, yaw_rate
+    return trace, errors, commands, lyapunov, yaw_rate, ratio

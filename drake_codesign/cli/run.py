@@ -33,6 +33,7 @@ from drake_codesign.pipeline import (
     RunOptions,
     check_segment_grid,
     control_period,
+    is_sampled_data,
     mission_certificate,
     run_codesign,
     sampled_only,
@@ -310,6 +311,14 @@ def summary_table(result: CodesignResult) -> str:
             f"{n} {_cell(o.max_yaw_rate, omega).strip()}" for n, o in result.drones.items()
         )
         lines.append(f"  body yaw rate |w_z| rad/s (bound {omega:.4f}, at the samples): {flown}")
+    if is_sampled_data(c):  # the proof's induction assumes the sample-time set at every sample
+        flown = ", ".join(
+            f"{n} {_cell(o.max_sample_V_ratio, 1.0).strip()}" for n, o in result.drones.items()
+        )
+        lines.append(
+            f"  sample-time set max_k c_k V_k (bound 1, at the {period:g} s control samples, "
+            f"start included): {flown}"
+        )
     tracking = ok[result.tracking_within_bound]
     lines.append(
         f"  chain: wind {ok[result.wind_within_assumption]}, margin {ok[result.planned_margin_met]}"
