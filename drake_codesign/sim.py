@@ -248,7 +248,10 @@ def log_period(sample_period: float, timing: ControlTiming) -> float:
     it at most both loops' periods (0.05 s / 5 = 0.01 s at the defaults)."""
     control = min(timing.tracking_period, timing.attitude_period)
     stride = max(1, math.ceil(sample_period / control - _STRIDE_TOLERANCE))
-    return sample_period / stride
+    period = sample_period / stride
+    # The control period itself when it is the same period, so that the dense log's Drake
+    # event times k * period are the flight computer's sample instants, the same numbers.
+    return control if abs(period - control) <= _STRIDE_TOLERANCE * control else period
 
 
 def max_abs_acceleration(trajectory: PiecewisePolynomial, duration: float) -> np.ndarray:
@@ -403,8 +406,8 @@ def simulate(
         raise ValueError(f"group_size must be an integer >= 1, got {group_size!r}")
     for first in range(0, len(names), group_size):
         group = names[first : first + group_size]
-        fleet = make_fleet_diagram(
-            {n: trajectories[n] for n in group}, stack, sample_period,
+        fleet = make_fleet_diagram(  # the sampled log is published on the dense grid below
+            {n: trajectories[n] for n in group}, stack, None,
             None if winds is None else {n: winds[n] for n in group}, dense_period=period,
         )  # fmt: skip
         simulator = Simulator(fleet.diagram)
@@ -412,14 +415,21 @@ def simulate(
         _set_initial_states(fleet, mission, simulator.get_mutable_context())
         groups.append((fleet, simulator))
     started, cpu_started = time.perf_counter(), time.process_time()
-    for _, simulator in groups:
+    for fleet, simulator in groups:
         simulator.Initialize()
+        fleet.sampled.publish(simulator.get_context())
     n_samples = int(round(duration / sample_period)) + 1
     chunk = max(1, int(round(1.0 / sample_period)))  # check for divergence every ~1 s
-    for k in range(chunk, n_samples - 1 + chunk, chunk):
-        t = min(k, n_samples - 1) * sample_period
-        for _, simulator in groups:  # in lockstep: a divergence is found at the same chunk
+    for j in range(1, n_samples):
+        # Sample j at the dense log's instant j * stride (the same number as Drake's event
+        # time of the dense log and the flight computer, not j * sample_period): after
+        # AdvanceTo, both logs hold the values from before the loops' update at t.
+        t = (j * stride) * period
+        for fleet, simulator in groups:  # in lockstep: a divergence is found at the same chunk
             simulator.AdvanceTo(t)
+            fleet.sampled.publish(simulator.get_context())
+        if j % chunk and j != n_samples - 1:
+            continue
         if any(_diverged_now(fleet, simulator.get_context()) for fleet, simulator in groups):
             for fleet, simulator in groups:  # the first UAV in mission order, as one Diagram
                 _check_divergence(fleet, simulator.get_context())
@@ -432,7 +442,7 @@ def simulate(
     log.debug("simulated %d UAVs for %.1f s in %.2f s", len(names), duration, wall_time)
     result = _result(
         [(fleet, simulator.get_context()) for fleet, simulator in groups], certificate,
-        n_samples, sample_period, stride, model, wall_time, wind_settings,
+        n_samples, period, stride, model, wall_time, wind_settings,
         error_acceleration_bound(trajectories, duration, model, parameters, certificate, wind),
     )  # fmt: skip
     return replace(result, cpu_time_s=cpu_time)
@@ -484,20 +494,21 @@ def _check_divergence(fleet: Fleet, context) -> None:
 
 def _result(
     flown: list[tuple[Fleet, object]], certificate: Certificate, n_samples: int,
-    sample_period: float, stride: int, model: str, wall_time: float, wind: WindSettings,
+    dense_period: float, stride: int, model: str, wall_time: float, wind: WindSettings,
     acceleration_bound: np.ndarray,
 ) -> SimulationResult:  # fmt: skip
     """Turns the logs of the ``flown`` (fleet, root context) pairs into a SimulationResult: the
     sampled logs' first ``n_samples`` samples as the trace, the dense logs' (``stride`` per
-    sample period) up to the same time as the dense trace; UAVs in the pairs' order."""
+    sample period, every ``dense_period`` s) up to the same time as the dense trace; UAVs in
+    the pairs' order. Both on one grid: the trace's t is the dense trace's every
+    ``stride``-th, the same numbers k * dense_period."""
+    dense_t = dense_period * np.arange((n_samples - 1) * stride + 1)
     sampled, errors, commands, _, _, _ = _log_trace(
         _read_logs([(fleet.sampled, context) for fleet, context in flown]), certificate,
-        n_samples, sample_period,
+        dense_t[::stride],
     )  # fmt: skip
-    n_dense = (n_samples - 1) * stride + 1
     dense, dense_errors, _, dense_lyapunov, dense_yaw_rate, dense_ratio = _log_trace(
-        _read_logs([(fleet.dense, context) for fleet, context in flown]), certificate,
-        n_dense, sample_period / stride,
+        _read_logs([(fleet.dense, context) for fleet, context in flown]), certificate, dense_t,
     )  # fmt: skip
     saturations, clamps = {}, {}
     for fleet, context in flown:
@@ -542,17 +553,17 @@ def _read_logs(logs: list[tuple[FleetLog, object]]) -> tuple[np.ndarray, dict]:
 
 
 def _log_trace(
-    read: tuple[np.ndarray, dict], certificate: Certificate, n: int, period: float
+    read: tuple[np.ndarray, dict], certificate: Certificate, t: np.ndarray
 ) -> tuple[Trace, dict[str, np.ndarray], dict[str, np.ndarray], dict[str, np.ndarray],
            dict[str, np.ndarray], dict[str, np.ndarray]]:  # fmt: skip
-    """The first ``n`` samples (every ``period`` s) of a fleet log ``read`` (:func:`_read_logs`)
+    """The first n samples, at the times ``t`` (n,) s, of a fleet log ``read`` (:func:`_read_logs`)
     as a Trace (accelerations NaN, i.e. absent, when the log has none), tracking errors (n, 8),
     when logged, commands (n, 3), the certificate's V at the controller's variables (n,) and,
     when the full plant state is logged, the body yaw rate |w_z| (n,), rad/s, and, for a
     sampled-data certificate, max_k c_k V_k (n,) (:func:`sample_time_ratio`)."""
-    t = period * np.arange(n)
+    n = t.shape[0]
     times, logged = read
-    if times.shape[0] < n or not np.allclose(times[:n], t, atol=1e-9):
+    if times.shape[0] < n or not np.allclose(times[:n], t, rtol=0.0, atol=1e-12):
         raise RuntimeError(f"logger sampled at {times[:5]}..., expected {t[:5]}...")
     names = tuple(logged)
     states = np.full((len(names), n, 9), np.nan)

@@ -9,8 +9,14 @@ and the clip and clamp counters. A change in the flight stack's arithmetic that 
 flight shows here.
 
 Re-record (only for an intended change of the flights, saying why in the commit):
-``PYTHONPATH=. python tests/test_sim_golden.py --record``; this fixture was recorded with
-``PYTHONPATH`` pointing at main's tree of commit 79dff42.
+``PYTHONPATH=. python tests/test_sim_golden.py --record``; this fixture was first recorded
+with ``PYTHONPATH`` pointing at main's tree of commit 79dff42, and re-recorded once when the
+sampled log moved onto the dense log's time grid (sim.csv's sample j at (5 j) * 0.01 s, not
+j * 0.05 s): the flights differed from the first recording only at the 12 samples where the
+two numbers differ (j = 3, 6, 12, ...), in the columns the loops' update at that instant
+changes (accelerations, rotor speeds, commands: now the values from before the update, as
+the dense log's), and elsewhere by rounding (positions and velocities 1e-14; rotor speeds
+relative 1e-12, or 5e-6 rad/s at a rotor near 0 rad/s).
 """
 
 from __future__ import annotations

@@ -27,7 +27,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.framework import Diagram, DiagramBuilder, TriggerType
 from pydrake.systems.primitives import (
     MatrixGain,
     Multiplexer,
@@ -214,6 +214,11 @@ class FleetLog:
         }
         return record.sample_times(), values
 
+    def publish(self, context) -> None:
+        """Logs one sample now, at the root ``context``'s time (a log built with period
+        None records only these)."""
+        self.logger.ForcedPublish(self.logger.GetMyContextFromRoot(context))
+
 
 @dataclass(frozen=True)
 class Fleet:
@@ -222,7 +227,8 @@ class Fleet:
     Attributes:
         diagram: the whole Diagram; its subsystems are named after the UAVs.
         uavs: UAV name -> its closed-loop subdiagram.
-        sampled: the log of :data:`LOGGED_PORTS` at the sample period.
+        sampled: the log of :data:`LOGGED_PORTS` at the sample period (or, built with
+            ``sample_period=None``, whenever :meth:`FleetLog.publish` is called).
         dense: the log of :data:`DENSE_PORTS` at the dense period.
     """
 
@@ -237,7 +243,8 @@ class Fleet:
 
 
 def _add_log(builder: DiagramBuilder, name: str, uavs: Mapping[str, Diagram], ports, period):
-    """A :class:`FleetLog` named ``name`` of the ``ports`` each UAV has, every ``period`` s."""
+    """A :class:`FleetLog` named ``name`` of the ``ports`` each UAV has, every ``period`` s
+    (None: only when :meth:`FleetLog.publish` is called)."""
     rows, logged = {}, []
     for uav_name, uav in uavs.items():
         rows[uav_name] = {}
@@ -248,9 +255,13 @@ def _add_log(builder: DiagramBuilder, name: str, uavs: Mapping[str, Diagram], po
     stack_ports = builder.AddNamedSystem(f"{name}_stack", Multiplexer([p.size() for p in logged]))
     for i, output in enumerate(logged):
         builder.Connect(output, stack_ports.get_input_port(i))
-    logger = builder.AddNamedSystem(
-        name, VectorLogSink(stack_ports.get_output_port().size(), period)
+    size = stack_ports.get_output_port().size()
+    sink = (
+        VectorLogSink(size, {TriggerType.kForced})
+        if period is None
+        else VectorLogSink(size, period)
     )
+    logger = builder.AddNamedSystem(name, sink)
     builder.Connect(stack_ports.get_output_port(), logger.get_input_port())
     return FleetLog(logger=logger, rows=rows)
 
@@ -258,7 +269,7 @@ def _add_log(builder: DiagramBuilder, name: str, uavs: Mapping[str, Diagram], po
 def make_fleet_diagram(
     trajectories: Mapping[str, PiecewisePolynomial],
     stack: FlightStack,
-    sample_period: float,
+    sample_period: float | None,
     winds: Mapping[str, PiecewisePolynomial] | None = None,
     dense_period: float | None = None,
 ) -> Fleet:
@@ -268,7 +279,11 @@ def make_fleet_diagram(
     Args:
         trajectories: UAV name -> planned position (3x1 PiecewisePolynomial), in order.
         stack: the flight stack every UAV uses.
-        sample_period: period of the sampled log, s (the trace's sample period).
+        sample_period: period of the sampled log, s (the trace's sample period); None: the
+            sampled log records only when :meth:`FleetLog.publish` is called (the
+            simulation publishes it on the dense grid, so that both logs share their
+            instants exactly: Drake's periodic times k * period of two periods, e.g.
+            3 * 0.05 and 15 * 0.01, can differ by a rounding step).
         winds: UAV name -> wind acceleration (3x1, m/s^2) over time; missing: no wind.
         dense_period: period of the dense log, s (:func:`drake_codesign.sim.log_period`: the
             control period, so that the errors are checked wherever the digital loops
@@ -286,7 +301,10 @@ def make_fleet_diagram(
     # A flat-rate certificate's errors need the rates and the yaw: the whole plant state.
     extra = ("state",) if MODES[stack.certificate.mode].rigid_body else ()
     sampled = _add_log(builder, "log", uavs, LOGGED_PORTS + extra, sample_period)
-    dense = _add_log(builder, "dense_log", uavs, DENSE_PORTS + extra, dense_period or sample_period)
+    dense_period = dense_period or sample_period
+    if dense_period is None:
+        raise ValueError("an on-demand sampled log needs a dense_period")
+    dense = _add_log(builder, "dense_log", uavs, DENSE_PORTS + extra, dense_period)
     diagram = builder.Build()
     diagram.set_name("fleet")
     return Fleet(diagram=diagram, uavs=uavs, sampled=sampled, dense=dense)
