@@ -12,7 +12,11 @@ period (the largest period that divides the mission's sample period and is at
 most the digital loops' periods, :func:`log_period`; 0.01 s by default, where
 every loop updates): positions, velocities, attitude, rotor speeds and the
 reference, not the accelerations (:attr:`SimulationResult.dense_trace`). The
-tracking errors and the flown robustness are measured on the dense log.
+tracking errors and the flown robustness are measured on the dense log. Both logs share
+one time grid, the same numbers: the dense log's Drake event times k * period (the flight
+computer's sample instants) and the sampled log published at k = stride * j (not at
+j * sample_period, which differs by a rounding step at some j), so that at every sample
+both hold the values from before the loops' update at that instant.
 Between two dense samples the position error is bounded in continuous time by
 :meth:`SimulationResult.position_error_bound`: the position error's derivative
 is the velocity error (for a C^1 reference; the planner's min-jerk splines are

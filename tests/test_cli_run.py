@@ -59,20 +59,31 @@ def test_report_has_every_group_against_its_bound_and_max_V_ratio(run_folder):
     certificate = Certificate.load(shipped_certificates()[report["certificate"]["name"]])
     assert certificate.mode == "flat-rate"  # its set also assumes |w_z| <= Omega
     omega = certificate.notes["rate_law"]["yaw_rate_limit"]
+    # a sampled-data certificate (the default, flat-rate-map0-calm-100hz) also has its
+    # sample-time set checked at the control samples
+    sampled = {"sample_V"} if "sampled" in certificate.notes else set()
     assert report["error_bounds"] == {
         "position": certificate.delta_position,
         "velocity": certificate.delta_velocity,
         "attitude": certificate.delta_attitude,
         "V_ratio": 1.0,
         "yaw_rate": omega,
+        **({"sample_V_ratio": 1.0} if sampled else {}),
     }
-    assert set(report["checked_at_samples_only"]) == {"velocity", "attitude", "V", "yaw_rate"}
+    assert (
+        set(report["checked_at_samples_only"])
+        == {"velocity", "attitude", "V", "yaw_rate"} | sampled
+    )
+    assert ("max_sample_V_ratio" in report) == bool(sampled)
     for name, errors in report["max_tracking_error"].items():
         assert 0.0 < report["max_V_ratio"][name] <= 1.0
         assert 0.0 < report["max_yaw_rate"][name] <= omega
+        if sampled:
+            assert 0.0 < report["max_sample_V_ratio"][name] <= 1.0
         checks = report["tracking_checks"][name]
         assert checks == {
-            "position": True, "velocity": True, "attitude": True, "V": True, "yaw_rate": True
+            "position": True, "velocity": True, "attitude": True, "V": True, "yaw_rate": True,
+            **dict.fromkeys(sampled, True),
         }  # fmt: skip
         assert errors["attitude"] <= certificate.delta_attitude
         assert errors["velocity"] <= certificate.delta_velocity
