@@ -12,7 +12,11 @@ period (the largest period that divides the mission's sample period and is at
 most the digital loops' periods, :func:`log_period`; 0.01 s by default, where
 every loop updates): positions, velocities, attitude, rotor speeds and the
 reference, not the accelerations (:attr:`SimulationResult.dense_trace`). The
-tracking errors and the flown robustness are measured on the dense log.
+tracking errors and the flown robustness are measured on the dense log. Both logs share
+one time grid, the same numbers: the dense log's Drake event times k * period (the flight
+computer's sample instants) and the sampled log published at k = stride * j (not at
+j * sample_period, which differs by a rounding step at some j), so that at every sample
+both hold the values from before the loops' update at that instant.
 Between two dense samples the position error is bounded in continuous time by
 :meth:`SimulationResult.position_error_bound`: the position error's derivative
 is the velocity error (for a C^1 reference; the planner's min-jerk splines are
@@ -60,6 +64,7 @@ from drake_codesign.control.certificate import Certificate
 from drake_codesign.control.coordinates import controller_variables
 from drake_codesign.control.flat_rate import body_rates, flat_rate_error
 from drake_codesign.control.modes import MODES
+from drake_codesign.control.sample_set import sample_levels, sample_time_ratio
 from drake_codesign.errors import InputError
 from drake_codesign.systems.diagram import Fleet, FleetLog, FlightStack, make_fleet_diagram
 from drake_codesign.systems.parameters import (
@@ -169,6 +174,11 @@ class SimulationResult:
         dense_yaw_rate: drone -> (m,) |w_z|, the body yaw rate at dense_trace.t, rad/s (the
             flat-rate certificates assume |w_z| <= Omega); empty when the log has no full
             plant state.
+        dense_sample_ratio: drone -> (m,) max_k c_k V_k at dense_trace.t, the per-block ratio
+            of a sampled-data certificate's sample-time set (:mod:`drake_codesign.control.
+            sample_set`; <= 1: inside it); the dense log's instants are the flight
+            computer's samples and its states the ones the law sampled. Empty for a
+            certificate without ``notes.sampled``.
     """
 
     trace: Trace
@@ -185,6 +195,7 @@ class SimulationResult:
     dense_lyapunov: dict[str, np.ndarray] = field(default_factory=dict)
     cpu_time_s: float = math.nan
     dense_yaw_rate: dict[str, np.ndarray] = field(default_factory=dict)
+    dense_sample_ratio: dict[str, np.ndarray] = field(default_factory=dict)
 
     def max_tracking_error(self) -> dict[str, dict[str, float]]:
         """drone -> max inf-norm of the position, velocity and attitude errors (m, m/s, rad).
@@ -224,6 +235,12 @@ class SimulationResult:
         allowance is claimed for V."""
         return {name: float(np.max(values) / eta) for name, values in self.dense_lyapunov.items()}
 
+    def max_sample_ratio(self) -> dict[str, float]:
+        """drone -> max over the dense log's samples (the flight computer's sample instants)
+        of max_k c_k V_k (no unit; <= 1: the sample-time set of a sampled-data certificate
+        held at every sample, the start included); empty without ``notes.sampled``."""
+        return {name: float(np.max(v)) for name, v in self.dense_sample_ratio.items()}
+
     def max_yaw_rate(self) -> dict[str, float]:
         """drone -> max over the dense log of the body yaw rate |w_z|, rad/s (at the samples
         only); drones without a logged plant state are left out."""
@@ -235,7 +252,10 @@ def log_period(sample_period: float, timing: ControlTiming) -> float:
     it at most both loops' periods (0.05 s / 5 = 0.01 s at the defaults)."""
     control = min(timing.tracking_period, timing.attitude_period)
     stride = max(1, math.ceil(sample_period / control - _STRIDE_TOLERANCE))
-    return sample_period / stride
+    period = sample_period / stride
+    # The control period itself when it is the same period, so that the dense log's Drake
+    # event times k * period are the flight computer's sample instants, the same numbers.
+    return control if abs(period - control) <= _STRIDE_TOLERANCE * control else period
 
 
 def max_abs_acceleration(trajectory: PiecewisePolynomial, duration: float) -> np.ndarray:
@@ -362,6 +382,7 @@ def simulate(
     duration = float(mission.horizon if duration is None else duration)
     sample_period = float(mission.planner.sample_period)
     check_parameters(certificate, parameters, certificate_source)
+    sample_levels(certificate, certificate_source)  # a malformed notes.sampled: one line
     if not (math.isfinite(wind) and wind >= 0):
         raise InputError("--wind", "", f"must be a finite number >= 0, got {wind!r}")
     if not duration >= sample_period:
@@ -389,8 +410,8 @@ def simulate(
         raise ValueError(f"group_size must be an integer >= 1, got {group_size!r}")
     for first in range(0, len(names), group_size):
         group = names[first : first + group_size]
-        fleet = make_fleet_diagram(
-            {n: trajectories[n] for n in group}, stack, sample_period,
+        fleet = make_fleet_diagram(  # the sampled log is published on the dense grid below
+            {n: trajectories[n] for n in group}, stack, None,
             None if winds is None else {n: winds[n] for n in group}, dense_period=period,
         )  # fmt: skip
         simulator = Simulator(fleet.diagram)
@@ -398,14 +419,21 @@ def simulate(
         _set_initial_states(fleet, mission, simulator.get_mutable_context())
         groups.append((fleet, simulator))
     started, cpu_started = time.perf_counter(), time.process_time()
-    for _, simulator in groups:
+    for fleet, simulator in groups:
         simulator.Initialize()
+        fleet.sampled.publish(simulator.get_context())
     n_samples = int(round(duration / sample_period)) + 1
     chunk = max(1, int(round(1.0 / sample_period)))  # check for divergence every ~1 s
-    for k in range(chunk, n_samples - 1 + chunk, chunk):
-        t = min(k, n_samples - 1) * sample_period
-        for _, simulator in groups:  # in lockstep: a divergence is found at the same chunk
+    for j in range(1, n_samples):
+        # Sample j at the dense log's instant j * stride (the same number as Drake's event
+        # time of the dense log and the flight computer, not j * sample_period): after
+        # AdvanceTo, both logs hold the values from before the loops' update at t.
+        t = (j * stride) * period
+        for fleet, simulator in groups:  # in lockstep: a divergence is found at the same chunk
             simulator.AdvanceTo(t)
+            fleet.sampled.publish(simulator.get_context())
+        if j % chunk and j != n_samples - 1:
+            continue
         if any(_diverged_now(fleet, simulator.get_context()) for fleet, simulator in groups):
             for fleet, simulator in groups:  # the first UAV in mission order, as one Diagram
                 _check_divergence(fleet, simulator.get_context())
@@ -418,7 +446,7 @@ def simulate(
     log.debug("simulated %d UAVs for %.1f s in %.2f s", len(names), duration, wall_time)
     result = _result(
         [(fleet, simulator.get_context()) for fleet, simulator in groups], certificate,
-        n_samples, sample_period, stride, model, wall_time, wind_settings,
+        n_samples, period, stride, model, wall_time, wind_settings,
         error_acceleration_bound(trajectories, duration, model, parameters, certificate, wind),
     )  # fmt: skip
     return replace(result, cpu_time_s=cpu_time)
@@ -470,20 +498,21 @@ def _check_divergence(fleet: Fleet, context) -> None:
 
 def _result(
     flown: list[tuple[Fleet, object]], certificate: Certificate, n_samples: int,
-    sample_period: float, stride: int, model: str, wall_time: float, wind: WindSettings,
+    dense_period: float, stride: int, model: str, wall_time: float, wind: WindSettings,
     acceleration_bound: np.ndarray,
 ) -> SimulationResult:  # fmt: skip
     """Turns the logs of the ``flown`` (fleet, root context) pairs into a SimulationResult: the
     sampled logs' first ``n_samples`` samples as the trace, the dense logs' (``stride`` per
-    sample period) up to the same time as the dense trace; UAVs in the pairs' order."""
-    sampled, errors, commands, _, _ = _log_trace(
+    sample period, every ``dense_period`` s) up to the same time as the dense trace; UAVs in
+    the pairs' order. Both on one grid: the trace's t is the dense trace's every
+    ``stride``-th, the same numbers k * dense_period."""
+    dense_t = dense_period * np.arange((n_samples - 1) * stride + 1)
+    sampled, errors, commands, _, _, _ = _log_trace(
         _read_logs([(fleet.sampled, context) for fleet, context in flown]), certificate,
-        n_samples, sample_period,
+        dense_t[::stride],
     )  # fmt: skip
-    n_dense = (n_samples - 1) * stride + 1
-    dense, dense_errors, _, dense_lyapunov, dense_yaw_rate = _log_trace(
-        _read_logs([(fleet.dense, context) for fleet, context in flown]), certificate,
-        n_dense, sample_period / stride,
+    dense, dense_errors, _, dense_lyapunov, dense_yaw_rate, dense_ratio = _log_trace(
+        _read_logs([(fleet.dense, context) for fleet, context in flown]), certificate, dense_t,
     )  # fmt: skip
     saturations, clamps = {}, {}
     for fleet, context in flown:
@@ -509,6 +538,7 @@ def _result(
         wind=wind,
         dense_lyapunov=dense_lyapunov,
         dense_yaw_rate=dense_yaw_rate,
+        dense_sample_ratio=dense_ratio,
     )
 
 
@@ -527,20 +557,21 @@ def _read_logs(logs: list[tuple[FleetLog, object]]) -> tuple[np.ndarray, dict]:
 
 
 def _log_trace(
-    read: tuple[np.ndarray, dict], certificate: Certificate, n: int, period: float
+    read: tuple[np.ndarray, dict], certificate: Certificate, t: np.ndarray
 ) -> tuple[Trace, dict[str, np.ndarray], dict[str, np.ndarray], dict[str, np.ndarray],
-           dict[str, np.ndarray]]:  # fmt: skip
-    """The first ``n`` samples (every ``period`` s) of a fleet log ``read`` (:func:`_read_logs`)
+           dict[str, np.ndarray], dict[str, np.ndarray]]:  # fmt: skip
+    """The first n samples, at the times ``t`` (n,) s, of a fleet log ``read`` (:func:`_read_logs`)
     as a Trace (accelerations NaN, i.e. absent, when the log has none), tracking errors (n, 8),
     when logged, commands (n, 3), the certificate's V at the controller's variables (n,) and,
-    when the full plant state is logged, the body yaw rate |w_z| (n,), rad/s."""
-    t = period * np.arange(n)
+    when the full plant state is logged, the body yaw rate |w_z| (n,), rad/s, and, for a
+    sampled-data certificate, max_k c_k V_k (n,) (:func:`sample_time_ratio`)."""
+    n = t.shape[0]
     times, logged = read
-    if times.shape[0] < n or not np.allclose(times[:n], t, atol=1e-9):
+    if times.shape[0] < n or not np.allclose(times[:n], t, rtol=0.0, atol=1e-12):
         raise RuntimeError(f"logger sampled at {times[:5]}..., expected {t[:5]}...")
     names = tuple(logged)
     states = np.full((len(names), n, 9), np.nan)
-    extra, errors, commands, lyapunov, yaw_rate = {}, {}, {}, {}, {}
+    extra, errors, commands, lyapunov, yaw_rate, ratio = {}, {}, {}, {}, {}, {}
     for i, name in enumerate(names):
         logs = {port: values[:, :n].T for port, values in logged[name].items()}
         state8, reference = logs["state8"], logs["reference"]
@@ -563,9 +594,12 @@ def _log_trace(
             )  # fmt: skip
         errors[name] = variables[:, 0:8]
         lyapunov[name] = np.asarray(certificate.V(variables), dtype=float).reshape(n)
+        at_samples = sample_time_ratio(certificate, variables)
+        if at_samples is not None:
+            ratio[name] = at_samples.reshape(n)
         if "command" in logs:
             commands[name] = logs["command"]
         if "state" in logs and logs["state"].shape[-1] == 12:
             yaw_rate[name] = np.abs(body_rates(logs["state"])[:, 2])
     trace = Trace(t=t, drone_names=names, states=states, extra=extra)
-    return trace, errors, commands, lyapunov, yaw_rate
+    return trace, errors, commands, lyapunov, yaw_rate, ratio
