@@ -26,7 +26,11 @@ workspace: {lower: [-5.0, -5.0, 0.0], upper: [5.0, 5.0, 5.0]}
 # Min-snap plans with jerk 5 and snap 40 (issue 12): the flat-rate certificates (roll and
 # pitch rates as states, torques the rotors can give) cover these limits; at jerk 10
 # the rotors leave no torque for the feedback (analysis/search_flat_rate.py).
-limits: {velocity: 1.0, acceleration: 2.0, jerk: 5.0, snap: 40.0}
+# Jerk 3.5, not 5: the 100 Hz hold is proven at map1 only up to jerk 3.5
+# (flat-rate-map1-calm-100hz), and it costs nothing: with 1 s min-snap segments the
+# snap limit binds first (|dp| <= 40 / 140 m per segment, jerk <= 11.96 |dp| = 3.42),
+# so the plan and its robustness (0.322 m) are those of jerk 5.
+limits: {velocity: 1.0, acceleration: 2.0, jerk: 3.5, snap: 40.0}
 planner: {segment_duration: 1.0, sample_period: 0.05, smoothing: 10, spline: min-snap}
 horizon: 20.0
 spec: >

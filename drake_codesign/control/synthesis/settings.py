@@ -264,6 +264,25 @@ PRESETS: dict[str, SynthesisSettings] = {
         hold_period=0.01,
         crackle=280.0,
     ),
+    # The 100 Hz hold proven at map1 (a 2, snap 40, crackle 7 * 40): only with jerk 3.5
+    # (jerk 5: the x block is infeasible on every multiplier) and rate_limit 0.3 (0.5:
+    # 71 mm, 0.2: 58 mm). A min-snap plan with 1 s segments and snap 40 has jerk <= 3.42
+    # (its displacement bound 40 / 140 binds before 3.5 / 11.96), so jerk 3.5 costs
+    # fbl-multi-mission nothing (docs/DESIGN.md).
+    "flat-rate-map1-calm-100hz": SynthesisSettings(
+        mode="flat-rate",
+        acceleration=2.0,
+        jerk=3.5,
+        snap=40.0,
+        wind=0.0,
+        angle_limit=0.1,
+        rate_limit=0.3,
+        thrust_deviation=0.1,
+        model="sampled",
+        objective="position",
+        hold_period=0.01,
+        crackle=280.0,
+    ),
     "flat-rate-map1-calm": SynthesisSettings(
         mode="flat-rate",
         acceleration=2.0,
