@@ -818,7 +818,7 @@ def fbl_multi_mission(n_drones: int = 4) -> Mission:
             "unsafe2": {"lower": [1.0, 1.0, 0.0], "upper": [2.0, 2.0, 4.0]},
         },
         "workspace": {"lower": [-5.0, -5.0, 0.0], "upper": [5.0, 5.0, 5.0]},
-        "limits": {"velocity": 1.0, "acceleration": 2.0, "jerk": 5.0, "snap": 40.0},  # YAML
+        "limits": {"velocity": 1.0, "acceleration": 2.0, "jerk": 3.5, "snap": 40.0},  # YAML
         "planner": {
             "segment_duration": 1.0,
             "sample_period": 0.05,

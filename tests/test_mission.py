@@ -39,7 +39,7 @@ def test_builtin_missions_load_with_the_team_limits():
     expected = {
         # issue 12: the Fly-by-Logic missions plan min-snap (the flat-rate certificates)
         "fbl-reach-avoid": ((0.75, 1.0, 5.0, 40.0), 50.0, 6.0, 2, "min-snap"),
-        "fbl-multi-mission": ((1.0, 2.0, 5.0, 40.0), 10.0, 20.0, 4, "min-snap"),
+        "fbl-multi-mission": ((1.0, 2.0, 3.5, 40.0), 10.0, 20.0, 4, "min-snap"),
         "reach-avoid": ((1.0, 1.0, 5.0, None), 50.0, 8.0, 2, "min-jerk"),
         "multi-mission": ((1.0, 1.0, 5.0, None), 10.0, 20.0, 4, "min-jerk"),
     }

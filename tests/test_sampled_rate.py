@@ -215,6 +215,43 @@ def test_fbl_reach_avoid_flies_the_certificate_that_proves_the_hold():
     assert "sampled" in certificate.notes
 
 
+def test_fbl_multi_mission_flies_the_certificate_that_proves_the_hold():
+    from drake_codesign.mission import load_mission
+    from drake_codesign.pipeline import mission_certificate
+
+    name, certificate = mission_certificate(load_mission("fbl-multi-mission"))
+    assert name == "flat-rate-map1-calm-100hz"
+    assert "sampled" in certificate.notes and certificate.assumptions.hold_period == PERIOD
+
+
+def test_fbl_multi_mission_jerk_limit_does_not_bind_its_min_snap_plan():
+    """The mission declares jerk 3.5 (what the map1 hold proof covers), not 5: with its 1 s
+    min-snap segments the snap limit 40 bounds every segment's displacement first, so both
+    jerk limits give the same planner constraint (the same plan and robustness)."""
+    from drake_codesign.mission import load_mission
+    from drake_codesign.planning.constraints import displacement_bound
+    from drake_codesign.planning.shapes import MIN_SNAP
+
+    mission = load_mission("fbl-multi-mission")
+    limits, T = mission.limits, mission.planner.segment_duration
+    assert limits.jerk == 3.5 and limits.snap == 40.0 and T == 1.0
+    declared = displacement_bound(T, limits.acceleration, limits.jerk, limits.snap, MIN_SNAP)
+    fbl = displacement_bound(T, limits.acceleration, 5.0, limits.snap, MIN_SNAP)
+    assert declared == fbl == limits.snap * T**4 / MIN_SNAP.peak_snap
+    assert MIN_SNAP.peak_jerk * declared / T**3 < limits.jerk  # the plan's jerk: 3.42
+
+
+def test_map1_100hz_preset_is_what_the_shipped_certificate_claims():
+    from drake_codesign.control.certificate import Certificate, shipped_certificates
+
+    settings = PRESETS["flat-rate-map1-calm-100hz"]
+    shipped = Certificate.load(shipped_certificates()["flat-rate-map1-calm-100hz"])
+    for key in ("acceleration", "jerk", "snap", "wind", "hold_period", "crackle"):
+        assert getattr(shipped.assumptions, key) == getattr(settings.assumptions(), key), key
+    assert settings.crackle >= min_snap_crackle(settings.snap, 1.0)
+    assert shipped.delta_position < 0.04
+
+
 def test_100_hz_flight_of_an_admissible_reference_from_the_sample_set_boundary():
     """The flight stack (FlightComputer at 100 Hz, rigid body) with the shipped sampled
     certificate, from a point on the sample-time set's boundary, a bang-bang snap reference
