@@ -425,6 +425,49 @@ def _shrunk_to_pass(block: AxisBlock, P: np.ndarray, K: np.ndarray) -> tuple[np.
     return P, margin
 
 
+def search_multipliers(block, grid, solve, shrink, max_pole_radius, progress) -> dict | None:
+    """The best candidate of one block over the multiplier ``grid``, then refined around the
+    best (:func:`~drake_codesign.control.synthesis.lmi.refined_multipliers`).
+
+    Args:
+        block: the block (an :class:`AxisBlock` or a rate block: what ``shrink`` and
+            :func:`pole_margin` take).
+        grid: the multipliers tried first.
+        solve: lam -> (P, K, status, solver, passes): the block's program at ``lam`` (P None
+            when it gave no point); ``passes`` the solver-side re-check (True when none).
+        shrink: (block, P, K) -> (P, margin), the near-miss shrink and the numpy re-check.
+        max_pole_radius: the closed-loop pole bound (None: none).
+        progress: called as progress(lam, extent or NaN, status, accepted, seconds, solver).
+    A candidate is kept when its re-check margin is >= 0, it passes, and its poles are in
+    range; the kept one with the smallest position extent wins. Returns a dict (P, K, lam,
+    margin, status, extent), or None when no candidate is kept.
+    """
+    best: dict = {}
+
+    def attempt(lam: float) -> float:
+        start = time.perf_counter()
+        P, K, status, used, passes = solve(lam)
+        ok, accepted, extent = False, False, math.nan
+        if P is not None and np.all(np.isfinite(P)) and np.all(np.isfinite(K)):
+            P, margin = shrink(block, P, K)
+            ok = margin >= 0 and passes and pole_margin(block, K, max_pole_radius) >= 0
+            if ok:
+                extent = float(math.sqrt(np.linalg.inv(P)[0, 0]))
+            if ok and (not best or extent < best["extent"]):
+                best.update(P=P, K=K, lam=lam, margin=margin, status=status, extent=extent)
+                accepted = True
+            if not ok:
+                status = "rejected"
+        if progress is not None:
+            progress(lam, extent, status, accepted, time.perf_counter() - start, used)
+        return extent if ok else math.inf
+
+    values = [attempt(lam) for lam in grid]
+    for lam in refined_multipliers(grid, values):
+        attempt(lam)
+    return best or None
+
+
 def solve_axis(
     block: AxisBlock, settings: SynthesisSettings, solvers: list, progress=None
 ) -> AxisSolution | None:
@@ -438,32 +481,14 @@ def solve_axis(
     the engine's SOS re-check of every stated condition and :func:`recheck` of (P, K).
     """
     began = time.perf_counter()
-    best: dict = {}
 
-    def attempt(lam: float) -> float:
-        start = time.perf_counter()
+    def solve(lam: float):
         P, K, status, used, sos_margin = _solve_block(block, lam, settings, solvers)
-        accepted, margin_ok, extent = False, False, math.nan
-        if P is not None and np.all(np.isfinite(P)) and np.all(np.isfinite(K)):
-            P, margin = _shrunk_to_pass(block, P, K)
-            extent = float(math.sqrt(np.linalg.inv(P)[0, 0]))
-            margin_ok = (
-                margin >= 0
-                and sos_margin > 0
-                and pole_margin(block, K, settings.max_pole_radius) >= 0
-            )
-            if margin_ok and (not best or extent < best["extent"]):
-                best.update(P=P, K=K, lam=lam, margin=margin, status=status, extent=extent)
-                accepted = True
-            if not margin_ok:
-                status = "rejected"
-        if progress is not None:
-            progress(lam, extent, status, accepted, time.perf_counter() - start, used)
-        return extent if margin_ok else math.inf
+        return P, K, status, used, sos_margin > 0
 
-    values = [attempt(lam) for lam in _LAMBDA_GRID]
-    for lam in refined_multipliers(_LAMBDA_GRID, values):
-        attempt(lam)
+    best = search_multipliers(
+        block, _LAMBDA_GRID, solve, _shrunk_to_pass, settings.max_pole_radius, progress
+    )
     if not best:
         return None
     return AxisSolution(

@@ -51,9 +51,9 @@ from drake_codesign.control.hold_allowance import (
     hold_allowance,
 )
 from drake_codesign.control.synthesis import engine
-from drake_codesign.control.synthesis.axes import pole_margin, solve_blocks
+from drake_codesign.control.synthesis.axes import search_multipliers, solve_blocks
 from drake_codesign.control.synthesis.engine import StepReport, SynthesisError
-from drake_codesign.control.synthesis.lmi import golden_section_argmax, refined_multipliers
+from drake_codesign.control.synthesis.lmi import golden_section_argmax
 from drake_codesign.control.synthesis.settings import SynthesisSettings
 from drake_codesign.control.synthesis.uncertain_model import InconsistentLimitsError
 
@@ -335,30 +335,14 @@ def solve_block(block: RateBlock, settings: SynthesisSettings, solvers, progress
     Returns the :class:`RateAxisSolution`, or None when no candidate passes :func:`recheck`.
     """
     began = time.perf_counter()
-    best: dict = {}
-
-    def attempt(lam: float) -> float:
-        start = time.perf_counter()
-        P, K, status, used = _solve_block(block, lam, settings, solvers)
-        ok, extent = False, math.nan
-        accepted = False
-        if P is not None and np.all(np.isfinite(P)) and np.all(np.isfinite(K)):
-            P, margin = _shrunk_to_pass(block, P, K)
-            ok = margin >= 0 and pole_margin(block, K, settings.max_pole_radius) >= 0
-            if ok:
-                extent = float(math.sqrt(np.linalg.inv(P)[0, 0]))
-            if ok and (not best or extent < best["extent"]):
-                best.update(P=P, K=K, lam=lam, margin=margin, status=status, extent=extent)
-                accepted = True
-            if not ok:
-                status = "rejected"
-        if progress is not None:
-            progress(lam, extent, status, accepted, time.perf_counter() - start, used)
-        return extent if ok else math.inf
-
-    values = [attempt(lam) for lam in _LAMBDA_GRID]
-    for lam in refined_multipliers(_LAMBDA_GRID, values):
-        attempt(lam)
+    best = search_multipliers(
+        block,
+        _LAMBDA_GRID,
+        lambda lam: (*_solve_block(block, lam, settings, solvers), True),
+        _shrunk_to_pass,
+        settings.max_pole_radius,
+        progress,
+    )
     if not best:
         return None
     return RateAxisSolution(block, best["P"], best["K"], best["lam"], best["margin"],
