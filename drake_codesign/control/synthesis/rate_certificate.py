@@ -95,6 +95,35 @@ def linear_polynomial(gains: np.ndarray) -> SparsePolynomial:
     return SparsePolynomial(np.eye(n, dtype=np.int64)[support], np.asarray(gains)[support])
 
 
+def _certificate(result, parts, groups: dict, feedback_limit: float, notes: dict) -> Certificate:
+    """The flat-rate Certificate of a synthesis ``result`` (its settings, (3, 10) gains K,
+    solver, wall time): V = max of ``parts`` with eta = 1, the linear controller of K, the
+    group bounds ``groups`` (m, m/s, ratio), the inputs bounded by the thrust deviation (N)
+    and ``feedback_limit`` (1/s^2)."""
+    s, kappa, V = result.settings, result.settings.thrust_deviation, feedback_limit
+    controller = {
+        "thrust": linear_polynomial(result.K[0]),
+        "u_x": linear_polynomial(result.K[1]),
+        "u_y": linear_polynomial(result.K[2]),
+    }
+    assumptions = replace(s.assumptions(), input_lower=(-kappa, -V, -V), input_upper=(kappa, V, V))
+    return Certificate(
+        mode="flat-rate",
+        variables=FLAT_RATE_VARIABLES,
+        V=MaxOfPolynomials(parts),
+        eta=1.0,
+        controller=controller,
+        delta=groups["all"],
+        delta_position=groups["position"],
+        delta_velocity=groups["velocity"],
+        delta_attitude=groups["attitude"],
+        assumptions=assumptions,
+        solver=result.solver,
+        solve_time_s=round(result.wall_time_s, 3),
+        notes=notes,
+    )
+
+
 def certificate_from_rate_axes(result: RateSynthesisResult) -> Certificate:
     """The flat-rate certificate of ``result`` (module docstring)."""
     s = result.settings
@@ -141,27 +170,7 @@ def certificate_from_rate_axes(result: RateSynthesisResult) -> Certificate:
         notes["hold_allowance_required"] = result.required.to_json()
         for b in result.blocks:
             notes["axes"][b.block.name]["ratio_drift_bound"] = b.block.input_disturbance
-    controller = {
-        "thrust": linear_polynomial(result.K[0]),
-        "u_x": linear_polynomial(result.K[1]),
-        "u_y": linear_polynomial(result.K[2]),
-    }
-    assumptions = replace(s.assumptions(), input_lower=(-kappa, -V, -V), input_upper=(kappa, V, V))
-    return Certificate(
-        mode="flat-rate",
-        variables=FLAT_RATE_VARIABLES,
-        V=MaxOfPolynomials(parts),
-        eta=1.0,
-        controller=controller,
-        delta=groups["all"],
-        delta_position=groups["position"],
-        delta_velocity=groups["velocity"],
-        delta_attitude=groups["attitude"],
-        assumptions=assumptions,
-        solver=result.solver,
-        solve_time_s=round(result.wall_time_s, 3),
-        notes=notes,
-    )
+    return _certificate(result, parts, groups, V, notes)
 
 
 def sampled_soundness(hold_period: float, crackle: float, levels) -> str:
@@ -238,24 +247,4 @@ def certificate_from_sampled(result) -> Certificate:
             for b in result.blocks
         },
     }
-    controller = {
-        "thrust": linear_polynomial(result.K[0]),
-        "u_x": linear_polynomial(result.K[1]),
-        "u_y": linear_polynomial(result.K[2]),
-    }
-    assumptions = replace(s.assumptions(), input_lower=(-kappa, -V, -V), input_upper=(kappa, V, V))
-    return Certificate(
-        mode="flat-rate",
-        variables=FLAT_RATE_VARIABLES,
-        V=MaxOfPolynomials(parts),
-        eta=1.0,
-        controller=controller,
-        delta=groups["all"],
-        delta_position=groups["position"],
-        delta_velocity=groups["velocity"],
-        delta_attitude=groups["attitude"],
-        assumptions=assumptions,
-        solver=result.solver,
-        solve_time_s=round(result.wall_time_s, 3),
-        notes=notes,
-    )
+    return _certificate(result, parts, groups, V, notes)
