@@ -243,6 +243,28 @@ def held_drift(
     return worst
 
 
+def _held_references(problem, a, n: int, rng) -> tuple[tuple, np.ndarray]:
+    """``n`` random references that stay within the assumptions ``a`` through a whole hold:
+    the sample's acceleration, jerk and snap scaled down by what a crackle of
+    ``a.crackle`` (m/s^5) adds over ``a.hold_period`` s; returns ((acceleration, jerk, snap,
+    psi, w_z) as :meth:`problem.references` gives them, (n, 3) crackle of +-a.crackle)."""
+    h = a.hold_period
+    keep = {
+        "acceleration": a.acceleration - (a.jerk * h + a.snap * h**2 / 2 + a.crackle * h**3 / 6),
+        "jerk": a.jerk - (a.snap * h + a.crackle * h**2 / 2),
+        "snap": a.snap - a.crackle * h,
+    }
+    acceleration, jerk, snap, psi, w_z = problem.references(n, rng)
+    reference = (
+        acceleration * max(keep["acceleration"], 0.0) / a.acceleration,
+        jerk * max(keep["jerk"], 0.0) / a.jerk,
+        snap * max(keep["snap"], 0.0) / a.snap,
+        psi,
+        w_z,
+    )
+    return reference, rng.choice([-1.0, 1.0], (n, 3)) * a.crackle
+
+
 def _hold_checks(problem: _Problem, options: VerifyOptions, source: str, rng, say):
     """The two hold checks of the module docstring (a certificate with hold_period)."""
     from drake_codesign.control.synthesis.rate_axes import allowance_of, rate_blocks, recheck
@@ -299,20 +321,7 @@ def _hold_checks(problem: _Problem, options: VerifyOptions, source: str, rng, sa
     say(f"held law: {n} holds of {a.hold_period:g} s on the rigid body")
     inside = problem.boundary(n, rng) * rng.uniform(0.0, 0.98, (n, 1))
     h = a.hold_period
-    shrink = {
-        "acceleration": a.acceleration - (a.jerk * h + a.snap * h**2 / 2 + a.crackle * h**3 / 6),
-        "jerk": a.jerk - (a.snap * h + a.crackle * h**2 / 2),
-        "snap": a.snap - a.crackle * h,
-    }
-    acceleration, jerk, snap, psi, w_z = problem.references(n, rng)
-    reference = (
-        acceleration * max(shrink["acceleration"], 0.0) / a.acceleration,
-        jerk * max(shrink["jerk"], 0.0) / a.jerk,
-        snap * max(shrink["snap"], 0.0) / a.snap,
-        psi,
-        w_z,
-    )
-    crackle = rng.choice([-1.0, 1.0], (n, 3)) * a.crackle
+    reference, crackle = _held_references(problem, a, n, rng)
     drift = held_drift(inside, reference, crackle, gains, problem.law, h)
     margin = min(
         float((carried.ratio_drift - drift["ratio"]).min()),
@@ -428,20 +437,7 @@ def _sampled_checks(problem: _Problem, options: VerifyOptions, source: str, rng,
     say(f"held law: {m} holds of {a.hold_period:g} s on the rigid body")
     start = problem.boundary(m, rng) * sample_scale
     h = a.hold_period
-    keep = {
-        "acceleration": a.acceleration - (a.jerk * h + a.snap * h**2 / 2 + a.crackle * h**3 / 6),
-        "jerk": a.jerk - (a.snap * h + a.crackle * h**2 / 2),
-        "snap": a.snap - a.crackle * h,
-    }
-    acceleration, jerk, snap, psi, w_z = problem.references(m, rng)
-    reference = (
-        acceleration * max(keep["acceleration"], 0.0) / a.acceleration,
-        jerk * max(keep["jerk"], 0.0) / a.jerk,
-        snap * max(keep["snap"], 0.0) / a.snap,
-        psi,
-        w_z,
-    )
-    crackle = rng.choice([-1.0, 1.0], (m, 3)) * a.crackle
+    reference, crackle = _held_references(problem, a, m, rng)
     flights = held_errors(start, reference, crackle, gains, problem.law, h, _HOLD_SUBSTEPS)
     between = problem.values(flights.reshape(-1, 10)).max()
     last = flights[:, -1]
