@@ -183,6 +183,40 @@ def feedback_gains(certificate: Certificate) -> np.ndarray:
     )  # fmt: skip
 
 
+def held_flight(error, reference, crackle, gains, law: RateLawParameters, period, substeps):
+    """The rigid body flown for ``period`` s with the law's wrench held, step by step.
+
+    From plant states with errors ``error`` (n, 10) and the reference (a, j, s (n, 3), yaw
+    psi (n,), body yaw rate w_z (n,)) at the sample, the wrench of the law with feedback
+    ``gains`` (3, 10) is held while the reference moves with constant ``crackle`` (n, 3),
+    m/s^5. Yields, after each of the ``substeps`` RK4 steps, the plant states x (n, 12), the
+    held wrench, and the reference (p, v, a, j, s) relative to the sample's position and
+    velocity (each (n, 3)).
+    """
+    acceleration, jerk, snap, psi, w_z = reference
+    zero = np.zeros((len(error), 3))
+    state = state_from_error(error, zero, zero, acceleration, jerk, psi, w_z, law.g)
+    held = flat_rate_wrench(state, error @ gains.T, acceleration, jerk, snap, law)
+
+    def flow(x):
+        return rigid_body_rates(x, held, zero, law)
+
+    dt = period / substeps
+    x = state
+    for k in range(substeps):
+        k1 = flow(x)
+        k2 = flow(x + 0.5 * dt * k1)
+        k3 = flow(x + 0.5 * dt * k2)
+        k4 = flow(x + dt * k3)
+        x = x + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+        t, c = (k + 1) * dt, crackle
+        p = acceleration * t**2 / 2 + jerk * t**3 / 6 + snap * t**4 / 24 + c * t**5 / 120
+        v = acceleration * t + jerk * t**2 / 2 + snap * t**3 / 6 + c * t**4 / 24
+        a = acceleration + jerk * t + snap * t**2 / 2 + c * t**3 / 6
+        j = jerk + snap * t + c * t**2 / 2
+        yield x, held, (p, v, a, j, snap + c * t)
+
+
 def held_drift(
     error: np.ndarray,
     reference: tuple[np.ndarray, ...],
@@ -205,35 +239,15 @@ def held_drift(
         per point (n,): ``ratio`` max |w| (1/s^2, the e9/e10 rows), ``thrust`` max
         |delta_f| (m/s^2, the e6 row), ``velocity`` max |delta_f r_x|, |delta_f r_y|.
     """
-    acceleration, jerk, snap, psi, w_z = reference
-    n = len(error)
+    n, g = len(error), law.g
     zero = np.zeros((n, 3))
-    g = law.g
-    state = state_from_error(error, zero, zero, acceleration, jerk, psi, w_z, g)
-    held = flat_rate_wrench(state, error @ gains.T, acceleration, jerk, snap, law)
-
-    def flow(x):
-        return rigid_body_rates(x, held, zero, law)
-
     worst = {"ratio": np.zeros(n), "thrust": np.zeros(n), "velocity": np.zeros(n)}
-    dt = period / substeps
-    x = state
-    for k in range(substeps):
-        k1 = flow(x)
-        k2 = flow(x + 0.5 * dt * k1)
-        k3 = flow(x + 0.5 * dt * k2)
-        k4 = flow(x + dt * k3)
-        x = x + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
-        t = (k + 1) * dt
-        c = crackle
-        p = acceleration * t**2 / 2 + jerk * t**3 / 6 + snap * t**4 / 24 + c * t**5 / 120
-        v = acceleration * t + jerk * t**2 / 2 + snap * t**3 / 6 + c * t**4 / 24
-        a = acceleration + jerk * t + snap * t**2 / 2 + c * t**3 / 6
-        j = jerk + snap * t + c * t**2 / 2
-        s = snap + c * t
+    for x, held, (p, v, a, j, s) in held_flight(
+        error, reference, crackle, gains, law, period, substeps
+    ):
         e = flat_rate_error(x, p, v, a, j, g)
         law_wrench = flat_rate_wrench(x, e @ gains.T, a, j, s, law)
-        change = flow(x) - rigid_body_rates(x, law_wrench, zero, law)
+        change = rigid_body_rates(x, held, zero, law) - rigid_body_rates(x, law_wrench, zero, law)
         h = 1e-4
         d = (flat_rate_error(x + h * change, p, v, a, j, g)
              - flat_rate_error(x - h * change, p, v, a, j, g)) / (2 * h)  # fmt: skip

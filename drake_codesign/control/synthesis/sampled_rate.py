@@ -61,12 +61,7 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.solvers import MathematicalProgram
 
-from drake_codesign.control.flat_rate import (
-    flat_rate_error,
-    flat_rate_wrench,
-    rigid_body_rates,
-    state_from_error,
-)
+from drake_codesign.control.flat_rate import flat_rate_error
 from drake_codesign.control.hold_allowance import HoldInfeasibleError, ratio_jerk_bound
 from drake_codesign.control.hold_allowance import _geometry as _geometry_rate
 from drake_codesign.control.synthesis import engine
@@ -79,6 +74,7 @@ from drake_codesign.control.synthesis.rate_axes import (
     rate_blocks,
 )
 from drake_codesign.control.synthesis.settings import SynthesisSettings
+from drake_codesign.control.verify_rate import held_flight
 
 _TIGHTEN = 1e-5
 _ROUND_UP = 1.0 + 1e-9
@@ -458,26 +454,6 @@ def held_errors(
     ``gains`` (3, 10) is held for ``period`` s while the reference moves with constant
     ``crackle`` (n, 3), m/s^5; RK4 with ``substeps`` steps, the errors at every step.
     """
-    acceleration, jerk, snap, psi, w_z = reference
-    zero = np.zeros((len(error), 3))
-    state = state_from_error(error, zero, zero, acceleration, jerk, psi, w_z, law.g)
-    held = flat_rate_wrench(state, error @ gains.T, acceleration, jerk, snap, law)
-
-    def flow(x):
-        return rigid_body_rates(x, held, zero, law)
-
-    dt = period / substeps
-    x, out = state, [error]
-    for k in range(substeps):
-        k1 = flow(x)
-        k2 = flow(x + 0.5 * dt * k1)
-        k3 = flow(x + 0.5 * dt * k2)
-        k4 = flow(x + dt * k3)
-        x = x + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
-        t, c = (k + 1) * dt, crackle
-        p = acceleration * t**2 / 2 + jerk * t**3 / 6 + snap * t**4 / 24 + c * t**5 / 120
-        v = acceleration * t + jerk * t**2 / 2 + snap * t**3 / 6 + c * t**4 / 24
-        a = acceleration + jerk * t + snap * t**2 / 2 + c * t**3 / 6
-        j = jerk + snap * t + c * t**2 / 2
-        out.append(flat_rate_error(x, p, v, a, j, law.g))
+    steps = held_flight(error, reference, crackle, gains, law, period, substeps)
+    out = [error] + [flat_rate_error(x, p, v, a, j, law.g) for x, _, (p, v, a, j, _) in steps]
     return np.stack(out, axis=1)
