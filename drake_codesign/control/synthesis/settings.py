@@ -151,6 +151,43 @@ class SynthesisSettings:
         )
 
 
+# Flat-rate mode (drake_codesign.control.flat_rate): roll/pitch rates are states, the
+# torques come from the rotors (rotor budget). Needs a min-snap plan (snap bound).
+# angle_limit, rate_limit, thrust_deviation and the pole radius by a grid search for
+# the smallest delta_position (analysis/search_flat_rate.py). In wind 0.5 the best at
+# map0 (angle 0.2, rate 0.8, thrust 0.36) bounds the position by 0.28 m, more than any
+# built-in mission carries: not a preset (docs/DESIGN.md); none at map1.
+_FLAT_RATE_MAP0_CALM = SynthesisSettings(
+    mode="flat-rate",
+    acceleration=1.0,
+    jerk=5.0,
+    snap=40.0,
+    wind=0.0,
+    angle_limit=0.1,
+    rate_limit=0.5,
+    thrust_deviation=0.1,
+    model="axes",
+    objective="position",
+    max_pole_radius=20.0,
+)
+_FLAT_RATE_MAP1_CALM = SynthesisSettings(
+    mode="flat-rate",
+    acceleration=2.0,
+    jerk=5.0,
+    snap=40.0,
+    wind=0.0,
+    angle_limit=0.1,
+    rate_limit=0.5,
+    thrust_deviation=0.1,
+    model="axes",
+    objective="position",
+    max_pole_radius=20.0,
+)
+# The 100 Hz hold proven in discrete time (model "sampled"): min-snap plans with 1 s
+# segments, crackle 7 * 40 m/s^5, a 10 ms hold; the sampled synthesis has no pole bound.
+_HOLD = {"model": "sampled", "max_pole_radius": None, "hold_period": 0.01, "crackle": 280.0}
+
+
 # Measured choices (analysis/bench_sos.py, drake-codesign verify, full-plant flights of
 # the built-in missions). Every improved certificate uses the per-axis model (`axes`):
 # proofs for the true dynamics. angle_limit and thrust_deviation were chosen by a grid
@@ -230,72 +267,14 @@ PRESETS: dict[str, SynthesisSettings] = {
         objective="position",
         max_pole_radius=10.0,
     ),
-    # Flat-rate mode (drake_codesign.control.flat_rate): roll/pitch rates are states, the
-    # torques come from the rotors (rotor budget). Needs a min-snap plan (snap bound).
-    # angle_limit, rate_limit, thrust_deviation and the pole radius by a grid search for
-    # the smallest delta_position (analysis/search_flat_rate.py). In wind 0.5 the best at
-    # map0 (angle 0.2, rate 0.8, thrust 0.36) bounds the position by 0.28 m, more than any
-    # built-in mission carries: not a preset (docs/DESIGN.md); none at map1.
-    "flat-rate-map0-calm": SynthesisSettings(
-        mode="flat-rate",
-        acceleration=1.0,
-        jerk=5.0,
-        snap=40.0,
-        wind=0.0,
-        angle_limit=0.1,
-        rate_limit=0.5,
-        thrust_deviation=0.1,
-        model="axes",
-        objective="position",
-        max_pole_radius=20.0,
-    ),
-    # The 100 Hz hold proven in discrete time (min-snap, 1 s segments: crackle 7 * 40).
-    "flat-rate-map0-calm-100hz": SynthesisSettings(
-        mode="flat-rate",
-        acceleration=1.0,
-        jerk=5.0,
-        snap=40.0,
-        wind=0.0,
-        angle_limit=0.1,
-        rate_limit=0.5,
-        thrust_deviation=0.1,
-        model="sampled",
-        objective="position",
-        hold_period=0.01,
-        crackle=280.0,
-    ),
-    # The 100 Hz hold proven at map1 (a 2, snap 40, crackle 7 * 40): only with jerk 3.5
-    # (jerk 5: the x block is infeasible on every multiplier) and rate_limit 0.3 (0.5:
-    # 71 mm, 0.2: 58 mm). A min-snap plan with 1 s segments and snap 40 has jerk <= 3.42
-    # (its displacement bound 40 / 140 binds before 3.5 / 11.96), so jerk 3.5 costs
-    # fbl-multi-mission nothing (docs/DESIGN.md).
-    "flat-rate-map1-calm-100hz": SynthesisSettings(
-        mode="flat-rate",
-        acceleration=2.0,
-        jerk=3.5,
-        snap=40.0,
-        wind=0.0,
-        angle_limit=0.1,
-        rate_limit=0.3,
-        thrust_deviation=0.1,
-        model="sampled",
-        objective="position",
-        hold_period=0.01,
-        crackle=280.0,
-    ),
-    "flat-rate-map1-calm": SynthesisSettings(
-        mode="flat-rate",
-        acceleration=2.0,
-        jerk=5.0,
-        snap=40.0,
-        wind=0.0,
-        angle_limit=0.1,
-        rate_limit=0.5,
-        thrust_deviation=0.1,
-        model="axes",
-        objective="position",
-        max_pole_radius=20.0,
-    ),
+    "flat-rate-map0-calm": _FLAT_RATE_MAP0_CALM,
+    "flat-rate-map0-calm-100hz": replace(_FLAT_RATE_MAP0_CALM, **_HOLD),
+    # At map1 only with jerk 3.5 (jerk 5: the x block is infeasible on every multiplier) and
+    # rate_limit 0.3 (0.5: 71 mm, 0.2: 58 mm). A min-snap plan with 1 s segments and snap
+    # 40 has jerk <= 3.42 (its displacement bound 40 / 140 binds before 3.5 / 11.96), so
+    # jerk 3.5 costs fbl-multi-mission nothing (docs/DESIGN.md).
+    "flat-rate-map1-calm-100hz": replace(_FLAT_RATE_MAP1_CALM, jerk=3.5, rate_limit=0.3, **_HOLD),
+    "flat-rate-map1-calm": _FLAT_RATE_MAP1_CALM,
 }
 
 
