@@ -7,6 +7,7 @@ from importlib.metadata import PackageNotFoundError, version
 from typing import Any
 
 from drake_codesign import __version__
+from drake_codesign.control.proof_scope import proof_scope
 from drake_codesign.pipeline import CodesignResult, is_sampled_data, sampled_only, yaw_rate_limit
 
 
@@ -32,6 +33,9 @@ def build_report(result: CodesignResult) -> dict[str, Any]:
     certificate = result.certificate
     omega = yaw_rate_limit(certificate)  # flat-rate: the set assumes |w_z| <= Omega
     planning = result.plan.report_fields()
+    scope = proof_scope(
+        certificate, result.simulation.dense_trace.sample_period, result.simulation.model
+    )
     report: dict[str, Any] = {
         "mission": result.mission.name,
         "delta": certificate.delta,
@@ -59,6 +63,9 @@ def build_report(result: CodesignResult) -> dict[str, Any]:
             "delta_velocity": certificate.delta_velocity,
             "delta_attitude": certificate.delta_attitude,
             "assumptions": certificate.to_json()["assumptions"],
+            "proof": certificate.proof,
+            "claim": scope.claim,
+            "proof_covers_flight": scope.covers_flight,
         },
         "required_margin": result.margin,
         "simulated_robustness_sampled": result.simulated_robustness_sampled,

@@ -89,6 +89,17 @@ def test_report_has_every_group_against_its_bound_and_max_V_ratio(run_folder):
         assert errors["velocity"] <= certificate.delta_velocity
 
 
+def test_report_says_what_the_proof_covers(run_folder):
+    """The default certificate (sampled-data flat-rate) proves the 100 Hz hold: its proof
+    is about the flown stack."""
+    certificate = json.loads((run_folder / "report.json").read_text())["certificate"]
+    assert certificate["name"] == "flat-rate-map0-calm-100hz"
+    assert certificate["proof"] is True and certificate["proof_covers_flight"] is True
+    assert certificate["claim"] == (
+        "proof for the rigid body under the rate law sampled and held for <= 0.01 s"
+    )
+
+
 @pytest.mark.parametrize(
     "trace, field", [("sim_dense.csv", "simulated_robustness"),
                      ("sim.csv", "simulated_robustness_sampled")],

@@ -25,6 +25,7 @@ from drake_codesign.cli.progress import ProgressLine
 from drake_codesign.cluster import check_cluster_options
 from drake_codesign.control.certificate import Certificate, shipped_certificates
 from drake_codesign.control.modes import MODES
+from drake_codesign.control.proof_scope import proof_scope
 from drake_codesign.errors import ChainFailedError, InputError, NoSolutionError
 from drake_codesign.mission import Mission, load_mission
 from drake_codesign.outputs import staged_output
@@ -86,7 +87,7 @@ def run(args: argparse.Namespace) -> int:
             ) from None
         finally:
             progress.close()
-        _write_outputs(staging, result, html=not args.no_html)
+        write_outputs(staging, result, html=not args.no_html)
     print(summary_table(result))
     log.info("outputs in %s", out)
     shortfall = result.margin - result.plan.robustness
@@ -201,7 +202,7 @@ def _synthesize(mission: Mission, wind: float) -> tuple[str, Certificate, float]
     return label, certificate, time.perf_counter() - started
 
 
-def _write_outputs(folder: Path, result: CodesignResult, html: bool) -> None:
+def write_outputs(folder: Path, result: CodesignResult, html: bool) -> None:
     """Writes every output file of a run into ``folder``."""
     from drake_codesign.trace import write_trace
     from drake_codesign.viz.figures import save_figures
@@ -270,17 +271,7 @@ def summary_table(result: CodesignResult) -> str:
     c = result.certificate
     ok = {True: "ok", False: "FAIL"}
     period = result.simulation.dense_trace.sample_period  # the control period, s
-    model = (
-        f"rigid body under the continuous-time rate law; flown sampled every {period:g} s, "
-        "which is checked, not proven"
-        if MODES[c.mode].rigid_body
-        else "8-state model"
-    )
-    if MODES[c.mode].rigid_body and c.assumptions.hold_period is not None:
-        model = (
-            f"rigid body under the rate law sampled and held for <= {c.assumptions.hold_period:g} s"
-        )
-    claim = f"proof for the {model}" if c.proof else "numerically checked, not a proof"
+    claim = proof_scope(c, period).claim
     attitude_unit = MODES[c.mode].attitude_unit
     lines = [
         f"mission {result.mission.name}: certificate {result.certificate_name} "
