@@ -1,145 +1,309 @@
 """The paper's case studies and Fly-by-Logic's original missions, end to end, next to the paper.
 
-Runs the co-design procedure (plan with the certificate's margin, fly in the
-Drake Diagram, check the specification on the flight) for:
+Runs the co-design procedure (plan with the certificate's margin, fly the rotor-level
+Drake Diagram, check every link of the guarantee chain) once per row of ROWS: a mission,
+a certificate and a random wind bound (m/s^2 per axis, seed 1). A row's certificate is
+a shipped certificate's name, a mode (its tightest shipped certificate covering the
+mission, as ``select_certificate``) or ``auto``: the one ``drake-codesign run`` picks
+for the mission and wind. Rows that resolve to the same (mission, certificate, wind)
+are flown once and shown once.
 
-- the paper's 2-UAV timed reach-avoid and 4-UAV multi-mission on the paper-scale
-  maps (``reach-avoid``, ``multi-mission``), once with the paper-mode certificate
-  (the paper's controller structure) and once with the improved one;
-- Fly-by-Logic's original map0 reach-avoid and map1 multi-mission
-  (``fbl-reach-avoid``, ``fbl-multi-mission``) with the improved certificate --
-  with the paper's delta these cannot be certified at all, and the table says so --,
-  with the flat-rate certificates (the rotor-level model; these missions plan min-snap)
-  and with the flat-mode certificates in random wind 0.5 m/s^2.
+Each row writes ``run``'s outputs (plan.csv, sim.csv, sim_dense.csv, report.json,
+figures, replay.html) under ``--out/<mission>-<certificate>[-wind<w>]``, and its line of
+the table is read from that report.json alone: per group (position, velocity, attitude
+in the certificate's coordinates, yaw rate for flat-rate certificates) the largest error
+flown over the UAVs against the certificate's bound, max V/eta, the sampled-data
+certificates' sample-time ratio, mixer clamps and saturation events over the UAVs, the
+robustness (margin, planned, flown) and the chain's verdict, and whether the
+certificate's proof covers the flown stack ("proven") or the flight is "checked, not
+proven" (report.json ``certificate.proof_covers_flight`` and ``claim``).
 
-It prints one table with the paper's numbers beside ours and writes each run's
-outputs (plan.csv, sim.csv, report.json, figures, replay.html) under --out. Per row:
-the largest position and attitude errors flown over the UAVs, the certificate's
-attitude bound and the largest V/eta (above 1: the flight left the certified set, and
-the chain FAILs, issue 12).
-The paper's maps, limits and input bounds are not published, so its robustness
-values are not expected to match to the digit; see README "Case studies".
+``--rows PATTERN...`` keeps the rows matching a pattern (fnmatch) on
+``mission:certificate:wind`` (the certificate as written in ROWS or as resolved, e.g.
+``'fbl-*:auto:0.5'``), or, without a colon, on the mission or certificate name.
+``--reuse`` reads a row's existing report.json (same mission, certificate and wind)
+instead of flying it again. ``--markdown FILE`` writes the table as README "Case
+studies" shows it, with its legend.
+
+The paper's maps, limits and input bounds are not published, so its robustness values
+are not expected to match to the digit; see README "Case studies" and docs/RESEARCH.md.
 """
 
 from __future__ import annotations
 
 import argparse
+import fnmatch
 import json
 from pathlib import Path
 
-from drake_codesign.control.certificate import Certificate, select_certificate
+from drake_codesign.control.certificate import (
+    Certificate,
+    select_certificate,
+    shipped_certificates,
+)
+from drake_codesign.control.modes import MODES
 from drake_codesign.errors import InputError
-from drake_codesign.mission import load_mission
-from drake_codesign.pipeline import RunOptions, run_codesign
-from drake_codesign.report import build_report
-from drake_codesign.stl import required_margin
+from drake_codesign.mission import Mission, load_mission
+from drake_codesign.pipeline import RunOptions, control_period, mission_certificate
 
-PAPER = {
-    "reach-avoid": {"planned_robustness": 1.88, "delta": 1.75},
-    "multi-mission": {"planned_robustness": 1.85, "delta": 1.75},
+PAPER = {"reach-avoid": 1.88, "multi-mission": 1.85}  # the paper's planned robustness, m
+PLACE = {
+    "reach-avoid": "paper scale",
+    "multi-mission": "paper scale",
+    "fbl-reach-avoid": "map0",
+    "fbl-multi-mission": "map1",
 }
-RUNS = [  # (mission, certificate mode, random wind bound m/s^2 on the rotor-level plant)
+ROWS = (  # (mission, certificate: shipped name, mode or "auto", wind bound m/s^2)
+    ("reach-avoid", "auto", 0.0),
     ("reach-avoid", "paper", 0.0),
     ("reach-avoid", "improved", 0.0),
+    ("multi-mission", "auto", 0.0),
     ("multi-mission", "paper", 0.0),
     ("multi-mission", "improved", 0.0),
     ("fbl-reach-avoid", "paper", 0.0),
     ("fbl-reach-avoid", "improved", 0.0),
+    ("fbl-reach-avoid", "flat-rate-map0-calm", 0.0),  # continuous-time flat-rate
+    ("fbl-reach-avoid", "auto", 0.0),  # flat-rate-map0-calm-100hz today
     ("fbl-multi-mission", "paper", 0.0),
     ("fbl-multi-mission", "improved", 0.0),
-    ("fbl-reach-avoid", "flat-rate", 0.0),
-    ("fbl-multi-mission", "flat-rate", 0.0),
+    ("fbl-multi-mission", "flat-rate-map1-calm", 0.0),
+    ("fbl-multi-mission", "auto", 0.0),  # flat-rate-map1-calm-100hz today
     ("fbl-reach-avoid", "flat", 0.5),
+    ("fbl-reach-avoid", "auto", 0.5),  # flat-map0 today
     ("fbl-multi-mission", "flat", 0.5),
-]
+    ("fbl-multi-mission", "auto", 0.5),  # flat-map1 today
+)
 WIND_SEED = 1
+COLUMNS = (
+    "mission", "certificate", "proof", "wind", "delta", "pos m", "pos cont m", "vel m/s",
+    "att", "yaw rate rad/s", "V/eta", "sample V", "clamps", "sat", "margin",
+    "planned (cont)", "paper", "flown", "chain",
+)  # fmt: skip
+LEGEND = """\
+One row per (mission, certificate, wind), flown on the rotor-level plant (rigid body,
+100 Hz rate loop, mixer); every number is read from the row's report.json. Group cells
+are "flown / bound": the largest error over the UAVs (the dense 10 ms log) and the
+certificate's bound, in the certificate's error coordinates: pos (m; pos cont: the
+continuous-time position bound, dense maximum plus the between-samples allowance, which
+the chain checks against the same bound), vel (m/s), att (rad; "ratio" for the flat and
+flat-rate certificates, whose attitude error is the thrust-direction ratio error), yaw
+rate |w_z| (rad/s, the flat-rate set's Omega), V/eta (the largest V/eta, bound 1) and
+sample V (sampled-data certificates: max_k c_k V_k at the control samples, bound 1; -
+for the others). clamps / sat: mixer samples with a rotor speed clamped / controller
+samples with an input clipped, summed over the UAVs. delta: the certificate's bound on
+all components; margin: the robustness the plan needs; planned: the plan's robustness at
+the samples and (cont) its certified continuous-time lower bound; paper: the paper's
+planned robustness; flown: the flight's robustness (m). chain: PASS when every link held
+(wind, margin, every group of every UAV, inputs, spec), else FAIL and the links that
+failed. proof: "proven" when the certificate's proof is about the flown stack (the rigid
+body under the rate law sampled and held, up to the simulator's integration error,
+which no certificate bounds); "checked, not proven" when it is about a model of it
+(footnote: its claim) and the flight is only checked. "(auto)": the certificate
+`drake-codesign run` picks for that mission and wind. Wind: random, bounded per axis,
+seed 1. Regenerate with `python analysis/case_studies.py --markdown FILE`; after new
+certificates ship, `python analysis/case_studies.py --reuse --markdown FILE` flies
+only the rows whose certificate changed (e.g. the "auto" wind rows) and reads the
+others' report.json."""
 
 
-def certificate_for(mission, mode: str, wind: float) -> tuple[str, Certificate] | None:
-    """The tightest shipped certificate of ``mode`` covering the mission's limits and the
-    wind, or None."""
-    try:
+def resolve(mission: Mission, which: str, wind: float) -> tuple[str, Certificate]:
+    """The certificate a row flies: ``auto`` (run's choice), a mode's tightest covering
+    shipped certificate, or a shipped one by name.
+
+    Raises:
+        InputError: none covers the mission's limits and the wind.
+    """
+    if which == "auto":
+        return mission_certificate(mission, wind=wind)
+    planner = mission.planner
+    if which in MODES:
         return select_certificate(
-            mission.limits, wind=wind, mode=mode, spline=mission.planner.spline
+            mission.limits,
+            wind=wind,
+            mode=which,
+            spline=planner.spline,
+            segment_duration=planner.segment_duration,
+            control_period=control_period(RunOptions()),
         )
-    except InputError:
+    certificate = Certificate.load(shipped_certificates()[which])
+    certificate.check_covers(mission.limits, source=which, spline=planner.spline,
+                             segment_duration=planner.segment_duration)  # fmt: skip
+    if not certificate.covers(mission.limits, wind=wind, spline=planner.spline,
+                              segment_duration=planner.segment_duration):  # fmt: skip
+        raise InputError(which, "assumptions.wind", f"assumes less wind than {wind:g} m/s^2")
+    return which, certificate
+
+
+def selected(patterns: list[str] | None, mission: str, names: list[str], wind: float) -> bool:
+    """Whether a row (mission, its certificate as written and resolved, wind) matches."""
+    if not patterns:
+        return True
+    keys = [f"{mission}:{name}:{wind:g}" for name in names] + [mission, *names]
+    return any(fnmatch.fnmatchcase(key, p) for p in patterns for key in keys)
+
+
+def fly(mission: Mission, name: str, certificate: Certificate, wind: float, out: Path,
+        html: bool) -> dict:  # fmt: skip
+    """Runs the co-design procedure as ``run`` does, writes its outputs into ``out`` and
+    returns the report.json object."""
+    from drake_codesign.cli.run import write_outputs
+    from drake_codesign.pipeline import run_codesign
+
+    result = run_codesign(mission, certificate, name, RunOptions(wind=wind, seed=WIND_SEED))
+    out.mkdir(parents=True, exist_ok=True)
+    write_outputs(out, result, html=html)
+    return json.loads((out / "report.json").read_text())
+
+
+def reusable(out: Path, mission: str, name: str, wind: float) -> dict | None:
+    """The report.json in ``out`` when it is this row's (mission, certificate, wind)."""
+    path = out / "report.json"
+    if not path.is_file():
         return None
+    report = json.loads(path.read_text())
+    same = (report["mission"], report["certificate"]["name"], report["wind"]["max"])
+    return report if same == (mission, name, wind) else None
+
+
+def _most(report: dict, key: str) -> float | None:
+    """The largest of a per-UAV number in report.json (None: not recorded)."""
+    values = [v for v in report.get(key, {}).values() if v is not None]
+    return max(values) if values else None
+
+
+def _flown(value: float | None, bound: float | None, digits: int = 4) -> str:
+    """A "flown / bound" cell, with the flown value in bold above the bound."""
+    if value is None or bound is None:
+        return "-"
+    text = f"{value:.{digits}f}"
+    return f"{text if value <= bound else f'**{text}**'} / {bound:.{digits}f}"
+
+
+def verdict(report: dict) -> str:
+    """PASS, or FAIL and the links that failed (read from report.json ``chain``)."""
+    chain = report["chain"]
+    if chain["holds"]:
+        return "PASS"
+    failed = [
+        label
+        for label, key in (
+            ("wind", "wind_within_assumption"),
+            ("no plan: planned < margin", "planned_margin_met"),
+            ("inputs", "inputs_within_bounds"),
+            ("spec", "satisfied"),
+        )  # fmt: skip
+        if not chain[key]
+    ]
+    outside = sorted(
+        {
+            group
+            for checks in report["tracking_checks"].values()
+            for group, ok in checks.items()
+            if not ok
+        }  # fmt: skip
+    )
+    if outside:
+        failed.append("outside the set: " + ", ".join(outside))
+    return "FAIL (" + "; ".join(failed) + ")"
+
+
+def table_row(report: dict, auto: bool, footnotes: dict[str, str]) -> list[str]:
+    """One table line from a run's report.json; a "checked, not proven" claim gets a
+    footnote (its text keyed in ``footnotes``, letters in order of appearance)."""
+    certificate, bounds = report["certificate"], report["error_bounds"]
+    errors = report["max_tracking_error"]
+    most = {g: max(e[g] for e in errors.values()) for g in ("position", "velocity", "attitude")}
+    if certificate["proof_covers_flight"]:
+        proof = "proven"
+    else:
+        mark = footnotes.setdefault(certificate["claim"], "abcdefghij"[len(footnotes)])
+        proof = f"checked, not proven ({mark})"
+    sample = _most(report, "max_sample_V_ratio")
+    planning = report["planning"]
+    paper = PAPER.get(report["mission"])
+    return [
+        f"{report['mission']} ({PLACE.get(report['mission'], '')})",
+        certificate["name"] + (" (auto)" if auto else ""),
+        proof,
+        f"{report['wind']['max']:g}",
+        f"{report['delta']:.3f}",
+        _flown(most["position"], bounds["position"]),
+        _flown(max(report["tracking_error_bound"].values()), bounds["position"]),
+        _flown(most["velocity"], bounds["velocity"]),
+        _flown(most["attitude"], bounds["attitude"])
+        + f" {MODES[certificate['mode']].attitude_unit}",
+        _flown(_most(report, "max_yaw_rate"), bounds.get("yaw_rate"), 3),
+        _flown(_most(report, "max_V_ratio"), bounds["V_ratio"], 3),
+        _flown(sample, bounds.get("sample_V_ratio"), 3),
+        str(sum(report["mixer_clamps"].values())),
+        str(sum(report["saturation_events"].values())),
+        f"{report['required_margin']:.3f}",
+        f"{planning['planned_robustness']:.3f} ({planning['planned_robustness_continuous']:.3f})",
+        "-" if paper is None else f"{paper:.2f}",
+        f"{report['simulated_robustness']:.3f}",
+        verdict(report),
+    ]
+
+
+def markdown(lines: list[list[str]], footnotes: dict[str, str]) -> str:
+    """The table, its footnotes and the legend, as README "Case studies" shows them."""
+    text = ["| " + " | ".join(COLUMNS) + " |", "|" + "---|" * len(COLUMNS)]
+    text += ["| " + " | ".join(cells) + " |" for cells in lines]
+    text += [""] + [f"({mark}) {claim}." for claim, mark in footnotes.items()]
+    return "\n".join(text + ["", LEGEND, ""])
+
+
+def planned_rows(rows) -> list[tuple[Mission, str, float, list[str], Certificate | None, str]]:
+    """ROWS resolved, those flying the same (mission, certificate, wind) merged: per row
+    (mission, certificate name or as written, wind, the names it is written as in ROWS,
+    the certificate or None, why none covers it)."""
+    merged: dict[tuple[str, str, float], tuple] = {}
+    for mission_name, which, wind in rows:
+        mission = load_mission(mission_name)
+        try:
+            name, certificate = resolve(mission, which, wind)
+            reason = ""
+        except InputError as error:
+            name, certificate, reason = which, None, error.what
+        entry = merged.setdefault(
+            (mission_name, name, wind), (mission, name, wind, [], certificate, reason)
+        )
+        entry[3].append(which)
+    return list(merged.values())
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--out", type=Path, default=Path("out/case_studies"))
     parser.add_argument("--no-html", action="store_true", help="skip the Meshcat replays")
-    parser.add_argument("--only", nargs="*", help="mission names to run (default: all)")
+    parser.add_argument("--rows", nargs="*", help="patterns of the rows to show (default: all)")
+    parser.add_argument("--reuse", action="store_true", help="read existing reports of a row")
+    parser.add_argument("--markdown", type=Path, help="write the table and legend to FILE")
     args = parser.parse_args()
 
-    from drake_codesign.trace import write_trace
-    from drake_codesign.viz.figures import save_figures
-
-    header = (
-        f"{'mission':<18}{'controller':<20}{'wind':>5}{'delta':>7}{'d_pos':>7}{'margin':>8}"
-        f"{'planned':>9}{'paper':>7}{'flown':>8}{'pos err':>9}{'att err':>9}{'d_att':>7}"
-        f"{'V/eta':>7}{'chain':>9}"
-    )
-    rows = [header, "-" * len(header)]
-    for mission_name, mode, wind in RUNS:
-        if args.only and mission_name not in args.only:
+    lines: list[list[str]] = []
+    footnotes: dict[str, str] = {}
+    for mission, name, wind, written, certificate, reason in planned_rows(ROWS):
+        if not selected(args.rows, mission.name, [name, *written], wind):
             continue
-        mission = load_mission(mission_name)
-        chosen = certificate_for(mission, mode, wind)
-        paper = PAPER.get(mission_name, {}).get("planned_robustness")
-        paper_text = f"{paper:>7.2f}" if paper else f"{'-':>7}"
-        if chosen is None:
-            rows.append(f"{mission_name:<18}{mode:<20}  no shipped {mode} certificate covers it")
+        if certificate is None:
+            cells = [f"{mission.name} ({PLACE[mission.name]})", name, "", f"{wind:g}"]
+            lines.append(cells + [""] * (len(COLUMNS) - 5) + [f"no certificate: {reason}"])
             continue
-        name, certificate = chosen
-        margin = required_margin(
-            mission.spec, certificate.delta_position, certificate.delta_velocity
-        )
+        out = args.out / (f"{mission.name}-{name}" + (f"-wind{wind:g}" if wind else ""))
+        report = reusable(out, mission.name, name, wind) if args.reuse else None
         try:
-            options = RunOptions(wind=wind, seed=WIND_SEED)
-            result = run_codesign(mission, certificate, name, options)
-        except InputError as error:
-            rows.append(f"{mission_name:<18}{name:<20}  failed: {error}")
+            report = report or fly(mission, name, certificate, wind, out, html=not args.no_html)
+        except InputError as error:  # e.g. a UAV that diverged: nothing written
+            cells = [f"{mission.name} ({PLACE[mission.name]})", name, "", f"{wind:g}"]
+            lines.append(cells + [""] * (len(COLUMNS) - 5) + [f"failed: {error}"])
             continue
-        suffix = f"-wind{wind:g}" if wind else ""
-        out = args.out / f"{mission_name}-{mode}{suffix}"
-        out.mkdir(parents=True, exist_ok=True)
-        write_trace(out / "plan.csv", result.plan.to_trace())
-        write_trace(out / "sim.csv", result.simulation.trace)
-        save_figures(
-            out, mission, result.plan, result.simulation, certificate, certificate_name=name
-        )
-        if not args.no_html:
-            from drake_codesign.viz.replay import save_replay_html
-
-            save_replay_html(
-                out / "replay.html",
-                mission,
-                result.plan,
-                result.simulation,
-                delta_position=certificate.delta_position,
-                certificate_name=name,
-            )
-        (out / "report.json").write_text(json.dumps(build_report(result), indent=1) + "\n")
-        worst = max(d.position_error for d in result.drones.values())
-        attitude = max(d.attitude_error for d in result.drones.values())
-        ratio = max(d.max_V_ratio for d in result.drones.values())
-        verdict = "PASS" if result.chain_holds else "FAIL"
-        if result.plan.robustness < margin:
-            verdict = "no plan"
-        rows.append(
-            f"{mission_name:<18}{name:<20}{wind:>5.2f}{certificate.delta:>7.3f}"
-            f"{certificate.delta_position:>7.3f}{margin:>8.3f}{result.plan.robustness:>9.3f}"
-            f"{paper_text}{result.simulated_robustness:>8.3f}{worst:>9.4f}{attitude:>9.4f}"
-            f"{certificate.delta_attitude:>7.3f}{ratio:>7.2f}{verdict:>9}"
-        )
-    print("\n".join(rows))
-    print(
-        "\npaper: delta 1.75 (inf-norm, all components) with MOSEK in 1,750 s; planned "
-        "robustness 1.88 (reach-avoid), 1.85 (multi-mission). wind: random, bounded per "
-        f"axis, seed {WIND_SEED}, on the rotor-level plant."
-    )
+        lines.append(table_row(report, "auto" in written, footnotes))
+        print("| " + " | ".join(lines[-1]) + " |", flush=True)  # progress: one row at a time
+    table = markdown(lines, footnotes)
+    print(table)
+    if args.markdown:
+        args.markdown.write_text(table)
 
 
 if __name__ == "__main__":

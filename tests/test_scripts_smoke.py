@@ -34,13 +34,31 @@ def test_notebook_script_runs(notebook, tmp_path):
     assert list(tmp_path.glob("*.png"))
 
 
-def test_case_studies_script_runs_one_mission(tmp_path):
-    output = _run(
-        [str(ROOT / "analysis" / "case_studies.py"), "--only", "fbl-reach-avoid", "--no-html",
-         "--out", str(tmp_path / "out")],
-        tmp_path,
-    )  # fmt: skip
-    assert "fbl-reach-avoid" in output and "PASS" in output
+def test_case_studies_script_runs_one_row_and_writes_its_markdown(tmp_path):
+    """One row (the certificate run picks for calm fbl-reach-avoid), its markdown table and
+    legend; a second pass with --reuse reads the row's report.json instead of flying."""
+    table = tmp_path / "table.md"
+    arguments = [str(ROOT / "analysis" / "case_studies.py"), "--rows", "fbl-reach-avoid:auto:0",
+                 "--no-html", "--out", str(tmp_path / "out"), "--markdown", str(table)]  # fmt: skip
+    _run(arguments, tmp_path)
+    lines = table.read_text().splitlines()
+    assert lines[0].startswith("| mission | certificate | proof | wind |")
+    rows = [line for line in lines[2:] if line.startswith("| ")]
+    assert len(rows) == 1
+
+    def cells(line: str) -> list[str]:
+        return [cell.strip() for cell in line.strip().strip("|").split("|")]
+
+    row = dict(zip(cells(lines[0]), cells(rows[0]), strict=True))
+    assert row["certificate"] == "flat-rate-map0-calm-100hz (auto)"
+    assert (row["proof"], row["chain"], row["clamps"], row["sat"]) == ("proven", "PASS", "0", "0")
+    flown, bound = (float(x) for x in row["pos cont m"].split(" / "))
+    assert 0 < flown <= bound
+    assert "One row per (mission, certificate, wind)" in table.read_text()
+    report = tmp_path / "out" / "fbl-reach-avoid-flat-rate-map0-calm-100hz" / "report.json"
+    written = report.stat().st_mtime_ns
+    _run([*arguments, "--reuse"], tmp_path)
+    assert report.stat().st_mtime_ns == written and table.read_text().splitlines() == lines
 
 
 def test_hold_allowance_table_runs(tmp_path):
