@@ -21,8 +21,10 @@ proven" (report.json ``certificate.proof_covers_flight`` and ``claim``).
 ``--rows PATTERN...`` keeps the rows matching a pattern (fnmatch) on
 ``mission:certificate:wind`` (the certificate as written in ROWS or as resolved, e.g.
 ``'fbl-*:auto:0.5'``), or, without a colon, on the mission or certificate name.
-``--reuse`` reads a row's existing report.json (same mission, certificate and wind)
-instead of flying it again. ``--markdown FILE`` writes the table as README "Case
+``--reports DIR`` keeps a copy of each flown row's report.json as ``DIR/<row>.json``
+(the README's table: docs/case_studies/); ``--reuse`` reads a row's earlier report
+there or in ``--out/<row>/report.json`` when it is the same mission, certificate and
+wind, instead of flying it again. ``--markdown FILE`` writes the table as README "Case
 studies" shows it, with its legend.
 
 The paper's maps, limits and input bounds are not published, so its robustness values
@@ -100,10 +102,11 @@ body under the rate law sampled and held, up to the simulator's integration erro
 which no certificate bounds); "checked, not proven" when it is about a model of it
 (footnote: its claim) and the flight is only checked. "(auto)": the certificate
 `drake-codesign run` picks for that mission and wind. Wind: random, bounded per axis,
-seed 1. Regenerate with `python analysis/case_studies.py --markdown FILE`; after new
-certificates ship, `python analysis/case_studies.py --reuse --markdown FILE` flies
-only the rows whose certificate changed (e.g. the "auto" wind rows) and reads the
-others' report.json."""
+seed 1. The rows' reports are in docs/case_studies/; regenerate every row with
+`python analysis/case_studies.py --reports docs/case_studies --markdown
+docs/case_studies/table.md` and paste the file here. After new certificates ship (e.g.
+windy flat-rate ones that `run` picks), the same command with `--reuse` flies only the
+rows whose certificate changed (the "auto" wind rows) and reads the others' reports."""
 
 
 def resolve(mission: Mission, which: str, wind: float) -> tuple[str, Certificate]:
@@ -155,9 +158,9 @@ def fly(mission: Mission, name: str, certificate: Certificate, wind: float, out:
     return json.loads((out / "report.json").read_text())
 
 
-def reusable(out: Path, mission: str, name: str, wind: float) -> dict | None:
-    """The report.json in ``out`` when it is this row's (mission, certificate, wind)."""
-    path = out / "report.json"
+def reusable(path: Path, mission: str, name: str, wind: float) -> dict | None:
+    """The report.json object at ``path`` when it is this row's (mission, certificate,
+    wind); None when absent or another row's."""
     if not path.is_file():
         return None
     report = json.loads(path.read_text())
@@ -263,8 +266,9 @@ def planned_rows(rows) -> list[tuple[Mission, str, float, list[str], Certificate
         try:
             name, certificate = resolve(mission, which, wind)
             reason = ""
-        except InputError as error:
-            name, certificate, reason = which, None, error.what
+        except InputError as error:  # a mode's: select_certificate's generic advice
+            generic = f"no shipped {which} certificate covers its limits and wind {wind:g}"
+            name, certificate, reason = which, None, generic if which in MODES else error.what
         entry = merged.setdefault(
             (mission_name, name, wind), (mission, name, wind, [], certificate, reason)
         )
@@ -272,35 +276,68 @@ def planned_rows(rows) -> list[tuple[Mission, str, float, list[str], Certificate
     return list(merged.values())
 
 
+def folder_name(mission: str, name: str, wind: float) -> str:
+    """A row's folder under --out (and its report's stem under --reports)."""
+    return f"{mission}-{name}" + (f"-wind{wind:g}" if wind else "")
+
+
+def _note(mission: Mission, name: str, wind: float, text: str) -> list[str]:
+    """A line for a row that was not flown: the reason in the chain column."""
+    cells = [f"{mission.name} ({PLACE[mission.name]})", name, "", f"{wind:g}"]
+    return cells + [""] * (len(COLUMNS) - 5) + [text]
+
+
+def build_table(rows, report_of, patterns: list[str] | None = None) -> str:
+    """The markdown table (:func:`markdown`) of the rows of :func:`planned_rows` matching
+    ``patterns``; ``report_of(mission, name, certificate, wind)`` gives a row's report.json
+    object (raises InputError when it cannot fly)."""
+    lines: list[list[str]] = []
+    footnotes: dict[str, str] = {}
+    for mission, name, wind, written, certificate, reason in rows:
+        if not selected(patterns, mission.name, [name, *written], wind):
+            continue
+        if certificate is None:
+            lines.append(_note(mission, name, wind, f"no certificate: {reason}"))
+            continue
+        try:
+            report = report_of(mission, name, certificate, wind)
+        except InputError as error:  # e.g. a UAV that diverged: nothing written
+            lines.append(_note(mission, name, wind, f"failed: {error}"))
+            continue
+        lines.append(table_row(report, "auto" in written, footnotes))
+        print("| " + " | ".join(lines[-1]) + " |", flush=True)  # progress: one row at a time
+    return markdown(lines, footnotes)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--out", type=Path, default=Path("out/case_studies"))
     parser.add_argument("--no-html", action="store_true", help="skip the Meshcat replays")
     parser.add_argument("--rows", nargs="*", help="patterns of the rows to show (default: all)")
-    parser.add_argument("--reuse", action="store_true", help="read existing reports of a row")
+    parser.add_argument("--reports", type=Path, help="keep a copy of each row's report.json here")
+    parser.add_argument(
+        "--reuse",
+        action="store_true",
+        help="read a row's earlier report (--reports or --out) instead of flying",
+    )
     parser.add_argument("--markdown", type=Path, help="write the table and legend to FILE")
     args = parser.parse_args()
 
-    lines: list[list[str]] = []
-    footnotes: dict[str, str] = {}
-    for mission, name, wind, written, certificate, reason in planned_rows(ROWS):
-        if not selected(args.rows, mission.name, [name, *written], wind):
-            continue
-        if certificate is None:
-            cells = [f"{mission.name} ({PLACE[mission.name]})", name, "", f"{wind:g}"]
-            lines.append(cells + [""] * (len(COLUMNS) - 5) + [f"no certificate: {reason}"])
-            continue
-        out = args.out / (f"{mission.name}-{name}" + (f"-wind{wind:g}" if wind else ""))
-        report = reusable(out, mission.name, name, wind) if args.reuse else None
-        try:
-            report = report or fly(mission, name, certificate, wind, out, html=not args.no_html)
-        except InputError as error:  # e.g. a UAV that diverged: nothing written
-            cells = [f"{mission.name} ({PLACE[mission.name]})", name, "", f"{wind:g}"]
-            lines.append(cells + [""] * (len(COLUMNS) - 5) + [f"failed: {error}"])
-            continue
-        lines.append(table_row(report, "auto" in written, footnotes))
-        print("| " + " | ".join(lines[-1]) + " |", flush=True)  # progress: one row at a time
-    table = markdown(lines, footnotes)
+    def report_of(mission: Mission, name: str, certificate: Certificate, wind: float) -> dict:
+        folder = folder_name(mission.name, name, wind)
+        copy = None if args.reports is None else args.reports / f"{folder}.json"
+        report = None
+        if args.reuse:  # the copy first, then the row's own folder
+            for path in (copy, args.out / folder / "report.json"):
+                report = report or (path and reusable(path, mission.name, name, wind))
+        if not report:
+            report = fly(mission, name, certificate, wind, args.out / folder, not args.no_html)
+        if copy is not None:
+            copy.parent.mkdir(parents=True, exist_ok=True)
+            copy.write_text(json.dumps(report, indent=1, allow_nan=False) + "\n")
+        return report
+
+    table = build_table(planned_rows(ROWS), report_of, args.rows)
     print(table)
     if args.markdown:
         args.markdown.write_text(table)

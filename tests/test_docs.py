@@ -54,3 +54,25 @@ def test_the_readme_python_example_runs_as_written(tmp_path, monkeypatch, capsys
     printed = capsys.readouterr().out
     assert printed.startswith("True ")
     assert sorted(p.name for p in (tmp_path / "out" / "api").glob("*.png"))
+
+
+def test_readme_case_study_table_is_the_scripts_markdown_of_its_reports():
+    """README "Case studies" shows, between its markers, exactly what
+    ``analysis/case_studies.py --markdown`` makes of the reports in docs/case_studies/
+    for today's rows (a row whose certificate changed, e.g. ``run``'s pick, has no report
+    there until it is flown again: see the legend's command)."""
+    script = runpy.run_path(str(ROOT / "analysis" / "case_studies.py"))
+    reports = ROOT / "docs" / "case_studies"
+
+    def report_of(mission, name, certificate, wind):
+        path = reports / f"{script['folder_name'](mission.name, name, wind)}.json"
+        assert path.is_file(), f"{path.name} missing: re-run the rows (README legend)"
+        report = script["reusable"](path, mission.name, name, wind)
+        assert report is not None, f"{path.name} is another row's report"
+        return report
+
+    table = script["build_table"](script["planned_rows"](script["ROWS"]), report_of)
+    readme = (ROOT / "README.md").read_text()
+    begin, end = "<!-- case_studies.py --markdown: begin -->\n", "<!-- case_studies.py: end -->"
+    assert readme.split(begin)[1].split(end)[0] == table
+    assert (reports / "table.md").read_text() == table
