@@ -1,0 +1,52 @@
+"""analysis/case_studies.py's table lines from a report.json: every group against its
+bound, and a verdict that names what failed (on committed reports, no flight)."""
+
+from __future__ import annotations
+
+import copy
+import json
+import runpy
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+REPORTS = ROOT / "docs" / "case_studies"
+
+
+@pytest.fixture(scope="module")
+def script():
+    return runpy.run_path(str(ROOT / "analysis" / "case_studies.py"))
+
+
+def _row(script, report: dict, footnotes: dict | None = None) -> dict[str, str]:
+    cells = script["table_row"](report, False, {} if footnotes is None else footnotes)
+    return dict(zip(script["COLUMNS"], cells, strict=True))
+
+
+def test_a_row_shows_the_largest_error_of_every_group_against_its_bound(script):
+    report = json.loads((REPORTS / "fbl-multi-mission-flat-rate-map1-calm-100hz.json").read_text())
+    row = _row(script, report)
+    errors = report["max_tracking_error"].values()
+    bounds = report["error_bounds"]
+    for column, group in (("pos m", "position"), ("vel m/s", "velocity")):
+        assert row[column] == f"{max(e[group] for e in errors):.4f} / {bounds[group]:.4f}"
+    assert row["att"].endswith(" ratio")
+    assert row["sample V"] == f"{max(report['max_sample_V_ratio'].values()):.3f} / 1.000"
+    assert (row["proof"], row["chain"]) == ("proven", "PASS")
+
+
+def test_a_flight_outside_a_group_fails_and_is_marked(script):
+    report = json.loads((REPORTS / "fbl-reach-avoid-flat-map0-wind0.5.json").read_text())
+    broken = copy.deepcopy(report)
+    drone = next(iter(broken["max_tracking_error"]))
+    broken["max_tracking_error"][drone]["attitude"] = 2 * broken["error_bounds"]["attitude"]
+    broken["tracking_checks"][drone]["attitude"] = False
+    broken["chain"].update(tracking_within_bound=False, holds=False)
+    footnotes: dict[str, str] = {}
+    row = _row(script, broken, footnotes)
+    assert row["chain"] == "FAIL (outside the set: attitude)"
+    assert row["att"].startswith("**")  # above its bound
+    assert row["proof"] == "checked, not proven (a)"
+    assert footnotes == {"proof for the 8-state model": "a"}
+    assert row["sample V"] == "-" and row["yaw rate rad/s"] == "-"
