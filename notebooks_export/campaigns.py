@@ -41,9 +41,9 @@ print(len(client.scheduler_info()["workers"]), "workers")
 # %% [markdown]
 # ## A wind sweep
 #
-# `controller: auto` flies each wind with the shipped certificate that covers it
-# (the calm one at 0, the wind-0.25 one, the wind-0.5 one): one plan per
-# certificate, one task per flight.
+# `controller: auto` flies each wind with the shipped certificate `run` picks for
+# it (the tightest one that covers the mission and the wind: a calm one at 0, a
+# windy one above): one plan per certificate, one task per flight.
 
 # %%
 wind_sweep = parse_campaign(
