@@ -115,10 +115,11 @@ summary = json.loads((OUT / "jerk-sweep" / "summary.json").read_text())
 print("best sweep point:", summary["best_sweep_point"]["fbl-reach-avoid"])
 
 # %% [markdown]
-# At the smallest jerk limit the planner cannot reach the margin (negative slack):
-# those flights fail the chain's margin link, as they must; at the others the chain
-# holds, and the slack grows with the jerk the planner may use while the certified
-# tube hardly widens.
+# A sweep point whose plan cannot reach the margin (negative slack) would fail the
+# chain's margin link, as it must (the last line below lists those points' failed
+# links). With today's certificates every point reaches it: the slack grows with the
+# jerk the planner may use up to jerk 5 (jerk 8 plans no better), while the
+# certified tube hardly widens.
 
 # %%
 print(f"wind sweep: {sum(r.chain_holds for r in winds)} of {len(winds)} flights held")
