@@ -25,7 +25,9 @@ proven" (report.json ``certificate.proof_covers_flight`` and ``claim``).
 (the README's table: docs/case_studies/); ``--reuse`` reads a row's earlier report
 there or in ``--out/<row>/report.json`` when it is the same mission, certificate and
 wind, instead of flying it again. ``--markdown FILE`` writes the table as README "Case
-studies" shows it, with its legend.
+studies" shows it, with its legend. ``--workers N`` / ``--scheduler ADDRESS`` fly the
+rows as independent Dask tasks (``drake_codesign.cluster``; a remote cluster needs
+``--out`` on a file system the workers share).
 
 The paper's maps, limits and input bounds are not published, so its robustness values
 are not expected to match to the digit; see README "Case studies" and docs/RESEARCH.md.
@@ -36,8 +38,10 @@ from __future__ import annotations
 import argparse
 import fnmatch
 import json
+from contextlib import nullcontext
 from pathlib import Path
 
+from drake_codesign.cluster import check_cluster_options, dask_client
 from drake_codesign.control.certificate import (
     Certificate,
     select_certificate,
@@ -321,23 +325,59 @@ def main() -> None:
         help="read a row's earlier report (--reports or --out) instead of flying",
     )
     parser.add_argument("--markdown", type=Path, help="write the table and legend to FILE")
+    parser.add_argument("--workers", type=int, help="fly the rows on N local Dask workers")
+    parser.add_argument(
+        "--scheduler", help="fly the rows on the Dask scheduler at ADDRESS (--out shared)"
+    )
     args = parser.parse_args()
+    check_cluster_options(args.workers, args.scheduler)
 
-    def report_of(mission: Mission, name: str, certificate: Certificate, wind: float) -> dict:
+    def earlier(mission: Mission, name: str, wind: float) -> dict | None:
+        """The row's report from an earlier run (--reuse): its --reports copy, then --out."""
         folder = folder_name(mission.name, name, wind)
-        copy = None if args.reports is None else args.reports / f"{folder}.json"
-        report = None
-        if args.reuse:  # the copy first, then the row's own folder
-            for path in (copy, args.out / folder / "report.json"):
-                report = report or (path and reusable(path, mission.name, name, wind))
-        if not report:
-            report = fly(mission, name, certificate, wind, args.out / folder, not args.no_html)
-        if copy is not None:
-            copy.parent.mkdir(parents=True, exist_ok=True)
-            copy.write_text(json.dumps(report, indent=1, allow_nan=False) + "\n")
-        return report
+        paths = [args.out / folder / "report.json"]
+        if args.reports is not None:
+            paths.insert(0, args.reports / f"{folder}.json")
+        for path in paths if args.reuse else []:
+            report = reusable(path, mission.name, name, wind)
+            if report is not None:
+                return report
+        return None
 
-    table = build_table(planned_rows(ROWS), report_of, args.rows)
+    def flight(mission: Mission, name: str, certificate: Certificate, wind: float):
+        """The arguments of :func:`fly` for a row."""
+        out = args.out / folder_name(mission.name, name, wind)
+        return mission, name, certificate, wind, out, not args.no_html
+
+    rows = planned_rows(ROWS)
+    to_fly = [
+        (mission, name, certificate, wind)
+        for mission, name, wind, written, certificate, _ in rows
+        if certificate is not None
+        and selected(args.rows, mission.name, [name, *written], wind)
+        and earlier(mission, name, wind) is None
+    ]
+    on_dask = args.workers is not None or args.scheduler is not None
+    cluster = dask_client(workers=args.workers, scheduler=args.scheduler) if on_dask else None
+    with cluster or nullcontext() as client:
+        flights = {  # (mission, certificate, wind) -> its flight on Dask (rows are independent)
+            (row[0].name, row[1], row[3]): client.submit(fly, *flight(*row), pure=False)
+            for row in (to_fly if on_dask else [])
+        }
+
+        def report_of(mission: Mission, name: str, certificate: Certificate, wind: float):
+            report = earlier(mission, name, wind)
+            if report is None and (mission.name, name, wind) in flights:
+                report = flights[mission.name, name, wind].result()  # re-raises InputError
+            if report is None:
+                report = fly(*flight(mission, name, certificate, wind))
+            if args.reports is not None:
+                args.reports.mkdir(parents=True, exist_ok=True)
+                copy = args.reports / f"{folder_name(mission.name, name, wind)}.json"
+                copy.write_text(json.dumps(report, indent=1, allow_nan=False) + "\n")
+            return report
+
+        table = build_table(rows, report_of, args.rows)
     print(table)
     if args.markdown:
         args.markdown.write_text(table)
