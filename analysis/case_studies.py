@@ -21,7 +21,7 @@ proven" (report.json ``certificate.proof_covers_flight`` and ``claim``).
 ``--rows PATTERN...`` keeps the rows matching a pattern (fnmatch) on
 ``mission:certificate:wind`` (the certificate as written in ROWS or as resolved, e.g.
 ``'fbl-*:auto:0.5'``), or, without a colon, on the mission or certificate name.
-``--reports DIR`` keeps a copy of each flown row's report.json as ``DIR/<row>.json``
+``--reports DIR`` keeps a copy of each row's report.json as ``DIR/<row>.json``
 (the README's table: docs/case_studies/); ``--reuse`` reads a row's earlier report
 there or in ``--out/<row>/report.json`` when it is the same mission, certificate and
 wind, instead of flying it again. ``--markdown FILE`` writes the table as README "Case
@@ -88,8 +88,8 @@ COLUMNS = (
 LEGEND = """\
 One row per (mission, certificate, wind), flown on the rotor-level plant (rigid body,
 100 Hz rate loop, mixer); every number is read from the row's report.json. Group cells
-are "flown / bound": the largest error over the UAVs (the dense 10 ms log) and the
-certificate's bound, in the certificate's error coordinates: pos (m; pos cont: the
+are "flown / bound": the largest error over the UAVs (the log at the control period)
+and the certificate's bound, in the certificate's error coordinates: pos (m; pos cont: the
 continuous-time position bound, dense maximum plus the between-samples allowance, which
 the chain checks against the same bound), vel (m/s), att (rad; "ratio" for the flat and
 flat-rate certificates, whose attitude error is the thrust-direction ratio error), yaw
