@@ -34,6 +34,9 @@ body (no approximation) the errors then obey, exactly::
 
 two 4-state chains and one 2-state chain with gamma in [g - a, g + a] and the thrust
 feedback leaking through the tilt, |r_i| <= T (:func:`tilt_ratio_bound` of flat mode).
+:func:`thrust_leak` bounds the leak (k_t/m) r_i in one of two sound ways: all of it as a
+disturbance, or split along r_x = rho_x + e8 (r_y = rho_y - e7) into a disturbance
+(k_t/m) rho_i and a change of the chain gain by k_t/m.
 
 :func:`rotor_budget` bounds, on the certified set (|e7|, |e8| <= alpha, |e9|, |e10| <=
 beta, |k_t| <= kappa, |v| <= V, |w_z| <= Omega), the torques and the thrust, and gives the
@@ -239,6 +242,40 @@ def flat_rate_wrench(
         ],
         axis=-1,
     )
+
+
+THRUST_LEAKS = ("tilt", "split")
+"""The ways :func:`thrust_leak` bounds the thrust feedback leaking through the tilt."""
+
+
+def thrust_leak(
+    acceleration: float,
+    angle_limit: float,
+    thrust_deviation: float,
+    mass: float,
+    g: float,
+    model: str = "tilt",
+) -> tuple[float, float]:
+    """(disturbance m/s^2, gain widening 1/s^2): the x/y chains' bound of the leak k_t r / m.
+
+    In the x chain de4 = gamma e8 + (k_t/m) r_x + wind with |k_t| <= kappa
+    (``thrust_deviation``) and r_x = rho_x + e8 (y: r_y = rho_y - e7, de5 = -gamma e7 +
+    (k_t/m) r_y + wind, the same with the signs of the y chain). ``model``:
+
+    * ``"tilt"``: all of it as a disturbance, |(k_t/m) r_x| <= kappa T / m with T = a / (g
+      - a) + alpha; the gain stays gamma in [g - a, g + a] (widening 0).
+    * ``"split"``: (k_t/m) r_x = (k_t/m) rho_x + (k_t/m) e8: the first part a disturbance
+      |.| <= kappa (a / (g - a)) / m (|rho_x| = |a_x| / gamma <= a / (g - a)), the second
+      part a change of the chain gain, gamma + k_t/m in [g - a - kappa/m, g + a + kappa/m]
+      (widening kappa/m). Both are exact rewritings with proven bounds, so both are sound;
+      "split" no longer multiplies kappa by alpha, and costs a wider gain interval.
+    """
+    if model == "tilt":
+        return thrust_deviation * (acceleration / (g - acceleration) + angle_limit) / mass, 0.0
+    if model == "split":
+        reference = acceleration / (g - acceleration)
+        return thrust_deviation * reference / mass, thrust_deviation / mass
+    raise ValueError(f"thrust leak model must be one of {THRUST_LEAKS}, got {model!r}")
 
 
 def ratio_acceleration_bound(acceleration: float, jerk: float, snap: float, g: float) -> float:

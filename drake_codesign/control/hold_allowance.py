@@ -137,7 +137,7 @@ class HoldAllowance:
         ratio_drift: sup |w| over the hold, 1/s^2 (x/y ratio-rate rows).
         ratio_jerk: the bound of |rho'''| used, 1/s^3.
         geometry_rate: the bound of |r'''| under the held torque at ratio_drift, 1/s^3.
-        velocity_disturbance: the x/y velocity rows' bound wind + kappa T/m + T thrust_drift.
+        velocity_disturbance: the x/y velocity rows' bound wind + leak (kappa T/m) + T thrust_drift.
     """
 
     hold_period: float
@@ -204,6 +204,7 @@ def hold_allowance(
     budget: RotorBudget,
     xy: BlockRates,
     z: BlockRates,
+    leak: float | None = None,
 ) -> HoldAllowance:
     """The drift bounds of a hold of ``hold_period`` s on the set the arguments describe.
 
@@ -214,6 +215,9 @@ def hold_allowance(
         budget: the set's :class:`~drake_codesign.control.flat_rate.RotorBudget`.
         xy: the worse of the x and y blocks' :class:`BlockRates` (each entry the max).
         z: the z block's.
+        leak: the x/y velocity rows' bound of the thrust feedback leaking through the
+            tilt, m/s^2 (:func:`~drake_codesign.control.flat_rate.thrust_leak`); None:
+            kappa T / m (its "tilt" model).
 
     Raises:
         HoldInfeasibleError: the drift's self-amplification h c1 reaches 1.
@@ -228,7 +232,8 @@ def hold_allowance(
     if h * c1 >= 1.0:
         raise HoldInfeasibleError(f"thrust drift: h |K_z,2| / m = {h * c1:.3g} >= 1")
     thrust = h * c0 / (1.0 - h * c1) * _ROUND_UP
-    d_vel = (wind + thrust_deviation * T / m + T * thrust) * _ROUND_UP
+    leak = thrust_deviation * T / m if leak is None else leak
+    d_vel = (wind + leak + T * thrust) * _ROUND_UP
     # Ratio drift: |w'| <= g0 + g1 |w| + rho''' + a + |K_2| d_vel + |K_4| |w|.
     E3 = ratio_jerk_bound(acceleration, jerk, snap, crackle, law.g)
     g0 = _geometry(W, T, rho1, D + V, omega, law, budget.yaw_torque)

@@ -42,6 +42,7 @@ from drake_codesign.control.certificate import CONTROLLER_OUTPUTS, Certificate
 from drake_codesign.control.delta import GROUPS
 from drake_codesign.control.flat_rate import (
     FLAT_RATE_VARIABLES,
+    THRUST_LEAKS,
     RateLawParameters,
     flat_rate_error,
     flat_rate_wrench,
@@ -282,20 +283,12 @@ def _held_references(problem, a, n: int, rng) -> tuple[tuple, np.ndarray]:
 def _hold_checks(problem: _Problem, options: VerifyOptions, source: str, rng, say):
     """The two hold checks of the module docstring (a certificate with hold_period)."""
     from drake_codesign.control.synthesis.rate_axes import allowance_of, rate_blocks, recheck
-    from drake_codesign.control.synthesis.settings import SynthesisSettings
 
     c, a = problem.c, problem.a
     notes = c.notes
+    settings = _settings_of(problem, source, "notes.hold_allowance")
     try:
         carried = HoldAllowance.from_json(notes["hold_allowance"])
-        settings = SynthesisSettings(
-            mode="flat-rate", model="axes", acceleration=a.acceleration, jerk=a.jerk,
-            snap=a.snap, wind=a.wind, mass=a.mass, Ix=a.Ix, Iy=a.Iy, g=a.g,
-            angle_limit=float(notes["angle_limit"]), rate_limit=float(notes["rate_limit_per_s"]),
-            thrust_deviation=float(notes["thrust_deviation_N"]),
-            max_pole_radius=notes.get("max_pole_radius"), hold_period=a.hold_period,
-            crackle=a.crackle,
-        )  # fmt: skip
     except (KeyError, TypeError, ValueError) as error:
         raise InputError(source, "notes.hold_allowance", f"bad or missing: {error}") from None
     say("hold allowance: numpy re-check of the blocks with it, and recomputed from V and K")
@@ -357,6 +350,9 @@ def _settings_of(problem: _Problem, source: str, field: str):
     from drake_codesign.control.synthesis.settings import SynthesisSettings
 
     a, notes = problem.a, problem.c.notes
+    leak = notes.get("thrust_leak", "tilt")
+    if leak not in THRUST_LEAKS:
+        raise InputError(source, "notes.thrust_leak", f"expected one of {THRUST_LEAKS}")
     try:
         return SynthesisSettings(
             mode="flat-rate", model="axes", acceleration=a.acceleration, jerk=a.jerk,
@@ -364,7 +360,7 @@ def _settings_of(problem: _Problem, source: str, field: str):
             angle_limit=float(notes["angle_limit"]), rate_limit=float(notes["rate_limit_per_s"]),
             thrust_deviation=float(notes["thrust_deviation_N"]),
             max_pole_radius=notes.get("max_pole_radius"), hold_period=a.hold_period,
-            crackle=a.crackle,
+            crackle=a.crackle, thrust_leak=leak,
         )  # fmt: skip
     except (KeyError, TypeError, ValueError) as error:
         raise InputError(source, field, f"bad or missing: {error}") from None

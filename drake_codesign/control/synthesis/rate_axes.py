@@ -7,8 +7,11 @@ the inputs)::
     y: (e2, e5, e7, e10), de2 = e5, de5 = -gamma e7 + d, de7 = e10, de10 = v_x
     z: (e3, e6),          de3 = e6, de6 = k_t / m + d_z
 
-with gamma in [g - a, g + a], |d| <= wind + kappa T / m, |d_z| <= wind. Each block gets a
-quadratic V_k = e' P e and a linear feedback K e; the set is {max(V_x, V_y, V_z) <= 1}.
+with gamma in [g - a, g + a], |d| <= wind + kappa T / m, |d_z| <= wind (with
+``settings.thrust_leak`` "split": gamma in [g - a - kappa/m, g + a + kappa/m] and |d| <=
+wind + kappa (a / (g - a)) / m, :func:`~drake_codesign.control.flat_rate.thrust_leak`).
+Each block gets a quadratic V_k = e' P e and a linear feedback K e; the set is
+{max(V_x, V_y, V_z) <= 1}.
 
 With ``settings.hold_period`` the blocks also carry the proven inter-sample allowance of
 the sample-and-hold (:mod:`drake_codesign.control.hold_allowance`): |d| grows by tilt *
@@ -43,7 +46,12 @@ import numpy as np
 from pydrake.solvers import MathematicalProgram
 from pydrake.symbolic import Polynomial, Variables
 
-from drake_codesign.control.flat_rate import RateLawParameters, RotorBudget, rotor_budget
+from drake_codesign.control.flat_rate import (
+    RateLawParameters,
+    RotorBudget,
+    rotor_budget,
+    thrust_leak,
+)
 from drake_codesign.control.hold_allowance import (
     BlockRates,
     HoldAllowance,
@@ -160,14 +168,22 @@ def budget(settings: SynthesisSettings) -> RotorBudget:
     return result
 
 
+def xy_leak(settings: SynthesisSettings) -> tuple[float, float]:
+    """(disturbance m/s^2, gain widening 1/s^2) of the thrust leak in the x/y chains of
+    ``settings`` (:func:`~drake_codesign.control.flat_rate.thrust_leak`)."""
+    s = settings
+    return thrust_leak(s.acceleration, s.angle_limit, s.thrust_deviation, s.mass, s.g,
+                       s.thrust_leak)  # fmt: skip
+
+
 def rate_blocks(
     settings: SynthesisSettings, allowance: HoldAllowance | None = None
 ) -> tuple[RateBlock, RateBlock, RateBlock]:
     """The x, y, z blocks of ``settings`` (module docstring), carrying ``allowance``."""
     s = settings
     rotors = budget(s)
-    low, high = s.g - s.acceleration, s.g + s.acceleration
-    leak = s.thrust_deviation * rotors.tilt / s.mass
+    leak, widening = xy_leak(s)
+    low, high = s.g - s.acceleration - widening, s.g + s.acceleration + widening
     V = rotors.feedback_limit
     limits = ((2, s.angle_limit), (3, s.rate_limit))
     d_xy, d_z, d_u = s.wind + leak, s.wind, 0.0
@@ -205,7 +221,7 @@ def allowance_of(
         hold_period=s.hold_period, crackle=s.crackle, acceleration=s.acceleration,
         jerk=s.jerk, snap=s.snap, rate_limit=s.rate_limit,
         thrust_deviation=s.thrust_deviation, wind=s.wind, law=law_parameters(s),
-        budget=budget(s), xy=xy, z=z,
+        budget=budget(s), xy=xy, z=z, leak=xy_leak(s)[0],
     )  # fmt: skip
 
 

@@ -107,6 +107,8 @@ def _certificate(result, parts, groups: dict, feedback_limit: float, notes: dict
         "u_y": linear_polynomial(result.K[2]),
     }
     assumptions = replace(s.assumptions(), input_lower=(-kappa, -V, -V), input_upper=(kappa, V, V))
+    if s.thrust_leak != "tilt":  # written only when set: "tilt" is what a note's absence means
+        notes = {**notes, "thrust_leak": s.thrust_leak}
     return Certificate(
         mode="flat-rate",
         variables=FLAT_RATE_VARIABLES,
@@ -173,8 +175,15 @@ def certificate_from_rate_axes(result: RateSynthesisResult) -> Certificate:
     return _certificate(result, parts, groups, V, notes)
 
 
-def sampled_soundness(hold_period: float, crackle: float, levels) -> str:
-    """notes.soundness of a sampled-data certificate (:mod:`.sampled_rate`)."""
+def sampled_soundness(hold_period: float, crackle: float, levels, method: str = "triangle") -> str:
+    """notes.soundness of a sampled-data certificate (:mod:`.sampled_rate`); ``method``:
+    its in-between bound (settings.in_between_bound)."""
+    how = (
+        "a grid plus a Lipschitz bound over the hold"
+        if method == "triangle"
+        else "a grid plus a Lipschitz bound over the hold, at each grid point the S-lemma "
+        "bound of the flow with the drift box grown to that instant"
+    )
     return (
         _COMMON.replace(
             "stated as SOS conditions through Drake's native SOS",
@@ -190,8 +199,8 @@ def sampled_soundness(hold_period: float, crackle: float, levels) -> str:
         "change within the hold; notes.sampled.drift, analytic, not sampled), maps the "
         "sample-time set into itself; between samples the errors stay in the in-between "
         "set, which is V's set {V <= eta} (the sample-time set is {V_k <= 1 / c_k}, c = "
-        f"notes.sampled.levels = {[round(c, 4) for c in levels]}, bounded by a grid plus a "
-        "Lipschitz bound over the hold). The deltas and error_bounds are those of {V <= "
+        f"notes.sampled.levels = {[round(c, 4) for c in levels]}, bounded by {how}). "
+        "The deltas and error_bounds are those of {V <= "
         "eta}; the feedback bounds (assumptions.input_lower/upper) and the rotor budget are "
         "needed, and proven, at the samples only (the law is read there and held); the "
         "design bounds |e7|, |e8| <= angle_limit, |e9|, |e10| <= rate_limit hold on "
@@ -222,7 +231,9 @@ def certificate_from_sampled(result) -> Certificate:
         "variables": "as every flat-rate certificate (drake_codesign.control.flat_rate)",
         "set": "{V <= eta}, V = max(V_x, V_y, V_z), is the in-between set (every time); the "
         "samples stay in {V_k <= 1 / c_k} (notes.sampled)",
-        "soundness": sampled_soundness(s.hold_period, s.crackle, [b.level for b in result.blocks]),
+        "soundness": sampled_soundness(
+            s.hold_period, s.crackle, [b.level for b in result.blocks], s.in_between_bound
+        ),
         "rate_law": law_parameters(s).to_json(),
         "rotor_budget": rotors.to_json(),
         "angle_limit": s.angle_limit,
@@ -235,6 +246,9 @@ def certificate_from_sampled(result) -> Certificate:
             "levels": levels,
             "drift": result.drift.to_json(),
             "sample_bounds": result.sample_bounds().tolist(),
+            **(
+                {"in_between_bound": s.in_between_bound} if s.in_between_bound != "triangle" else {}
+            ),
         },
         "axes": {
             b.block.name: {

@@ -10,7 +10,9 @@ u_k = K e_k read at the sample, the errors of each block of
 where gamma_k is the chain gain at the sample (x/y: g + a_z(t_k), z: 1/m) and d collects
 what is not the held law at the sample, bounded GROWING from the sample (all per axis):
 
-* x/y velocity row: wind + kappa T / m (the held k_t leaking through the tilt) +
+* x/y velocity row: wind + kappa T / m (the held k_t leaking through the tilt; with
+  thrust_leak "split" kappa (a / (g - a)) / m and the gain at the sample gamma_k + k_t,k / m,
+  also held, :func:`~drake_codesign.control.flat_rate.thrust_leak`) +
   T |delta_f(s)| (the held thrust's vertical share against m gamma(t_k + s) + k_t) +
   |gamma(t_k + s) - gamma_k| |e8| <= d0 + d1 s with d1 = T f' + alpha J;
 * x/y last row: w(s) = (r'' - rho'')(t_k + s) - u_k, w(0) = 0, |dw/ds| <= g0 + E3 + g1 |w|
@@ -41,7 +43,14 @@ e^{A t} dt) B K and |w(s)| <= W componentwise (W grows with s). With ||.||_P the
 P^{1/2} (.) P^{-1/2}, sqrt(V(e(s))) <= ||M(s)||_P + max_{w in box} |P^{1/2} w| =: sqrt(c).
 The sup over s is bounded rigorously by a grid of N points plus the Lipschitz bound
 ||dM/ds||_P = ||e^{A s}(A + B K)||_P <= e^{h ||A||_P} ||A + B K||_P (half a grid step);
-M is affine in gamma, so the gain vertices bound it. **What the certificate's set means**:
+M is affine in gamma, so the gain vertices bound it. With ``settings.in_between_bound``
+"s-lemma" the bound at a grid point s_j is instead, over the vertices w of the box at
+s_j + h / (2N) (the effect bound W(s) = sum_k |A|^k (d0 s^{k+1}/(k+1)! + d1 s^{k+2}/(k+2)!)
+grows with s, so it covers w(s') for every s' within half a grid step), the S-lemma bound
+max {V(M e + w): V(e) <= 1} <= lam + V(w) + q' (lam P - M'PM)^{-1} q (q = M'P w, any lam
+with lam P > M'PM; completing the square, lossless at the best lam): the triangle bound
+charges the whole drift of the hold at every instant and adds it to ||M||_P, while the
+flow only contracts by O(s). The Lipschitz term is the same. **What the certificate's set means**:
 the samples stay in {V <= 1} (the sample-time set), the flight between samples in
 {V <= c} (the in-between set); the deltas a continuous-time chain checks are those of
 {V <= c} (sqrt(c) times the sample-time extents) and the design bounds the drift and the
@@ -72,8 +81,9 @@ from drake_codesign.control.synthesis.rate_axes import (
     budget,
     law_parameters,
     rate_blocks,
+    xy_leak,
 )
-from drake_codesign.control.synthesis.settings import SynthesisSettings
+from drake_codesign.control.synthesis.settings import IN_BETWEEN_BOUNDS, SynthesisSettings
 from drake_codesign.control.verify_rate import held_flight
 
 _TIGHTEN = 1e-5
@@ -82,6 +92,9 @@ _ROUND_UP = 1.0 + 1e-9
 _ONE_MINUS_LAMBDA = tuple(np.geomspace(5e-4, 0.1, 14))
 _LEVEL_ROUNDS = 6  # in-between level fixed-point rounds
 _GRID = 400  # in-between grid points on [0, h]
+#: the level the program's state bounds first assume, per in-between bound (raised when
+#: no candidate passes); the S-lemma bound's levels lie near 1.
+_FIRST_GUESS = {"triangle": 1.2, "s-lemma": 1.01}
 
 
 @dataclass(frozen=True)
@@ -148,12 +161,13 @@ def sampled_drift(settings: SynthesisSettings) -> SampledDrift:
         raise HoldInfeasibleError(f"yaw hold: h k_r = {h * law.yaw_rate_gain:.3g} > 1")
     sup_w = h * (g0 + E3) / (1.0 - h * g1)
     ratio_rate = (g0 + E3 + g1 * sup_w) * _ROUND_UP
+    leak, widening = xy_leak(s)
     xy = (
-        (s.wind + s.thrust_deviation * T / m) * _ROUND_UP,
+        (s.wind + leak) * _ROUND_UP,
         (T * thrust_rate + s.angle_limit * s.jerk) * _ROUND_UP,
     )
     return SampledDrift(h, C, ratio_rate, thrust_rate, xy, (s.wind, thrust_rate),
-                        law.g + s.acceleration)  # fmt: skip
+                        law.g + s.acceleration + widening)  # fmt: skip
 
 
 def hold_map(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
@@ -230,9 +244,25 @@ def _p_norm(P_half, P_half_inv, M) -> float:
     return float(np.linalg.norm(P_half @ M @ P_half_inv, 2))
 
 
-def in_between_level(block: RateBlock, P, K, drift: SampledDrift, grid: int = _GRID) -> float:
-    """c >= sup over s in [0, h], both gain vertices, of V(e(t_k + s)) from {V <= 1}
-    (module docstring: grid plus Lipschitz bound, plus the disturbance box)."""
+LEVEL_METHODS = IN_BETWEEN_BOUNDS
+"""How :func:`in_between_level` bounds V between samples (settings.in_between_bound)."""
+
+
+def in_between_level(
+    block: RateBlock, P, K, drift: SampledDrift, grid: int = _GRID, method: str = "triangle"
+) -> float:
+    """c >= sup over s in [0, h], both gain vertices, of V(e(t_k + s)) from {V <= 1}.
+
+    Both methods take the grid plus the Lipschitz bound of the module docstring; they
+    differ in the bound at a grid point s_j:
+
+    * ``"triangle"``: ||M(s_j)||_P + max over the box W(h) of |P^{1/2} w|.
+    * ``"s-lemma"``: sqrt of max over the vertices w of the box W(s_j + h / (2 grid))
+      (the effect box grows with s, so it covers every s' within half a grid step) of
+      the S-lemma bound of max {V(M e + w): V(e) <= 1} (:func:`_s_lemma_bounds`).
+    """
+    if method not in LEVEL_METHODS:
+        raise ValueError(f"level method must be one of {LEVEL_METHODS}, got {method!r}")
     h = drift.hold_period
     eigenvalues, vectors = np.linalg.eigh(P)
     P_half = vectors @ np.diag(np.sqrt(eigenvalues)) @ vectors.T
@@ -241,17 +271,95 @@ def in_between_level(block: RateBlock, P, K, drift: SampledDrift, grid: int = _G
     w_norm = max(float(np.linalg.norm(P_half @ w)) for w in box_vertices(box))
     worst = 0.0
     steps = np.linspace(0.0, h, grid + 1)
+    if method == "s-lemma":
+        half = h / (2.0 * grid)
+        corners = np.stack([
+            np.stack(box_vertices(effect_box(block, drift, min(s + half, h)))) @ P_half.T
+            for s in steps
+        ])  # fmt: skip
     for A, B in block.vertex_matrices():
         closed = A + B @ K[None, :]
         lipschitz = math.exp(h * _p_norm(P_half, P_half_inv, A)) * _p_norm(
             P_half, P_half_inv, closed
         )
+        if method == "s-lemma":
+            maps = np.stack([
+                P_half @ (Ad + Bd @ K[None, :]) @ P_half_inv
+                for Ad, Bd in (hold_map(A, B, s) for s in steps)
+            ])  # fmt: skip
+            peak = math.sqrt(float(_s_lemma_bounds(maps, corners).max()))
+            worst = max(worst, peak + lipschitz * h / (2.0 * grid))
+            continue
         peak = 0.0
         for s in steps:
             Ad, Bd = hold_map(A, B, s)
             peak = max(peak, _p_norm(P_half, P_half_inv, Ad + Bd @ K[None, :]))
         worst = max(worst, peak + lipschitz * h / (2.0 * grid))
+    if method == "s-lemma":
+        return (worst**2) * _ROUND_UP
     return ((worst + w_norm) ** 2) * _ROUND_UP
+
+
+def _s_lemma_bounds(maps: np.ndarray, corners: np.ndarray, iterations: int = 80) -> np.ndarray:
+    """(G,) upper bounds of max {|N_j y + v|^2 : |y| <= 1, v a row of corners[j]}.
+
+    Args:
+        maps: (G, n, n) the N_j (P^{1/2} M P^{-1/2}: the flow in V's unit-ball coordinates).
+        corners: (G, m, n) the box vertices v (P^{1/2} w) at each grid point.
+
+    For every lam with lam I - N'N positive definite, |N y + v|^2 = y'N'N y + 2 q'y +
+    |v|^2 (q = N'v) <= lam |y|^2 + q' (lam I - N'N)^{-1} q + |v|^2 (complete the square),
+    so c(lam) = lam + |v|^2 + q' (lam I - N'N)^{-1} q bounds it on the unit ball (the
+    S-lemma's certificate, lossless at its best lam). c is convex on (sigma^2, inf),
+    sigma = ||N||, and its minimizer lies below sigma^2 + |q| (where its slope is >= 0);
+    a golden-section search picks lam, and the bound is evaluated with a Cholesky
+    factorization of lam I - N'N, which proves the positive definiteness; where it fails,
+    the triangle bound (sigma + |v|)^2 is used instead.
+    """
+    G, m, n = corners.shape
+    gram = np.einsum("gki,gkj->gij", maps, maps)[:, None]  # N'N, (G, 1, n, n)
+    eigenvalues, vectors = np.linalg.eigh(gram[:, 0])
+    sigma2 = eigenvalues[:, -1:]  # (G, 1)
+    q = np.einsum("gki,gmk->gmi", maps, corners)  # N'v, (G, m, n)
+    vv = np.einsum("gmi,gmi->gm", corners, corners)
+    projected = np.einsum("gij,gmi->gmj", vectors, q) ** 2  # (U'q)^2, (G, m, n)
+    eye = np.eye(n)
+
+    def search(lam):  # c(lam) in the eigenbasis of N'N: cheap, used to pick lam
+        with np.errstate(all="ignore"):
+            return lam + vv + (projected / (lam[..., None] - eigenvalues[:, None])).sum(-1)
+
+    def bound(lam):  # c(lam) by a solve with lam I - N'N itself: the value returned
+        with np.errstate(all="ignore"):
+            x = np.linalg.solve(lam[..., None, None] * eye - gram, q[..., None])[..., 0]
+            value = lam + vv + np.einsum("gmi,gmi->gm", q, x)
+        return np.where(np.isfinite(value), value, np.inf)
+
+    a = np.broadcast_to(sigma2 * (1.0 + 1e-9) + 1e-12, (G, m))
+    b = a + np.linalg.norm(q, axis=-1) + 1e-9
+    ratio = (math.sqrt(5.0) - 1.0) / 2.0
+    for _ in range(iterations):
+        c, d = b - ratio * (b - a), a + ratio * (b - a)
+        left = search(c) < search(d)
+        a, b = np.where(left, a, c), np.where(left, d, b)
+    lam = (a + b) / 2.0
+    shifted = lam[..., None, None] * eye - gram
+    try:
+        np.linalg.cholesky(shifted)
+        proven = np.ones((G, m), dtype=bool)
+    except np.linalg.LinAlgError:
+        proven = np.array([[_is_positive_definite(x) for x in row] for row in shifted])
+    triangle = (np.sqrt(sigma2) + np.sqrt(vv)) ** 2
+    value = bound(lam)
+    return np.where(proven & np.isfinite(value), np.minimum(value, triangle), triangle).max(axis=1)
+
+
+def _is_positive_definite(matrix: np.ndarray) -> bool:
+    try:
+        np.linalg.cholesky(matrix)
+    except np.linalg.LinAlgError:
+        return False
+    return True
 
 
 def _solve(block: RateBlock, drift: SampledDrift, level: float, lam: float, settings, solvers):
@@ -328,7 +436,8 @@ def solve_sampled_block(
 
     Returns the :class:`SampledBlockSolution`, or None when nothing passes the re-checks.
     """
-    guess = 1.2
+    method = settings.in_between_bound
+    guess = _FIRST_GUESS[method]
     for _ in range(_LEVEL_ROUNDS):
         best = None
         needed = math.inf
@@ -344,7 +453,7 @@ def solve_sampled_block(
             try:
                 if np.linalg.eigvalsh(P)[0] <= 0:
                     raise np.linalg.LinAlgError("P is not positive definite")
-                level = in_between_level(block, P, K, drift)
+                level = in_between_level(block, P, K, drift, method=method)
                 margin = recheck_sampled(block, P, K, drift, level)
                 extent = math.sqrt(level * np.linalg.inv(P)[0, 0])
             except np.linalg.LinAlgError as error:
@@ -429,12 +538,14 @@ def check_sampled_block(solution: SampledBlockSolution, drift: SampledDrift) -> 
 
     Returns ``margin``: :func:`recheck_sampled` at the stored level (>= 0: invariance at the
     samples, the feedback limit on {V <= 1} and the state bounds on {V <= c} hold) and
-    ``level``: the in-between level recomputed from (P, K), which must be <= the stored c.
+    ``level``: the in-between level recomputed from (P, K), which must be <= the stored c
+    (by the S-lemma bound, the tighter of :data:`LEVEL_METHODS`: any valid bound of the
+    sup within c proves the in-between set, whichever bound the synthesis used).
     """
     b = solution
     return {
         "margin": recheck_sampled(b.block, b.P, b.K, drift, b.level),
-        "level": in_between_level(b.block, b.P, b.K, drift),
+        "level": in_between_level(b.block, b.P, b.K, drift, method="s-lemma"),
     }
 
 

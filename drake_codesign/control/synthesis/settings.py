@@ -27,6 +27,7 @@ from typing import Any
 import yaml
 
 from drake_codesign.control.certificate import Assumptions, current_name
+from drake_codesign.control.flat_rate import THRUST_LEAKS
 from drake_codesign.control.modes import MODE_NAMES, MODES
 from drake_codesign.errors import InputError
 from drake_codesign.vehicle import DEFAULT_VEHICLE
@@ -34,6 +35,8 @@ from drake_codesign.vehicle import DEFAULT_VEHICLE
 OBJECTIVES = ("volume", "position", "delta")
 MODELS = ("taylor", "sector", "hover", "axes", "sampled")
 SOLVERS = ("auto", "Clarabel", "SCS", "CSDP")
+#: in_between_bound values (sampled_rate.LEVEL_METHODS; not imported: sampled_rate imports this).
+IN_BETWEEN_BOUNDS = ("triangle", "s-lemma")
 
 
 @dataclass(frozen=True)
@@ -102,6 +105,15 @@ class SynthesisSettings:
             law only (the hold is not covered).
         crackle: flat-rate mode with ``hold_period``: per-axis bound of the reference's
             snap rate between samples, m/s^5 (a min-snap plan: 7 snap / segment_duration).
+        thrust_leak: flat-rate mode: how the x/y chains bound the thrust feedback k_t
+            leaking through the tilt (:func:`~drake_codesign.control.flat_rate.thrust_leak`):
+            ``"tilt"`` (a disturbance kappa T / m) or ``"split"`` (a disturbance kappa
+            (a / (g - a)) / m and the chain gain widened by kappa / m); both are proofs.
+        in_between_bound: model ``sampled``: how the in-between level c is bounded
+            (:func:`~drake_codesign.control.synthesis.sampled_rate.in_between_level`):
+            ``"triangle"`` (||M||_P plus the drift box at the end of the hold) or
+            ``"s-lemma"`` (the S-lemma bound with the drift box grown to each instant);
+            both are proofs, the second is tighter.
     """
 
     mode: str = "paper"
@@ -131,6 +143,8 @@ class SynthesisSettings:
     rate_limit: float = 0.3
     hold_period: float | None = None
     crackle: float | None = None
+    thrust_leak: str = "tilt"
+    in_between_bound: str = "triangle"
 
     def assumptions(self) -> Assumptions:
         """The assumptions a certificate made with these settings claims."""
@@ -355,6 +369,14 @@ def _validated(key: str, value: Any, source: str) -> Any:
         if value not in OBJECTIVES:
             raise InputError(source, key, f"expected one of {OBJECTIVES}, got {value!r}")
         return value
+    if key == "thrust_leak":
+        if value not in THRUST_LEAKS:
+            raise InputError(source, key, f"expected one of {THRUST_LEAKS}, got {value!r}")
+        return value
+    if key == "in_between_bound":
+        if value not in IN_BETWEEN_BOUNDS:
+            raise InputError(source, key, f"expected one of {IN_BETWEEN_BOUNDS}, got {value!r}")
+        return value
     if key == "solver":
         if value not in SOLVERS:
             raise InputError(source, key, f"expected one of {SOLVERS}, got {value!r}")
@@ -421,3 +443,7 @@ def _check_consistency(settings: SynthesisSettings, source: str) -> None:
         raise InputError(source, "hold_period", "model sampled proves a hold: set its period")
     if settings.hold_period is not None and not mode.needs_snap:
         raise InputError(source, "hold_period", "a hold allowance is a flat-rate setting")
+    if settings.in_between_bound != "triangle" and settings.model != "sampled":
+        raise InputError(source, "in_between_bound", "the in-between level is model sampled's")
+    if settings.thrust_leak != "tilt" and not mode.needs_snap:
+        raise InputError(source, "thrust_leak", "the thrust leak model is a flat-rate setting")
