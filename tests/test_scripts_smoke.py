@@ -50,3 +50,12 @@ def test_hold_allowance_table_runs(tmp_path):
         tmp_path,
     )  # fmt: skip
     assert "| flat-rate-map0-calm | 0.05 | 20 | no certificate: axis x" in output
+
+
+def test_wind_flat_rate_script_runs(tmp_path):
+    output = _run(
+        [str(ROOT / "analysis" / "wind_flat_rate.py"), "--preset", "flat-rate-map0-calm-100hz",
+         "--only", "as is"],
+        tmp_path,
+    )  # fmt: skip
+    assert "R 133 1/s^3" in output and "x extents: position 0.0099 m" in output
