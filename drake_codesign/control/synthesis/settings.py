@@ -172,8 +172,8 @@ class SynthesisSettings:
 # map0 (angle 0.2, rate 0.8, thrust 0.36) bounds the position by 0.28 m, more than any
 # built-in mission carries: not a preset (docs/DESIGN.md); none at map1. With the 100 Hz
 # hold proven (model sampled, thrust_leak split, in_between_bound s-lemma) wind 0.5 gives
-# 1.3 m at map0 (angle 0.2, rate 0.5, thrust 0.42) and none at map1; wind 0.1 about 23 mm
-# at map0 and 0.29 m at map1. The binding limit is the ratio rate a sign-flipping wind
+# 1.3 m at map0 (angle 0.2, rate 0.5, thrust 0.42) and none at map1; wind 0.1 20.6 mm at
+# map0 (flat-rate-map0-wind01-100hz) and 0.29 m at map1. The binding limit is the ratio rate a sign-flipping wind
 # needs (about 2 1/s) against the 0.5-0.8 1/s the rotor budget allows
 # (analysis/wind_flat_rate.py, docs/DESIGN.md "Wind in the rotor-level model").
 _FLAT_RATE_MAP0_CALM = SynthesisSettings(
@@ -294,6 +294,17 @@ PRESETS: dict[str, SynthesisSettings] = {
     # jerk 3.5 costs fbl-multi-mission nothing (docs/DESIGN.md).
     "flat-rate-map1-calm-100hz": replace(_FLAT_RATE_MAP1_CALM, jerk=3.5, rate_limit=0.3, **_HOLD),
     "flat-rate-map1-calm": _FLAT_RATE_MAP1_CALM,
+    # Wind 0.1 at map0 with the 100 Hz hold proven: the tighter leak and in-between bounds
+    # (both proofs), thrust feedback 0.16 N for the vertical wind; delta_position 20.6 mm.
+    # Wind 0.2: 82.6 mm, more than fbl-reach-avoid's margin allows (docs/DESIGN.md).
+    "flat-rate-map0-wind01-100hz": replace(
+        _FLAT_RATE_MAP0_CALM,
+        **_HOLD,
+        wind=0.1,
+        thrust_deviation=0.16,
+        thrust_leak="split",
+        in_between_bound="s-lemma",
+    ),  # fmt: skip
 }
 
 
