@@ -296,7 +296,7 @@ PRESETS: dict[str, SynthesisSettings] = {
     "flat-rate-map1-calm": _FLAT_RATE_MAP1_CALM,
     # Wind 0.1 at map0 with the 100 Hz hold proven: the tighter leak and in-between bounds
     # (both proofs), thrust feedback 0.16 N for the vertical wind; delta_position 20.6 mm.
-    # Wind 0.2: 82.6 mm, more than fbl-reach-avoid's margin allows (docs/DESIGN.md).
+    # Wind 0.2: 67.8 mm, more than fbl-reach-avoid's margin allows (docs/DESIGN.md).
     "flat-rate-map0-wind01-100hz": replace(
         _FLAT_RATE_MAP0_CALM,
         **_HOLD,
