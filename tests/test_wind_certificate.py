@@ -40,7 +40,7 @@ def test_run_picks_it_for_map0_in_wind_up_to_01_only():
 
 @pytest.mark.slow
 def test_verify_says_proof(capsys):
-    assert main(["verify", NAME]) == 0
+    assert main(["verify", str(shipped_certificates()[NAME])]) == 0
     assert "verified (proof)" in capsys.readouterr().out
 
 

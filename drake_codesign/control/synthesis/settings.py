@@ -173,9 +173,9 @@ class SynthesisSettings:
 # built-in mission carries: not a preset (docs/DESIGN.md); none at map1. With the 100 Hz
 # hold proven (model sampled, thrust_leak split, in_between_bound s-lemma) wind 0.5 gives
 # 1.3 m at map0 (angle 0.2, rate 0.5, thrust 0.42) and none at map1; wind 0.1 20.6 mm at
-# map0 (flat-rate-map0-wind01-100hz) and 0.29 m at map1. The binding limit is the ratio rate a sign-flipping wind
-# needs (about 2 1/s) against the 0.5-0.8 1/s the rotor budget allows
-# (analysis/wind_flat_rate.py, docs/DESIGN.md "Wind in the rotor-level model").
+# map0 (flat-rate-map0-wind01-100hz) and 0.29 m at map1. The binding limit is the ratio
+# rate a sign-flipping wind needs (about 2 1/s) against the 0.5-0.8 1/s the rotor budget
+# allows (analysis/wind_flat_rate.py, docs/DESIGN.md "Wind in the rotor-level model").
 _FLAT_RATE_MAP0_CALM = SynthesisSettings(
     mode="flat-rate",
     acceleration=1.0,
