@@ -62,3 +62,15 @@ def test_windy_run_holds_every_bound_without_a_clamp(tmp_path):
         assert report["mixer_clamps"][drone] == 0
         assert report["saturation_events"][drone] == 0
         assert all(report["tracking_checks"][drone].values())
+
+
+def test_a_bad_thrust_leak_note_is_one_input_error():
+    from dataclasses import replace
+
+    from drake_codesign.control.verify_rate import verify_flat_rate
+    from drake_codesign.errors import InputError
+
+    shipped = Certificate.load(shipped_certificates()[NAME])
+    broken = replace(shipped, notes={**shipped.notes, "thrust_leak": "half"})
+    with pytest.raises(InputError, match="notes.thrust_leak"):
+        verify_flat_rate(broken, source="c.json")
