@@ -27,6 +27,7 @@ from typing import Any
 import yaml
 
 from drake_codesign.control.certificate import Assumptions, current_name
+from drake_codesign.control.flat_rate import THRUST_LEAKS
 from drake_codesign.control.modes import MODE_NAMES, MODES
 from drake_codesign.errors import InputError
 from drake_codesign.vehicle import DEFAULT_VEHICLE
@@ -34,6 +35,8 @@ from drake_codesign.vehicle import DEFAULT_VEHICLE
 OBJECTIVES = ("volume", "position", "delta")
 MODELS = ("taylor", "sector", "hover", "axes", "sampled")
 SOLVERS = ("auto", "Clarabel", "SCS", "CSDP")
+#: in_between_bound values (sampled_rate.LEVEL_METHODS; not imported: sampled_rate imports this).
+IN_BETWEEN_BOUNDS = ("triangle", "s-lemma")
 
 
 @dataclass(frozen=True)
@@ -102,6 +105,15 @@ class SynthesisSettings:
             law only (the hold is not covered).
         crackle: flat-rate mode with ``hold_period``: per-axis bound of the reference's
             snap rate between samples, m/s^5 (a min-snap plan: 7 snap / segment_duration).
+        thrust_leak: flat-rate mode: how the x/y chains bound the thrust feedback k_t
+            leaking through the tilt (:func:`~drake_codesign.control.flat_rate.thrust_leak`):
+            ``"tilt"`` (a disturbance kappa T / m) or ``"split"`` (a disturbance kappa
+            (a / (g - a)) / m and the chain gain widened by kappa / m); both are proofs.
+        in_between_bound: model ``sampled``: how the in-between level c is bounded
+            (:func:`~drake_codesign.control.synthesis.sampled_rate.in_between_level`):
+            ``"triangle"`` (||M||_P plus the drift box at the end of the hold) or
+            ``"s-lemma"`` (the S-lemma bound with the drift box grown to each instant);
+            both are proofs, the second is tighter.
     """
 
     mode: str = "paper"
@@ -131,6 +143,8 @@ class SynthesisSettings:
     rate_limit: float = 0.3
     hold_period: float | None = None
     crackle: float | None = None
+    thrust_leak: str = "tilt"
+    in_between_bound: str = "triangle"
 
     def assumptions(self) -> Assumptions:
         """The assumptions a certificate made with these settings claims."""
@@ -156,7 +170,12 @@ class SynthesisSettings:
 # angle_limit, rate_limit, thrust_deviation and the pole radius by a grid search for
 # the smallest delta_position (analysis/search_flat_rate.py). In wind 0.5 the best at
 # map0 (angle 0.2, rate 0.8, thrust 0.36) bounds the position by 0.28 m, more than any
-# built-in mission carries: not a preset (docs/DESIGN.md); none at map1.
+# built-in mission carries: not a preset (docs/DESIGN.md); none at map1. With the 100 Hz
+# hold proven (model sampled, thrust_leak split, in_between_bound s-lemma) wind 0.5 gives
+# 1.3 m at map0 (angle 0.2, rate 0.5, thrust 0.42) and none at map1; wind 0.1 20.6 mm at
+# map0 (flat-rate-map0-wind01-100hz) and 0.29 m at map1. The binding limit is the ratio
+# rate a sign-flipping wind needs (about 2 1/s) against the 0.5-0.8 1/s the rotor budget
+# allows (analysis/wind_flat_rate.py, docs/DESIGN.md "Wind in the rotor-level model").
 _FLAT_RATE_MAP0_CALM = SynthesisSettings(
     mode="flat-rate",
     acceleration=1.0,
@@ -275,6 +294,17 @@ PRESETS: dict[str, SynthesisSettings] = {
     # jerk 3.5 costs fbl-multi-mission nothing (docs/DESIGN.md).
     "flat-rate-map1-calm-100hz": replace(_FLAT_RATE_MAP1_CALM, jerk=3.5, rate_limit=0.3, **_HOLD),
     "flat-rate-map1-calm": _FLAT_RATE_MAP1_CALM,
+    # Wind 0.1 at map0 with the 100 Hz hold proven: the tighter leak and in-between bounds
+    # (both proofs), thrust feedback 0.16 N for the vertical wind; delta_position 20.6 mm.
+    # Wind 0.2: 67.8 mm, more than fbl-reach-avoid's margin allows (docs/DESIGN.md).
+    "flat-rate-map0-wind01-100hz": replace(
+        _FLAT_RATE_MAP0_CALM,
+        **_HOLD,
+        wind=0.1,
+        thrust_deviation=0.16,
+        thrust_leak="split",
+        in_between_bound="s-lemma",
+    ),  # fmt: skip
 }
 
 
@@ -355,6 +385,14 @@ def _validated(key: str, value: Any, source: str) -> Any:
         if value not in OBJECTIVES:
             raise InputError(source, key, f"expected one of {OBJECTIVES}, got {value!r}")
         return value
+    if key == "thrust_leak":
+        if value not in THRUST_LEAKS:
+            raise InputError(source, key, f"expected one of {THRUST_LEAKS}, got {value!r}")
+        return value
+    if key == "in_between_bound":
+        if value not in IN_BETWEEN_BOUNDS:
+            raise InputError(source, key, f"expected one of {IN_BETWEEN_BOUNDS}, got {value!r}")
+        return value
     if key == "solver":
         if value not in SOLVERS:
             raise InputError(source, key, f"expected one of {SOLVERS}, got {value!r}")
@@ -421,3 +459,7 @@ def _check_consistency(settings: SynthesisSettings, source: str) -> None:
         raise InputError(source, "hold_period", "model sampled proves a hold: set its period")
     if settings.hold_period is not None and not mode.needs_snap:
         raise InputError(source, "hold_period", "a hold allowance is a flat-rate setting")
+    if settings.in_between_bound != "triangle" and settings.model != "sampled":
+        raise InputError(source, "in_between_bound", "the in-between level is model sampled's")
+    if settings.thrust_leak != "tilt" and not mode.needs_snap:
+        raise InputError(source, "thrust_leak", "the thrust leak model is a flat-rate setting")
