@@ -233,8 +233,11 @@ def test_certificates_lists_every_shipped_one_and_never_calls_hover_a_proof(caps
         certificate = Certificate.load(path)
         assert f"{certificate.delta_position:.4f}" in rows[name]
         model = "rigid body" if certificate.mode == "flat-rate" else "8-state model"
+        held = certificate.assumptions.hold_period
+        if held is not None:  # the sample-and-hold is proven too: the row says for how long
+            model += f", {held * 1000:g} ms hold"
         claim = f"proof ({model})" if certificate.proof else "numeric check only"
-        assert claim in rows[name]
+        assert f"{claim}" == rows[name].split("  ")[-1].strip()
     assert "proof (8-state model)" in rows["paper"]  # the paper's SOS program, issue 11
     hover = Certificate.load(shipped_certificates()["paper"])
     hover.notes["synthesis_model"] = "hover"

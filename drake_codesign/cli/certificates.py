@@ -43,6 +43,8 @@ def certificate_rows() -> list[tuple[str, ...]]:
         mode = MODES[c.mode]
         attitude = f"{c.delta_attitude:.4f} {mode.attitude_unit}"
         model = "rigid body" if mode.rigid_body else "8-state model"
+        if mode.rigid_body and a.hold_period is not None:
+            model += f", {a.hold_period * 1000:g} ms hold"
         jerk = _bound(a.jerk) + (f" s{a.snap:g}" if a.snap is not None else "")
         rows.append(
             (
@@ -71,8 +73,10 @@ def run(args: argparse.Namespace) -> int:
     print(
         "v a j: the per-axis |v| m/s, |a| m/s^2, |j| m/s^3 each assumes (any: not needed; "
         "sN: |snap| <= N m/s^4); proof (8-state model): the rotor-level flight is checked by "
-        "simulation; proof (rigid body): flat-rate, the rotor-level model with the 100 Hz "
-        "sampling checked by simulation; "
+        "simulation; proof (rigid body): flat-rate, the rotor-level model under the continuous-"
+        "time rate law, its 100 Hz sampling checked by simulation; proof (rigid body, N ms "
+        "hold): the same with the sample-and-hold proven too (sampled-data, any control "
+        "period <= N ms); "
         "use a name with --controller NAME"
     )
     return 0
