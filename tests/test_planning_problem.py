@@ -55,6 +55,23 @@ def test_autodiff_outputs_chain_the_analytic_gradient(problem):
     assert function.cost(x) == pytest.approx(-value)  # float path
 
 
+def test_autodiff_fast_path_for_the_solvers_identity_seed(problem):
+    """Drake's solvers seed with the identity: the gradient is returned as it is; seeds
+    that are not the identity on the checked entries take the chained product."""
+    function = RobustnessFunction(problem, 10.0)
+    x = random_point(problem, 4)
+    value, gradient = function.value_and_gradient(x)
+    n = x.size
+    identity = function.cost(InitializeAutoDiff(x).ravel())
+    assert identity.value() == -value
+    np.testing.assert_array_equal(identity.derivatives(), -gradient)
+    wider = np.hstack([np.eye(n), np.ones((n, 2))])  # more variables than the cost's
+    reversed_order = np.eye(n)[::-1]
+    for seed in (2.0 * np.eye(n), wider, reversed_order):
+        chained = function.cost(InitializeAutoDiff(x, seed).ravel())
+        np.testing.assert_allclose(chained.derivatives(), -gradient @ seed, rtol=1e-12)
+
+
 def test_feasibility_check(problem):
     hover = np.repeat(problem.start_positions[:, None, :], 6, axis=1).ravel()
     assert problem.is_feasible(hover)

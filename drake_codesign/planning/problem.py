@@ -17,7 +17,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.autodiffutils import AutoDiffXd, ExtractGradient, ExtractValue
+from pydrake.autodiffutils import AutoDiffXd, ExtractGradient
 
 from drake_codesign.errors import InputError
 from drake_codesign.mission import Mission
@@ -202,11 +202,19 @@ class RobustnessFunction:
         """``sign * smooth(x)`` as a float, or as AutoDiffXd when Drake passes AutoDiffXd.
 
         The AutoDiff gradient is the analytic gradient chained with the derivatives
-        of ``x`` in one matrix product (no AutoDiff arithmetic in Python).
+        of ``x`` (no AutoDiff arithmetic in Python). Drake's solvers evaluate a cost
+        or constraint at ``InitializeAutoDiff`` of its variables, whose derivatives
+        are the identity: then the gradient is the derivative as it is, which skips
+        the (n, n) derivative matrix (pybind copies it element by element; at 16 UAVs
+        that copy cost as much as the robustness). Any other seeding is chained
+        through the full matrix.
         """
         if x.dtype != object:
             return sign * self.value_and_gradient(np.asarray(x, dtype=float))[0]
-        value, gradient = self.value_and_gradient(ExtractValue(x).ravel())
+        values = np.fromiter((entry.value() for entry in x.flat), dtype=float, count=x.size)
+        value, gradient = self.value_and_gradient(values)
+        if _identity_seeded(x):
+            return AutoDiffXd(sign * value, sign * gradient)
         return AutoDiffXd(sign * value, sign * (gradient @ ExtractGradient(x)))
 
     def cost(self, x: np.ndarray) -> float | AutoDiffXd:
@@ -216,3 +224,18 @@ class RobustnessFunction:
     def constraint(self, x: np.ndarray) -> np.ndarray:
         """The margin constraint's value: the smooth robustness, as a length-1 array."""
         return np.array([self._drake_value(x, 1.0)])
+
+
+def _identity_seeded(x: np.ndarray) -> bool:
+    """``x`` (flat AutoDiffXd, n) looks seeded as Drake's solvers seed it: entry i's
+    derivatives are the i-th unit vector of length n.
+
+    Checked on the first and the last entry (O(n), not the O(n^2) matrix): a seed
+    over other variables (another length) or a permuted or scaled one fails it.
+    """
+    n = x.size
+    for i in (0, n - 1):
+        derivatives = np.asarray(x.flat[i].derivatives())
+        if derivatives.shape != (n,) or derivatives[i] != 1.0 or np.count_nonzero(derivatives) != 1:
+            return False
+    return True

@@ -129,7 +129,8 @@ class RouteMap:
     def _grid_edges(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(i, j, length) of every pair of neighbouring cells (26-neighbourhood)."""
         index = np.arange(len(self.centres)).reshape(self.shape)
-        rows, cols = [], []
+        grid = self.centres.reshape(*self.shape, 3)
+        rows, cols, lengths = [], [], []
         for step in np.ndindex(3, 3, 3):
             offset = np.array(step) - 1
             if tuple(offset) <= (0, 0, 0):  # each undirected pair once
@@ -142,9 +143,9 @@ class RouteMap:
             )
             rows.append(index[src].ravel())
             cols.append(index[dst].ravel())
-        i, j = np.concatenate(rows), np.concatenate(cols)
-        length = np.linalg.norm(self.centres[i] - self.centres[j], axis=1)
-        return i, j, length
+            # the grid's slices, not gathered rows of the centres: the same differences
+            lengths.append(np.linalg.norm((grid[src] - grid[dst]).reshape(-1, 3), axis=1))
+        return np.concatenate(rows), np.concatenate(cols), np.concatenate(lengths)
 
     def _graph(self, boxes: Sequence[KeepOut]):
         """The free cells' graph (cached per box set): (free mask, sparse matrix)."""
