@@ -15,6 +15,7 @@ margin constraint only when a last stage misses it; the baseline always has it
 case interleaved; the baseline's time includes building its NLPs but not
 computing the starts (which it gets from our planner), so the ratios are
 conservative. ``speedup`` is base / ours; ``ours/1`` is ours / 1-start.
+``--single-only`` skips the multi-start baseline (its columns show ``-``).
 
 Cases are ``MAP:UAVS`` (Fly-by-Logic map0 / map1) or a mission file, optionally
 ``FILE@DT`` to plan it at sample period DT s. ``--set stlpy`` adds our
@@ -453,6 +454,11 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5, help="runs per case (median reported)")
     parser.add_argument("--no-baseline", action="store_true", help="time our planner only")
     parser.add_argument(
+        "--single-only",
+        action="store_true",
+        help="only the single-start baseline (the multi-start one costs as much again)",
+    )
+    parser.add_argument(
         "--splines", action="store_true", help="compare the spline families (no baseline)"
     )
     parser.add_argument(
@@ -497,7 +503,8 @@ def main() -> None:
         )
         runs = {"ours": functools.partial(_ours, mission, options)}
         if not (args.no_baseline or too_big):
-            runs["base"] = functools.partial(_baseline, problem, starts, options, 0.0)
+            if not args.single_only:
+                runs["base"] = functools.partial(_baseline, problem, starts, options, 0.0)
             runs["single"] = functools.partial(_baseline, problem, starts[:1], options, 0.0)
         # interleaved, so that the load of the machine weighs on every column alike
         measured = {key: ([], [], []) for key in runs}
@@ -516,9 +523,12 @@ def main() -> None:
             line += f"   (baseline skipped: until over {samples} samples)"
         if "base" in medians:
             base_s, base_rho, base_cont = medians["base"]
+            line += f"{base_s:>9.3f}{base_rho:>9.4f}{base_cont:>9.4f}{base_s / ours_s:>8.1f}x"
+        elif "single" in medians:
+            line += f"{'-':>9}{'-':>9}{'-':>9}{'-':>9}"
+        if "single" in medians:
             single_s, single_rho, single_cont = medians["single"]
             line += (
-                f"{base_s:>9.3f}{base_rho:>9.4f}{base_cont:>9.4f}{base_s / ours_s:>8.1f}x"
                 f"{single_s:>10.3f}{single_rho:>9.4f}{single_cont:>9.4f}{ours_s / single_s:>8.2f}"
             )
         print(line, flush=True)

@@ -28,6 +28,20 @@ def test_bench_planner_prints_a_table_with_the_baseline():
     assert float(fraction) == pytest.approx(float(ours_s) / float(single_s), abs=0.01)
 
 
+def test_bench_planner_single_only_skips_the_multi_start_baseline():
+    completed = subprocess.run(
+        [sys.executable, str(SCRIPT), "--cases", "map0:1", "--repeats", "1", "--single-only"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=True,
+    )
+    rows = [line.split() for line in completed.stdout.splitlines() if line.startswith("map0:1")]
+    assert len(rows) == 1 and rows[0][4:8] == ["-"] * 4
+    ours_s, single_s, fraction = float(rows[0][1]), float(rows[0][8]), float(rows[0][11])
+    assert fraction == pytest.approx(ours_s / single_s, abs=0.01)
+
+
 def test_bench_planner_runs_a_mission_file_at_another_sample_period():
     mission = SCRIPT.parent / "stl_benchmarks" / "stlpy-reach-avoid.yaml"
     completed = subprocess.run(
