@@ -99,7 +99,11 @@ class PlannerOptions:
         start_noise: standard deviation of a perturbation, as a fraction of each
             axis' own workspace extent.
         routes_per_tour: routes of distinct homotopy classes per tour (each a start).
-        max_iterations: major iterations (SNOPT) / iterations (IPOPT) per stage.
+        max_iterations: major iterations (SNOPT) / iterations (IPOPT) per stage. 200:
+            on map0 the last stage reaches 300 at 8 and 16 UAVs only, where its smooth
+            robustness gains < 1e-5 m after 200 (measured: the same sampled robustness
+            and bound at 2, 4 and 16 UAVs, bound 0.0580 instead of 0.0581 m at 8, with
+            15-22% fewer evaluations; the stlpy set at 1 s and 0.05 s unchanged).
         screening_iterations: the same for the screening stages, a cheap screen
             (enough to rank the starts).
         finalist_iterations: a finalist that the screen left unconverged continues
@@ -129,7 +133,7 @@ class PlannerOptions:
     seed: int = 0
     start_noise: float = 0.1
     routes_per_tour: int = 2
-    max_iterations: int = 300
+    max_iterations: int = 200
     screening_iterations: int = 30
     finalist_iterations: int = 170
     tolerance: float = 1e-6
