@@ -19,9 +19,10 @@ conservative. ``speedup`` is base / ours; ``ours/1`` is ours / 1-start.
 
 Cases are ``MAP:UAVS`` (Fly-by-Logic map0 / map1) or a mission file, optionally
 ``FILE@DT`` to plan it at sample period DT s. ``--set stlpy`` adds our
-translations of stlpy's benchmarks (analysis/stl_benchmarks/) at their 0.05 s and
-at 1 s, ranked as ``drake-codesign plan --delta 0`` ranks (by the spec's
-robustness at the samples; ``--selection``).
+translations of stlpy's benchmarks (analysis/stl_benchmarks/) at their own sample
+period and at 1 s (where their segments are a whole number of seconds; the door
+puzzle has a file of its own at 1 s), ranked as ``drake-codesign plan --delta 0``
+ranks (by the spec's robustness at the samples; ``--selection``).
 
 Example: ``python analysis/bench_planner.py --cases map0:2 map0:4 --repeats 5``;
 ``python analysis/bench_planner.py --cases --set stlpy --selection sampled --repeats 3``
@@ -54,6 +55,7 @@ import argparse
 import dataclasses
 import functools
 import statistics
+import sys
 import time
 from pathlib import Path
 
@@ -287,9 +289,33 @@ def case_mission(case: str):
     path, _, period = case.partition("@")
     mission = load_mission(path)
     if period:
+        if not whole_periods(mission.planner.segment_duration, float(period)):
+            print(
+                f"error: {case}: segment_duration {mission.planner.segment_duration:g} s is "
+                f"not a whole number of {period} s sample periods",
+                file=sys.stderr,
+            )
+            raise SystemExit(2)
         planner = dataclasses.replace(mission.planner, sample_period=float(period))
         mission = dataclasses.replace(mission, planner=planner)
     return mission
+
+
+def whole_periods(segment_duration: float, period: float) -> bool:
+    """``segment_duration`` (s) is a whole number of sample periods ``period`` (s), as a
+    mission file requires."""
+    count = segment_duration / period
+    return abs(count - round(count)) <= 1e-9 * count
+
+
+def one_second_variants() -> list[str]:
+    """``FILE@1`` for every stlpy translation not sampled at 1 s whose segments allow it."""
+    variants = []
+    for path in STLPY:
+        planner = load_mission(str(path)).planner
+        if planner.sample_period != 1.0 and whole_periods(planner.segment_duration, 1.0):
+            variants.append(f"{path}@1")
+    return variants
 
 
 def case_name(case: str) -> str:
@@ -484,7 +510,7 @@ def main() -> None:
 
     cases = list(args.cases)
     if args.set == "stlpy":
-        cases += [f"{path}{at}" for at in ("@1", "") for path in STLPY]
+        cases += one_second_variants() + [str(path) for path in STLPY]
     header = (
         f"{'case':<20}{'ours s':>9}{'rho':>9}{'cont':>9}"
         f"{'base s':>9}{'rho':>9}{'cont':>9}{'speedup':>9}"

@@ -5,6 +5,11 @@ description: >
   Translated from stlpy's benchmark of the same name (2D double integrator, unit time
   step, |v| <= 1, |u| <= 0.5, workspace [0, 10]^2): the plane is z = 1 (a flat
   workspace), regions span z 0..2 so that their robustness is the 2D one.
+  Segments of 3 s: a min-jerk segment (zero acceleration at its waypoints)
+  changes the velocity by at most 1.875 dp_max / T, 0.25 m/s per s with 1 s
+  segments (not satisfied: best found -0.047 m at 1 s, -0.071 m at 0.05 s),
+  0.49 m/s per s with 3 s ones (stlpy's |u| <= 0.5), which satisfy it at both
+  sample periods.
 drones:
   robot: {start: [5, 2, 1]}
 regions:
@@ -21,7 +26,7 @@ regions:
   target5b: {lower: [8.808, 7.192, 0], upper: [9.808, 8.192, 2]}
 workspace: {lower: [0, 0, 1], upper: [10, 10, 1]}
 limits: {velocity: 1.0, acceleration: 0.5, jerk: 2.0}
-planner: {segment_duration: 1.0, sample_period: 0.05, smoothing: 10}
+planner: {segment_duration: 3.0, sample_period: 0.05, smoothing: 10}
 horizon: 15
 spec: >
   always[0,15] not (robot in obstacle)
