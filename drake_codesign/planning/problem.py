@@ -205,9 +205,9 @@ class RobustnessFunction:
         of ``x`` (no AutoDiff arithmetic in Python). Drake's solvers evaluate a cost
         or constraint at ``InitializeAutoDiff`` of its variables, whose derivatives
         are the identity: then the gradient is the derivative as it is, which skips
-        the (n, n) derivative matrix (pybind copies it element by element; at 16 UAVs
-        that copy cost as much as the robustness). Any other seeding is chained
-        through the full matrix.
+        the (n, n) derivative matrix (pybind copies it element by element; in a
+        93 s plan of map0 with 16 UAVs the copies took 7.5 s, the robustness 26 s).
+        Any other seeding is chained through the full matrix.
         """
         if x.dtype != object:
             return sign * self.value_and_gradient(np.asarray(x, dtype=float))[0]
@@ -231,7 +231,9 @@ def _identity_seeded(x: np.ndarray) -> bool:
     derivatives are the i-th unit vector of length n.
 
     Checked on the first and the last entry (O(n), not the O(n^2) matrix): a seed
-    over other variables (another length) or a permuted or scaled one fails it.
+    over other variables (another length), or one scaled or permuted at either end,
+    fails it; one that differs from the identity only in between is not caught (the
+    program hands its cost to Drake's solvers only).
     """
     n = x.size
     for i in (0, n - 1):
