@@ -15,12 +15,14 @@ margin constraint only when a last stage misses it; the baseline always has it
 case interleaved; the baseline's time includes building its NLPs but not
 computing the starts (which it gets from our planner), so the ratios are
 conservative. ``speedup`` is base / ours; ``ours/1`` is ours / 1-start.
+``--single-only`` skips the multi-start baseline (its columns show ``-``).
 
 Cases are ``MAP:UAVS`` (Fly-by-Logic map0 / map1) or a mission file, optionally
 ``FILE@DT`` to plan it at sample period DT s. ``--set stlpy`` adds our
-translations of stlpy's benchmarks (analysis/stl_benchmarks/) at their 0.05 s and
-at 1 s, ranked as ``drake-codesign plan --delta 0`` ranks (by the spec's
-robustness at the samples; ``--selection``).
+translations of stlpy's benchmarks (analysis/stl_benchmarks/) at their own sample
+period and at 1 s (where their segments are a whole number of seconds; the door
+puzzle has a file of its own at 1 s), ranked as ``drake-codesign plan --delta 0``
+ranks (by the spec's robustness at the samples; ``--selection``).
 
 Example: ``python analysis/bench_planner.py --cases map0:2 map0:4 --repeats 5``;
 ``python analysis/bench_planner.py --cases --set stlpy --selection sampled --repeats 3``
@@ -53,6 +55,7 @@ import argparse
 import dataclasses
 import functools
 import statistics
+import sys
 import time
 from pathlib import Path
 
@@ -286,9 +289,33 @@ def case_mission(case: str):
     path, _, period = case.partition("@")
     mission = load_mission(path)
     if period:
+        if not whole_periods(mission.planner.segment_duration, float(period)):
+            print(
+                f"error: {case}: segment_duration {mission.planner.segment_duration:g} s is "
+                f"not a whole number of {period} s sample periods",
+                file=sys.stderr,
+            )
+            raise SystemExit(2)
         planner = dataclasses.replace(mission.planner, sample_period=float(period))
         mission = dataclasses.replace(mission, planner=planner)
     return mission
+
+
+def whole_periods(segment_duration: float, period: float) -> bool:
+    """``segment_duration`` (s) is a whole number of sample periods ``period`` (s), as a
+    mission file requires."""
+    count = segment_duration / period
+    return abs(count - round(count)) <= 1e-9 * count
+
+
+def one_second_variants() -> list[str]:
+    """``FILE@1`` for every stlpy translation not sampled at 1 s whose segments allow it."""
+    variants = []
+    for path in STLPY:
+        planner = load_mission(str(path)).planner
+        if planner.sample_period != 1.0 and whole_periods(planner.segment_duration, 1.0):
+            variants.append(f"{path}@1")
+    return variants
 
 
 def case_name(case: str) -> str:
@@ -453,6 +480,11 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5, help="runs per case (median reported)")
     parser.add_argument("--no-baseline", action="store_true", help="time our planner only")
     parser.add_argument(
+        "--single-only",
+        action="store_true",
+        help="only the single-start baseline (the multi-start one costs as much again)",
+    )
+    parser.add_argument(
         "--splines", action="store_true", help="compare the spline families (no baseline)"
     )
     parser.add_argument(
@@ -478,7 +510,7 @@ def main() -> None:
 
     cases = list(args.cases)
     if args.set == "stlpy":
-        cases += [f"{path}{at}" for at in ("@1", "") for path in STLPY]
+        cases += one_second_variants() + [str(path) for path in STLPY]
     header = (
         f"{'case':<20}{'ours s':>9}{'rho':>9}{'cont':>9}"
         f"{'base s':>9}{'rho':>9}{'cont':>9}{'speedup':>9}"
@@ -497,7 +529,8 @@ def main() -> None:
         )
         runs = {"ours": functools.partial(_ours, mission, options)}
         if not (args.no_baseline or too_big):
-            runs["base"] = functools.partial(_baseline, problem, starts, options, 0.0)
+            if not args.single_only:
+                runs["base"] = functools.partial(_baseline, problem, starts, options, 0.0)
             runs["single"] = functools.partial(_baseline, problem, starts[:1], options, 0.0)
         # interleaved, so that the load of the machine weighs on every column alike
         measured = {key: ([], [], []) for key in runs}
@@ -516,9 +549,12 @@ def main() -> None:
             line += f"   (baseline skipped: until over {samples} samples)"
         if "base" in medians:
             base_s, base_rho, base_cont = medians["base"]
+            line += f"{base_s:>9.3f}{base_rho:>9.4f}{base_cont:>9.4f}{base_s / ours_s:>8.1f}x"
+        elif "single" in medians:
+            line += f"{'-':>9}{'-':>9}{'-':>9}{'-':>9}"
+        if "single" in medians:
             single_s, single_rho, single_cont = medians["single"]
             line += (
-                f"{base_s:>9.3f}{base_rho:>9.4f}{base_cont:>9.4f}{base_s / ours_s:>8.1f}x"
                 f"{single_s:>10.3f}{single_rho:>9.4f}{single_cont:>9.4f}{ours_s / single_s:>8.2f}"
             )
         print(line, flush=True)
