@@ -327,6 +327,12 @@ def read_name_and_description(read: _Reader, top: dict, source: str) -> tuple[st
     name = top.get("name", Path(source).stem)
     if not isinstance(name, str) or not name:
         raise read.fail("name", "expected a non-empty text")
+    if name in (".", "..") or any(c in name for c in "/\\\0"):
+        raise read.fail(
+            "name",
+            f"{name!r} is not a folder name (no '/', '\\', '.' or '..'): it names the default "
+            "output folder (runs/NAME, campaigns/NAME)",
+        )
     description = top.get("description", "")
     if not isinstance(description, str):
         raise read.fail("description", "expected text")

@@ -82,6 +82,12 @@ def test_certificate_round_trips_exactly(tmp_path):
         (lambda d: d["controller"].pop("u_x"), "controller"),
         (lambda d: d["assumptions"].update(input_lower=[0, 0]), "assumptions.input_lower"),
         (lambda d: d.update(surprise=1), "surprise"),
+        # An exponent beyond int64 used to overflow (a traceback), not a one-line error.
+        (lambda d: d["V"][0][0].__setitem__(0, 10**30), "V"),
+        # A hold without its crackle bound (or the reverse) used to crash check_covers and
+        # verify's claim line with a TypeError.
+        (lambda d: d["assumptions"].update(hold_period=0.01), "assumptions.crackle"),
+        (lambda d: d["assumptions"].update(crackle=280.0), "assumptions.hold_period"),
     ],
 )
 def test_broken_certificate_files_name_the_key(tmp_path, edit, where):

@@ -227,6 +227,10 @@ BAD_FILES = [
         "m.yaml:drones.uav1.start: start [0.0, 0.0, 1.0] is outside the workspace",
     ),
     (MINIMAL + "drones: {}\n", "m.yaml:drones: duplicate key"),
+    # The name is the default output folder (runs/NAME): never a path out of runs/.
+    (MINIMAL + "name: /tmp/elsewhere\n", "m.yaml:name: '/tmp/elsewhere' is not a folder name"),
+    (MINIMAL + "name: ../up\n", "m.yaml:name: '../up' is not a folder name"),
+    (MINIMAL + "name: '..'\n", "m.yaml:name: '..' is not a folder name"),
     (
         edit(MINIMAL, "drones:\n  uav1: {start: [0, 0, 1]}", "drones: {}"),
         "m.yaml:drones: expected a mapping of at least one drone",

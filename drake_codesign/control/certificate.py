@@ -410,6 +410,15 @@ def _assumptions_from_json(data: Any, source: str, number) -> Assumptions:
             raise InputError(source, f"assumptions.{key}", "expected 3 numbers")
         return tuple(number(f"assumptions.{key}[{i}]", v) for i, v in enumerate(value))
 
+    held = data.get("hold_period") is not None
+    if held != (data.get("crackle") is not None):
+        given, missing = ("hold_period", "crackle") if held else ("crackle", "hold_period")
+        raise InputError(
+            source,
+            f"assumptions.{missing}",
+            f"missing: a proven sample-and-hold needs both hold_period and crackle (the file "
+            f"gives {given} only)",
+        )
     lower, upper = triple("input_lower"), triple("input_upper")
     if np.any(np.asarray(lower) > np.asarray(upper)):
         raise InputError(source, "assumptions.input_lower", "lower bound above upper bound")

@@ -13,6 +13,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+MAX_DEGREE = 64
+"""Highest total degree a term of a certificate file may have (the shipped ones have 3);
+a larger one is refused as bad input rather than overflowing int64 or float64."""
+
 
 @dataclass(frozen=True)
 class SparsePolynomial:
@@ -108,6 +112,8 @@ class SparsePolynomial:
                 raise ValueError(f"term {i}: expected {n_vars} exponents, got {len(powers)}")
             if not all(isinstance(e, int) and not isinstance(e, bool) and e >= 0 for e in powers):
                 raise ValueError(f"term {i}: exponents must be non-negative integers")
+            if sum(powers) > MAX_DEGREE:
+                raise ValueError(f"term {i}: degree {sum(powers)} above {MAX_DEGREE}")
             if isinstance(coefficient, bool) or not isinstance(coefficient, int | float):
                 raise ValueError(f"term {i}: coefficient must be a number")
             if not np.isfinite(coefficient):
