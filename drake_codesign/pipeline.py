@@ -70,6 +70,56 @@ def is_sampled_data(certificate: Certificate) -> bool:
     return isinstance(certificate.notes, dict) and "sampled" in certificate.notes
 
 
+@dataclass(frozen=True)
+class ProofClaim:
+    """What a certificate's proof says about one flight (run's first line, report.json).
+
+    Attributes:
+        text: e.g. ``"proof for the 8-state model; the rotor-level flight is checked, not
+            proven"``; the file's own claim (``notes.proof``), which ``run`` does not re-derive.
+        proof: the certificate claims a proof (:attr:`Certificate.proof`).
+        covers_flown_model: the proof is about the model that flew: the 8-state model flown
+            as itself (``model="ideal"``), or a flat-rate certificate that proves the
+            sample-and-hold flown on the rotor-level stack within its hold period. False for
+            an 8-state certificate on the rotor-level stack and for a continuous-time
+            flat-rate law flown sampled: their flights are checked, not proven.
+    """
+
+    text: str
+    proof: bool
+    covers_flown_model: bool
+
+
+def proof_claim(certificate: Certificate, flown_model: str, period: float) -> ProofClaim:
+    """The :class:`ProofClaim` of ``certificate`` for a flight of ``flown_model``
+    (``"full"``: the rotor-level stack, ``"ideal"``: the 8-state model) whose flight
+    computer samples every ``period`` s."""
+    if not certificate.proof:
+        return ProofClaim("numerically checked, not a proof", False, False)
+    rigid_body = MODES[certificate.mode].rigid_body
+    hold = certificate.assumptions.hold_period
+    if not rigid_body:
+        if flown_model == "ideal":
+            return ProofClaim("proof for the 8-state model, which flew", True, True)
+        return ProofClaim(
+            "proof for the 8-state model; the rotor-level flight is checked, not proven",
+            True,
+            False,
+        )
+    if hold is None or period > hold * (1.0 + _RATIO_TOLERANCE):
+        return ProofClaim(
+            f"proof for the rigid body under the continuous-time rate law; flown sampled "
+            f"every {period:g} s, which is checked, not proven",
+            True,
+            False,
+        )
+    return ProofClaim(
+        f"proof for the rigid body under the rate law sampled and held for <= {hold:g} s",
+        True,
+        True,
+    )
+
+
 _RATIO_TOLERANCE = 1e-9
 _SEGMENT_GRID_TOLERANCE = 1e-9
 

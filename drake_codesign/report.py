@@ -7,7 +7,13 @@ from importlib.metadata import PackageNotFoundError, version
 from typing import Any
 
 from drake_codesign import __version__
-from drake_codesign.pipeline import CodesignResult, is_sampled_data, sampled_only, yaw_rate_limit
+from drake_codesign.pipeline import (
+    CodesignResult,
+    is_sampled_data,
+    proof_claim,
+    sampled_only,
+    yaw_rate_limit,
+)
 
 
 def versions() -> dict[str, str]:
@@ -32,6 +38,8 @@ def build_report(result: CodesignResult) -> dict[str, Any]:
     certificate = result.certificate
     omega = yaw_rate_limit(certificate)  # flat-rate: the set assumes |w_z| <= Omega
     planning = result.plan.report_fields()
+    period = result.simulation.dense_trace.sample_period
+    claim = proof_claim(certificate, result.simulation.model, period)
     report: dict[str, Any] = {
         "mission": result.mission.name,
         "delta": certificate.delta,
@@ -59,6 +67,11 @@ def build_report(result: CodesignResult) -> dict[str, Any]:
             "delta_velocity": certificate.delta_velocity,
             "delta_attitude": certificate.delta_attitude,
             "assumptions": certificate.to_json()["assumptions"],
+            # The file's claim (notes.proof, not re-derived by run) and whether its proof is
+            # about the model that flew; run's first line prints the same text.
+            "claim": claim.text,
+            "proof": claim.proof,
+            "proof_covers_flown_model": claim.covers_flown_model,
         },
         "required_margin": result.margin,
         "simulated_robustness_sampled": result.simulated_robustness_sampled,

@@ -89,6 +89,19 @@ def test_report_has_every_group_against_its_bound_and_max_V_ratio(run_folder):
         assert errors["velocity"] <= certificate.delta_velocity
 
 
+def test_report_says_what_the_certificate_proof_covers(run_folder):
+    """The claim of run's first line is in report.json, with whether the proof is about the
+    model that flew: the default flat-rate-map0-calm-100hz proves the 100 Hz hold."""
+    report = json.loads((run_folder / "report.json").read_text())
+    claim = report["certificate"]
+    assert claim["name"] == "flat-rate-map0-calm-100hz"
+    assert claim["proof"] is True and claim["proof_covers_flown_model"] is True
+    assert (
+        claim["claim"]
+        == "proof for the rigid body under the rate law sampled and held for <= 0.01 s"
+    )
+
+
 @pytest.mark.parametrize(
     "trace, field", [("sim_dense.csv", "simulated_robustness"),
                      ("sim.csv", "simulated_robustness_sampled")],

@@ -35,6 +35,7 @@ from drake_codesign.pipeline import (
     control_period,
     is_sampled_data,
     mission_certificate,
+    proof_claim,
     run_codesign,
     sampled_only,
     yaw_rate_limit,
@@ -270,17 +271,7 @@ def summary_table(result: CodesignResult) -> str:
     c = result.certificate
     ok = {True: "ok", False: "FAIL"}
     period = result.simulation.dense_trace.sample_period  # the control period, s
-    model = (
-        f"rigid body under the continuous-time rate law; flown sampled every {period:g} s, "
-        "which is checked, not proven"
-        if MODES[c.mode].rigid_body
-        else "8-state model"
-    )
-    if MODES[c.mode].rigid_body and c.assumptions.hold_period is not None:
-        model = (
-            f"rigid body under the rate law sampled and held for <= {c.assumptions.hold_period:g} s"
-        )
-    claim = f"proof for the {model}" if c.proof else "numerically checked, not a proof"
+    claim = proof_claim(c, result.simulation.model, period).text
     attitude_unit = MODES[c.mode].attitude_unit
     lines = [
         f"mission {result.mission.name}: certificate {result.certificate_name} "

@@ -3,6 +3,8 @@
 Prints one line per check (what was checked, how many evaluations, the worst margin),
 then whether the certificate claims a proof (``notes.proof``: a proof for the true
 dynamics of the named model) or was checked numerically only; progress goes to stderr.
+The proof is the file's claim: verify re-checks it by sampling and does not re-derive it
+(the SOS multipliers are not in the file), so its verdict says so.
 Exit codes: 0 every check passed, 1 a check failed, 2 the file is not a readable
 certificate.
 """
@@ -18,6 +20,11 @@ from drake_codesign.control.modes import MODES
 from drake_codesign.control.verify import verify_certificate
 
 EXIT_NOT_VERIFIED = 1
+VERIFIED_PROOF = "verified (no check refuted it; the file claims a proof, not re-derived here)"
+"""The verdict for a certificate claiming a proof whose checks all passed: the sampling
+cannot tell a proven certificate from one edited after its proof (a controller gain
+changed by 2% passes it), so the verdict says whose claim the proof is."""
+VERIFIED_NUMERIC = "verified (numerically checked only)"
 _LOG = logging.getLogger("drake_codesign.verify")
 
 
@@ -45,8 +52,9 @@ def claim_line(certificate: Certificate) -> str:
                 )
             )
         return (
-            f"claim: a proof for the true dynamics of the {model} (notes.proof true); "
-            "the sampling above re-checks it"
+            f"claim: a proof for the true dynamics of the {model} (notes.proof true, as the "
+            "file says: verify does not re-derive the proof, the checks above can refute the "
+            "claim, not prove it)"
         )
     return (
         "claim: numerically checked only, not a proof (notes.proof false): the sampling "
@@ -71,7 +79,7 @@ def run(args: argparse.Namespace) -> int:
         print(line)
     print(claim_line(certificate))
     if report.passed:
-        print("verified (proof)" if certificate.proof else "verified (numerically checked only)")
+        print(VERIFIED_PROOF if certificate.proof else VERIFIED_NUMERIC)
     else:
         print("NOT VERIFIED")
     return 0 if report.passed else EXIT_NOT_VERIFIED

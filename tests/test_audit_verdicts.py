@@ -1,0 +1,68 @@
+"""Verdicts that say no more than was checked (adversarial audit): what a certificate's
+proof covers on a flight, and the claim ``verify`` and ``certificates`` print."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+
+import pytest
+
+from drake_codesign.cli import verify as verify_command
+from drake_codesign.cli.main import main
+from drake_codesign.control.certificate import Certificate, shipped_certificates
+from drake_codesign.control.modes import MODES
+from drake_codesign.control.verify import VerifyOptions, verify_certificate
+from drake_codesign.pipeline import proof_claim
+
+_PERIOD = 0.01  # s, the default flight computer's
+
+
+@pytest.mark.parametrize("name", sorted(shipped_certificates()))
+def test_a_proof_covers_a_rotor_level_flight_only_when_it_proves_the_hold(name):
+    """An 8-state certificate flown on the rotor-level stack, or a continuous-time flat-rate
+    law flown sampled, is a proof about another model than the one that flew: the claim
+    says the flight is checked, not proven, and report.json's proof_covers_flown_model is
+    false. Only a flat-rate certificate with a proven hold covers the rotor-level flight."""
+    certificate = Certificate.load(shipped_certificates()[name])
+    claim = proof_claim(certificate, "full", _PERIOD)
+    assert claim.proof is certificate.proof is True
+    proves_hold = (
+        MODES[certificate.mode].rigid_body and certificate.assumptions.hold_period is not None
+    )
+    assert claim.covers_flown_model is proves_hold
+    if not proves_hold:
+        assert "checked, not proven" in claim.text
+    if not MODES[certificate.mode].rigid_body:  # the 8-state model flown as itself
+        assert proof_claim(certificate, "ideal", _PERIOD).covers_flown_model
+
+
+def test_a_hold_longer_than_proven_is_not_covered_and_no_proof_is_never_covered():
+    certificate = Certificate.load(shipped_certificates()["flat-rate-map0-calm-100hz"])
+    assert not proof_claim(certificate, "full", 0.02).covers_flown_model
+    numeric = replace(certificate, notes={**certificate.notes, "proof": False})
+    claim = proof_claim(numeric, "full", _PERIOD)
+    assert (claim.proof, claim.covers_flown_model) == (False, False)
+    assert claim.text == "numerically checked, not a proof"
+
+
+def test_verify_never_calls_a_sampled_certificate_proven(tmp_path, capsys, monkeypatch):
+    """The paper certificate with its u_x gains changed by 2% passes the sampling (the SOS
+    proof is about the original controller, and verify cannot re-derive it): the verdict
+    says the proof is the file's claim, not "verified (proof)"."""
+    quick = VerifyOptions(n_boundary=500, n_interior=300, n_adversarial=8, n_optimized=2)
+    monkeypatch.setattr(
+        verify_command,
+        "verify_certificate",
+        lambda certificate, **kwargs: verify_certificate(certificate, quick, **kwargs),
+    )
+    data = json.loads(shipped_certificates()["paper"].read_text())
+    for term in data["controller"]["u_x"]:
+        term[1] *= 1.02
+    edited = tmp_path / "edited.json"
+    edited.write_text(json.dumps(data))
+    assert main(["-q", "verify", str(edited)]) == 0
+    out = capsys.readouterr().out
+    assert "verified (proof)" not in out
+    assert out.splitlines()[-1] == verify_command.VERIFIED_PROOF
+    assert "does not re-derive the proof" in out
