@@ -66,3 +66,17 @@ def test_verify_never_calls_a_sampled_certificate_proven(tmp_path, capsys, monke
     assert "verified (proof)" not in out
     assert out.splitlines()[-1] == verify_command.VERIFIED_PROOF
     assert "does not re-derive the proof" in out
+
+
+def test_certificates_says_which_rigid_body_proofs_cover_the_100_hz_hold(capsys):
+    """The listing's footnote said every flat-rate certificate has its 100 Hz sampling
+    checked by simulation only, which is false for the -100hz ones (their hold is proven)."""
+    assert main(["certificates"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    rows = {line.split()[0]: line for line in lines[1:-1]}
+    for name, path in shipped_certificates().items():
+        hold = Certificate.load(path).assumptions.hold_period
+        assert rows[name].endswith(" s hold") is (hold is not None), rows[name]
+        if hold is not None:
+            assert rows[name].endswith(f"proof (rigid body) + {hold:g} s hold")
+    assert "with the 100 Hz sampling checked by simulation" not in lines[-1]

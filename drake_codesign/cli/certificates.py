@@ -34,6 +34,11 @@ def _bound(value: float | None) -> str:
     return "any" if value is None else f"{value:g}"
 
 
+def _hold(period: float | None) -> str:
+    """The claim cell's note of a proven sample-and-hold (empty when none is proven)."""
+    return "" if period is None else f" + {period:g} s hold"
+
+
 def certificate_rows() -> list[tuple[str, ...]]:
     """One row of text cells per shipped certificate (see :func:`run` for the columns)."""
     rows = [("name", "mode", "v a j", "wind", "pos m", "vel m/s", "att", "claim")]
@@ -53,7 +58,7 @@ def certificate_rows() -> list[tuple[str, ...]]:
                 f"{c.delta_position:.4f}",
                 f"{c.delta_velocity:.4f}",
                 attitude,
-                f"proof ({model})" if c.proof else "numeric check only",
+                (f"proof ({model})" + _hold(a.hold_period)) if c.proof else "numeric check only",
             )
         )
     return rows
@@ -71,8 +76,9 @@ def run(args: argparse.Namespace) -> int:
     print(
         "v a j: the per-axis |v| m/s, |a| m/s^2, |j| m/s^3 each assumes (any: not needed; "
         "sN: |snap| <= N m/s^4); proof (8-state model): the rotor-level flight is checked by "
-        "simulation; proof (rigid body): flat-rate, the rotor-level model with the 100 Hz "
-        "sampling checked by simulation; "
+        "simulation; proof (rigid body): flat-rate, the rotor-level model, its 100 Hz "
+        "sample-and-hold proven where the claim says '+ 0.01 s hold', else checked by "
+        "simulation; a proof is the file's claim (verify samples it, does not re-derive it); "
         "use a name with --controller NAME"
     )
     return 0
