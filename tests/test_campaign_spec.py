@@ -114,6 +114,8 @@ def test_synthesize_makes_one_synthesis_per_settings(tmp_path, hop):
         ),
         ("missions: [hop.yaml]\nwind: fast", "c.yaml:wind: expected a number, got 'fast'"),
         ("missions: [hop.yaml]\nseeds: 0", "c.yaml:seeds: must be >= 1, got 0"),
+        # was a MemoryError traceback (the seeds' tuple built before the flight cap)
+        ("missions: [hop.yaml]\nseeds: 100000000000", "c.yaml:seeds: 100000000000 seeds is"),
         ("missions: [hop.yaml]\nseeds: [1, 1.5]", "c.yaml:seeds[1]: expected an integer"),
         ("missions: [hop.yaml]\nseeds: [-1]", "c.yaml:seeds[0]: must be >= 0, got -1"),
         ("missions: [hop.yaml]\nsweep: [{jerk: -1}]", "c.yaml:sweep[0].jerk: must be > 0"),
@@ -163,6 +165,7 @@ def test_bad_options_are_exit_2(tmp_path, hop, capsys, monkeypatch):
     path = _write(tmp_path, "c.yaml", "missions: [hop.yaml]")
     assert main(["campaign", str(path), "--workers", "0", "--out", str(tmp_path / "o")]) == 2
     assert "--workers: expected at least 1 worker, got 0" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()  # bad options write nothing (was campaign.json)
     assert main(["campaign", str(path), "--workers", "2", "--scheduler", "tcp://x:1"]) == 2
     assert "not allowed with argument" in capsys.readouterr().err
     assert main(["campaign", str(tmp_path / "missing.yaml")]) == 2
@@ -173,6 +176,7 @@ def test_bad_options_are_exit_2(tmp_path, hop, capsys, monkeypatch):
     refused = main(["campaign", str(path), "--scheduler", "tcp://127.0.0.1:9", "--out", str(out)])
     assert refused == 2
     assert "--scheduler: cannot connect to tcp://127.0.0.1:9" in capsys.readouterr().err
+    assert not out.exists()
 
 
 def test_start_velocity_above_a_sweep_velocity_is_refused(tmp_path):

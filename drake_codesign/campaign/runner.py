@@ -34,7 +34,7 @@ from drake_codesign.campaign.tasks import (
     synthesize_task,
     warm_up,
 )
-from drake_codesign.cluster import dask_client
+from drake_codesign.cluster import check_cluster_options, dask_client
 from drake_codesign.errors import InputError
 
 log = logging.getLogger(__name__)
@@ -187,6 +187,8 @@ def run(
         spec = load_campaign(spec)
     if resume and out is None:
         raise InputError("--resume", "", "needs the output folder of the campaign to continue")
+    if client is None:  # before the folder is made: bad options write nothing
+        check_cluster_options(workers, scheduler)
     graph = build_graph(spec)
     folder = CampaignFolder.open(out, spec, resume) if out is not None else None
     done = {row.key: row for row in folder.rows} if folder else {}

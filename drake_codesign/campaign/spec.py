@@ -304,7 +304,10 @@ def _integer(read: _Reader, value: Any, path: str, minimum: int) -> int:
 
 def _read_seeds(read: _Reader, value: Any) -> tuple[int, ...]:
     if not isinstance(value, list):
-        return tuple(range(1, _integer(read, value, "seeds", 1) + 1))
+        count = _integer(read, value, "seeds", 1)
+        if count > MAX_FLIGHTS:  # before the tuple is built (1e11 seeds: a MemoryError)
+            raise read.fail("seeds", f"{count} seeds is more than {MAX_FLIGHTS} flights")
+        return tuple(range(1, count + 1))
     if not value:
         raise read.fail("seeds", "expected a count or a non-empty list of seeds")
     seeds = tuple(_integer(read, s, f"seeds[{i}]", 0) for i, s in enumerate(value))
