@@ -68,6 +68,22 @@ def write_text_atomically(path: str | os.PathLike[str], text: str) -> Path:
     return write_atomically(path, lambda temporary: temporary.write_text(text, encoding="utf-8"))
 
 
+def check_output_file(path: str | os.PathLike[str], option: str) -> None:
+    """Raises InputError (naming ``option``) when ``path`` cannot be a file to write: an
+    existing folder, or below something that is not a folder. Checked before long work
+    (a synthesis), so that its result is not lost to a traceback at the end."""
+    path = Path(path)
+    if path.is_dir():
+        raise InputError(option, "", f"{str(path)!r} is a folder, expected a file path")
+    for parent in path.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise InputError(option, "", f"{str(parent)!r} is not a folder")
+            if not os.access(parent, os.W_OK | os.X_OK):
+                raise InputError(option, "", f"cannot write into {str(parent)!r}")
+            return
+
+
 def check_owned(target: Path, owned: Callable[[str], bool]) -> None:
     """Raises InputError when the folder ``target`` holds an entry ``owned`` does not accept.
 

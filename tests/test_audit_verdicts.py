@@ -80,3 +80,24 @@ def test_certificates_says_which_rigid_body_proofs_cover_the_100_hz_hold(capsys)
         if hold is not None:
             assert rows[name].endswith(f"proof (rigid body) + {hold:g} s hold")
     assert "with the 100 Hz sampling checked by simulation" not in lines[-1]
+
+
+@pytest.mark.parametrize("out", ["folder", "file/cert.json"])
+def test_synthesize_refuses_an_unwritable_out_before_synthesizing(
+    tmp_path, capsys, monkeypatch, out
+):
+    """--out naming a folder (or a path below a file) was found only when the synthesized
+    certificate was saved: an OSError traceback after minutes of synthesis."""
+    (tmp_path / "folder").mkdir()
+    (tmp_path / "file").write_text("x")
+    config = tmp_path / "settings.yaml"
+    config.write_text("preset: paper\n")
+
+    def never(*args, **kwargs):
+        raise AssertionError("synthesized before checking --out")
+
+    monkeypatch.setattr("drake_codesign.cli.synthesize.synthesize_certificate", never)
+    code = main(["-q", "synthesize", "--config", str(config), "--out", str(tmp_path / out)])
+    assert code == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: --out: ") and err.count("\n") == 1

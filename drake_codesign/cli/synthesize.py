@@ -22,6 +22,7 @@ from drake_codesign.control.synthesis.settings import load_settings
 from drake_codesign.control.synthesis.uncertain_model import InconsistentLimitsError
 from drake_codesign.control.verify import verify_certificate
 from drake_codesign.errors import InputError, NoSolutionError
+from drake_codesign.outputs import check_output_file
 
 _LOG = logging.getLogger("drake_codesign.synthesize")
 
@@ -42,6 +43,7 @@ def _progress(report) -> None:
 def run(args: argparse.Namespace) -> int:
     """Synthesizes with the settings of ``args.config``, verifies and writes ``args.out``."""
     settings = load_settings(args.config)
+    check_output_file(args.out, "--out")  # before the synthesis, not after it
     _LOG.info(
         "synthesizing: mode %s, model %s, objective %s%s",
         settings.mode,
@@ -78,7 +80,10 @@ def run(args: argparse.Namespace) -> int:
         raise NoSolutionError(
             f"the synthesized candidate fails the verify re-check ({failed[0]}); nothing written"
         )
-    certificate.save(args.out)
+    try:
+        certificate.save(args.out)
+    except OSError as error:
+        raise InputError("--out", "", f"cannot write {args.out}: {error.strerror}") from None
     attitude_unit = " (ratio)" if MODES[certificate.mode].attitude_is_ratio else " rad"
     _LOG.info(
         "wrote %s: delta %.4g, position %.4g m, velocity %.4g m/s, attitude %.4g%s "
