@@ -85,11 +85,13 @@ def check_output_file(path: str | os.PathLike[str], option: str) -> None:
 
 
 def check_owned(target: Path, owned: Callable[[str], bool]) -> None:
-    """Raises InputError when the folder ``target`` holds an entry ``owned`` does not accept.
-
-    A missing target, or one that is not a folder (reported by :func:`staged_output`), passes.
+    """Raises InputError when the folder ``target`` holds an entry ``owned`` does not accept,
+    or ``target`` exists and is not a folder (so ``plan`` refuses it before planning). A
+    missing target passes.
     """
     target = Path(target)
+    if target.exists() and not target.is_dir():
+        raise InputError(str(target), "", "output path exists and is not a folder")
     if not target.is_dir():
         return
     foreign = sorted(entry.name for entry in target.iterdir() if not owned(entry.name))

@@ -101,3 +101,17 @@ def test_synthesize_refuses_an_unwritable_out_before_synthesizing(
     assert code == 2
     err = capsys.readouterr().err
     assert err.startswith("error: --out: ") and err.count("\n") == 1
+
+
+def test_plan_refuses_an_out_that_is_a_file_before_planning(tmp_path, capsys, monkeypatch):
+    """It planned first (seconds to minutes) and refused the folder only when writing."""
+    target = tmp_path / "a-file"
+    target.write_text("mine\n")
+
+    def never(*args, **kwargs):
+        raise AssertionError("planned before checking --out")
+
+    monkeypatch.setattr("drake_codesign.cli.plan.plan", never)
+    assert main(["-q", "plan", "reach-avoid", "--delta", "0", "--out", str(target)]) == 2
+    assert capsys.readouterr().err == f"error: {target}: output path exists and is not a folder\n"
+    assert target.read_text() == "mine\n"
