@@ -13,6 +13,7 @@ from drake_codesign.cli.main import main
 from drake_codesign.control.certificate import Certificate, shipped_certificates
 from drake_codesign.control.modes import MODES
 from drake_codesign.control.verify import VerifyOptions, verify_certificate
+from drake_codesign.errors import InputError
 from drake_codesign.pipeline import proof_claim
 
 _PERIOD = 0.01  # s, the default flight computer's
@@ -115,3 +116,14 @@ def test_plan_refuses_an_out_that_is_a_file_before_planning(tmp_path, capsys, mo
     assert main(["-q", "plan", "reach-avoid", "--delta", "0", "--out", str(target)]) == 2
     assert capsys.readouterr().err == f"error: {target}: output path exists and is not a folder\n"
     assert target.read_text() == "mine\n"
+
+
+def test_a_flat_rate_file_without_its_rate_law_names_the_file(tmp_path):
+    """The rate law was read only in flight and in verify, named 'certificate', not the file."""
+    data = json.loads(shipped_certificates()["flat-rate-map0-calm-100hz"].read_text())
+    data["notes"]["rate_law"] = "x"
+    path = tmp_path / "no-law.json"
+    path.write_text(json.dumps(data))
+    with pytest.raises(InputError) as raised:
+        Certificate.load(path)
+    assert str(raised.value).startswith(f"{path}:notes.rate_law: ")

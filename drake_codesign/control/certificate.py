@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from drake_codesign.control.modes import MODE_NAMES
+from drake_codesign.control.modes import MODE_NAMES, MODES
 from drake_codesign.control.polynomial import (
     MaxOfPolynomials,
     SparsePolynomial,
@@ -375,7 +375,7 @@ def certificate_from_json(data: Any, source: str) -> Certificate:
     solver = data.get("solver", "")
     if not isinstance(solver, str):
         raise InputError(source, "solver", "expected a string")
-    return Certificate(
+    certificate = Certificate(
         mode=mode,
         variables=tuple(variables),
         V=lyapunov(data["V"]),
@@ -387,6 +387,11 @@ def certificate_from_json(data: Any, source: str) -> Certificate:
         notes=notes,
         **deltas,
     )
+    if MODES[mode].rigid_body:  # its rate law drives the flight: checked here, naming the file
+        from drake_codesign.control.flat_rate import law_from_certificate
+
+        law_from_certificate(certificate, source)
+    return certificate
 
 
 def _assumptions_from_json(data: Any, source: str, number) -> Assumptions:
