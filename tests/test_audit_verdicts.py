@@ -97,7 +97,7 @@ def test_synthesize_refuses_an_unwritable_out_before_synthesizing(
     def never(*args, **kwargs):
         raise AssertionError("synthesized before checking --out")
 
-    monkeypatch.setattr("drake_codesign.cli.synthesize.synthesize_certificate", never)
+    monkeypatch.setattr("drake_codesign.cli.synthesize.synthesize_verified", never)
     code = main(["-q", "synthesize", "--config", str(config), "--out", str(tmp_path / out)])
     assert code == 2
     err = capsys.readouterr().err
@@ -127,3 +127,55 @@ def test_a_flat_rate_file_without_its_rate_law_names_the_file(tmp_path):
     with pytest.raises(InputError) as raised:
         Certificate.load(path)
     assert str(raised.value).startswith(f"{path}:notes.rate_law: ")
+
+
+def test_run_synthesize_never_flies_a_candidate_verify_rejects(tmp_path, capsys, monkeypatch):
+    """`synthesize` refused a candidate verify rejects (exit 3), but `run --synthesize` flew
+    it unchecked, under its file's proof claim."""
+    from types import SimpleNamespace
+
+    import drake_codesign.control.verify as verify_module
+
+    broken = Certificate.load(shipped_certificates()["paper"])
+    broken = replace(broken, eta=2.0 * broken.eta)  # its set leaves the delta box
+    monkeypatch.setattr(
+        "drake_codesign.control.synthesis.assemble.synthesize_certificate",
+        lambda settings, progress=None: (broken, SimpleNamespace(wall_time_s=0.0)),
+    )
+    quick = VerifyOptions(n_boundary=500, n_interior=300, n_adversarial=8, n_optimized=2)
+    original = verify_module.verify_certificate
+    monkeypatch.setattr(
+        verify_module,
+        "verify_certificate",
+        lambda certificate, **kwargs: original(certificate, quick, **kwargs),
+    )
+    out = tmp_path / "out"
+    assert main(["-q", "run", "reach-avoid", "--synthesize", "--out", str(out)]) == 3
+    assert "fails the verify re-check" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_a_mission_controller_beyond_its_limits_is_refused_up_front(tmp_path, capsys, monkeypatch):
+    """A mission's `controller` key whose certificate does not cover its jerk: run warned that
+    the chain's wind link fails (at wind 0, within the assumption), then planned inside the
+    output folder's staging and exited 2 there; now one error line before any work."""
+    mission = tmp_path / "m.yaml"
+    mission.write_text(
+        "drones: {uav1: {start: [0, 0, 1]}}\n"
+        "regions: {goal: {lower: [0.5, -0.5, 0.5], upper: [1.5, 0.5, 1.5]}}\n"
+        "limits: {velocity: 0.75, acceleration: 1.0, jerk: 9.0}\n"
+        "controller: improved-map0-calm\n"
+        "spec: eventually[0,3] (uav1 in goal)\n"
+    )
+
+    def never(*args, **kwargs):
+        raise AssertionError("planned with a certificate that does not cover the mission")
+
+    monkeypatch.setattr("drake_codesign.cli.run.run_codesign", never)
+    assert main(["-q", "run", str(mission), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert err == (
+        "error: improved-map0-calm:assumptions.jerk: certificate assumes |jerk| <= 5 per "
+        "axis, the mission allows 9\n"
+    )
+    assert not (tmp_path / "out").exists()

@@ -122,45 +122,40 @@ def _certificate(args: argparse.Namespace, mission: Mission) -> tuple[str, Certi
     """
     if args.controller:
         name, certificate = resolve_certificate(args.controller)
-        spline = mission.planner.spline
-        segment = mission.planner.segment_duration
-        if not certificate.covers(mission.limits, spline=spline, segment_duration=segment):
-            certificate.check_covers(mission.limits, source=name, spline=spline,
-                                     segment_duration=segment)  # exit 2  # fmt: skip
-        if not certificate.covers(mission.limits, wind=args.wind, spline=spline,
-                                  segment_duration=segment):  # fmt: skip
-            log.warning(
-                "warning: %s assumes wind <= %g m/s^2, the flight has %g: the chain's wind "
-                "link fails (exit 4); add --synthesize to synthesize a certificate for it",
-                name,
-                certificate.assumptions.wind,
-                args.wind,
-            )
+        _check_limits_and_warn_wind(name, certificate, mission, args.wind, "add --synthesize to "
+                                    "synthesize a certificate for it")  # fmt: skip
         return name, certificate, 0.0
     if args.synthesize:
         return _synthesize(mission, args.wind)
     name, certificate = mission_certificate(mission, wind=args.wind)
-    if not certificate.covers(  # a mission's `controller` key
-        mission.limits,
-        wind=args.wind,
-        spline=mission.planner.spline,
-        segment_duration=mission.planner.segment_duration,
-    ):
+    _check_limits_and_warn_wind(name, certificate, mission, args.wind)  # its `controller` key
+    return name, certificate, 0.0
+
+
+def _check_limits_and_warn_wind(
+    name: str, certificate: Certificate, mission: Mission, wind: float, advice: str = ""
+) -> None:
+    """Refuses (InputError, exit 2, before any work) a certificate whose assumptions do not
+    cover the mission's limits and plan; warns, when they do, that a wind beyond its
+    assumption makes the chain's wind link fail (exit 4)."""
+    spline, segment = mission.planner.spline, mission.planner.segment_duration
+    certificate.check_covers(mission.limits, source=name, spline=spline, segment_duration=segment)
+    if not certificate.covers(mission.limits, wind=wind, spline=spline, segment_duration=segment):
         log.warning(
-            "warning: the mission's certificate %s assumes wind <= %g m/s^2, the flight has "
-            "%g: the chain's wind link fails (exit 4)",
+            "warning: %s assumes wind <= %g m/s^2, the flight has %g: the chain's wind link "
+            "fails (exit 4)%s",
             name,
             certificate.assumptions.wind,
-            args.wind,
+            wind,
+            f"; {advice}" if advice else "",
         )
-    return name, certificate, 0.0
 
 
 def _synthesize(mission: Mission, wind: float) -> tuple[str, Certificate, float]:
     """Synthesizes with the settings of the shipped certificate that covers the mission's
     limits (and the wind, when one does; else the one assuming the most wind, with the
     wind raised to the flight's)."""
-    from drake_codesign.control.synthesis.assemble import synthesize_certificate
+    from drake_codesign.control.synthesis.assemble import synthesize_verified
     from drake_codesign.control.synthesis.ellipsoid import SynthesisError
     from drake_codesign.control.synthesis.settings import PRESETS
 
@@ -195,7 +190,7 @@ def _synthesize(mission: Mission, wind: float) -> tuple[str, Certificate, float]
     log.info("synthesizing with the %s settings (wind %g m/s^2)", name, settings.wind)
     started = time.perf_counter()
     try:
-        certificate, _ = synthesize_certificate(settings)
+        certificate, _, _ = synthesize_verified(settings)
     except SynthesisError as error:
         raise NoSolutionError(f"synthesis with the {name} settings failed: {error}") from None
     label = f"synthesized ({name} settings, wind {settings.wind:g})"

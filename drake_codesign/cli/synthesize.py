@@ -15,12 +15,11 @@ import logging
 import time
 
 from drake_codesign.control.modes import MODES
-from drake_codesign.control.synthesis.assemble import is_proof, synthesize_certificate
+from drake_codesign.control.synthesis.assemble import is_proof, synthesize_verified
 from drake_codesign.control.synthesis.ellipsoid import SynthesisError
 from drake_codesign.control.synthesis.engine import describe_status
 from drake_codesign.control.synthesis.settings import load_settings
 from drake_codesign.control.synthesis.uncertain_model import InconsistentLimitsError
-from drake_codesign.control.verify import verify_certificate
 from drake_codesign.errors import InputError, NoSolutionError
 from drake_codesign.outputs import check_output_file
 
@@ -60,26 +59,19 @@ def run(args: argparse.Namespace) -> int:
             settings.mode,
             settings.model,
         )
+    started = time.perf_counter()
     try:
-        certificate, result = synthesize_certificate(settings, progress=_progress)
+        certificate, result, verify_s = synthesize_verified(
+            settings,
+            progress=_progress,
+            verify_progress=lambda line: _LOG.info(
+                "verify: %s (%.0f s)", line, time.perf_counter() - started
+            ),
+        )
     except InconsistentLimitsError as error:
         raise InputError(args.config or "settings", "", str(error)) from None
     except SynthesisError as error:
         raise NoSolutionError(f"synthesis failed: {error}; nothing written") from None
-    started = time.perf_counter()
-    report = verify_certificate(
-        certificate,
-        progress=lambda line: _LOG.info("verify: %s (%.0f s)", line, time.perf_counter() - started),
-    )
-    if not report.passed:
-        failed = [
-            line
-            for line, check in zip(report.lines(), report.checks, strict=True)
-            if not check.passed
-        ]
-        raise NoSolutionError(
-            f"the synthesized candidate fails the verify re-check ({failed[0]}); nothing written"
-        )
     try:
         certificate.save(args.out)
     except OSError as error:
@@ -95,7 +87,7 @@ def run(args: argparse.Namespace) -> int:
         certificate.delta_attitude,
         attitude_unit,
         result.wall_time_s,
-        time.perf_counter() - started,
+        verify_s,
         "a proof" if certificate.proof else "numerically checked only, not a proof",
     )
     return 0

@@ -174,3 +174,40 @@ def synthesize_certificate(
         return certificate_from_axes(result), result
     result = synthesize(settings, progress)
     return certificate_from_result(result), result
+
+
+def synthesize_verified(
+    settings: SynthesisSettings, progress=None, verify_progress=None
+) -> tuple[Certificate, SynthesisResult | AxesSynthesisResult, float]:
+    """:func:`synthesize_certificate`, then the candidate re-checked by ``verify``'s sampler
+    (:func:`drake_codesign.control.verify.verify_certificate`): what ``synthesize`` writes
+    and ``run --synthesize`` flies is never a certificate ``drake-codesign verify`` rejects.
+    (A campaign's syntheses are not re-checked: its rows claim only each flight's chain.)
+
+    Args:
+        progress: the synthesis' per-step callback; verify_progress: verify's per-stage
+            line callback (None: silent).
+
+    Returns:
+        (certificate, synthesis result, verify wall time in s).
+
+    Raises:
+        SynthesisError: the synthesis found none, or verify rejects the candidate (the
+            message names the first failed check).
+    """
+    import time
+
+    from drake_codesign.control.synthesis.engine import SynthesisError
+    from drake_codesign.control.verify import verify_certificate
+
+    certificate, result = synthesize_certificate(settings, progress)
+    started = time.perf_counter()
+    report = verify_certificate(certificate, progress=verify_progress)
+    if not report.passed:
+        failed = [
+            line
+            for line, check in zip(report.lines(), report.checks, strict=True)
+            if not check.passed
+        ]
+        raise SynthesisError(f"the synthesized candidate fails the verify re-check ({failed[0]})")
+    return certificate, result, time.perf_counter() - started
