@@ -179,3 +179,18 @@ def test_a_mission_controller_beyond_its_limits_is_refused_up_front(tmp_path, ca
         "axis, the mission allows 9\n"
     )
     assert not (tmp_path / "out").exists()
+
+
+def test_a_new_campaign_never_replaces_a_summary_already_in_its_folder(tmp_path, capsys):
+    """Only results.csv was protected: a folder's summary.json, campaign.json or figures
+    were silently replaced by a new campaign (without --resume)."""
+    campaign = tmp_path / "c.yaml"
+    campaign.write_text("missions: [fbl-reach-avoid]\nseeds: 1\n")
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "summary.json").write_text('{"mine": true}\n')
+    assert main(["-q", "campaign", str(campaign), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"error: {out / 'summary.json'}: exists and a new campaign would")
+    assert sorted(p.name for p in out.iterdir()) == ["summary.json"]
+    assert (out / "summary.json").read_text() == '{"mine": true}\n'

@@ -34,6 +34,10 @@ MANIFEST = "campaign.json"
 RESULTS = "results.csv"
 SUMMARY = "summary.json"
 CERTIFICATES = "certificates"
+WRITTEN = (MANIFEST, SUMMARY, CERTIFICATES, "error_bounds.png", "chain_hold_rate.png",
+           "codesign.png")  # fmt: skip
+"""What a new campaign writes besides results.csv; a folder holding one is refused
+without ``--resume`` (its files would be replaced; other files are left alone)."""
 
 
 @dataclass
@@ -68,6 +72,12 @@ class CampaignFolder:
                 str(results), "", "exists: continue that campaign with --resume, or choose "
                 "another --out",
             )  # fmt: skip
+        for name in WRITTEN:  # a file the campaign would replace without --resume
+            if (path / name).exists():
+                raise InputError(
+                    str(path / name), "", "exists and a new campaign would replace it: "
+                    "continue that campaign with --resume, or choose another --out",
+                )  # fmt: skip
         try:
             path.mkdir(parents=True, exist_ok=True)
             write_json_atomically(manifest, spec.describe())
