@@ -436,8 +436,12 @@ def run_codesign(
     Raises:
         InputError: the certificate does not cover the mission's limits.
     """
+    from drake_codesign.sim import check_parameters
+    from drake_codesign.systems.parameters import QuadrotorParameters
+
     check_segment_grid(mission, certificate, control_period(options))
     sample_levels(certificate, certificate_name)  # malformed notes.sampled: before any work
+    check_parameters(certificate, QuadrotorParameters(), certificate_name)  # the UAV flown
     margin, planned, planning_s = plan_for_certificate(
         mission, certificate, certificate_name, options.planner_options
     )
@@ -531,6 +535,7 @@ def fly_and_check(
         timing=timing,
         gains=options.attitude_gains,
         progress=progress,
+        certificate_source=certificate_name,
     )
     simulation_s = time.perf_counter() - started
     simulated, sampled = (

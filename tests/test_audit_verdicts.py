@@ -194,3 +194,26 @@ def test_a_new_campaign_never_replaces_a_summary_already_in_its_folder(tmp_path,
     assert err.startswith(f"error: {out / 'summary.json'}: exists and a new campaign would")
     assert sorted(p.name for p in out.iterdir()) == ["summary.json"]
     assert (out / "summary.json").read_text() == '{"mine": true}\n'
+
+
+def test_a_certificate_for_another_uav_is_refused_before_planning_naming_its_file(
+    tmp_path, capsys, monkeypatch
+):
+    """A certificate for a 1 kg UAV was found out only in flight, after the plan, and the
+    error named 'certificate' instead of the file."""
+    data = json.loads(shipped_certificates()["improved-map0-calm"].read_text())
+    data["assumptions"]["mass"] = 1.0
+    path = tmp_path / "heavy.json"
+    path.write_text(json.dumps(data))
+
+    def never(*args, **kwargs):
+        raise AssertionError("planned for a certificate of another UAV")
+
+    monkeypatch.setattr("drake_codesign.pipeline.plan_for_certificate", never)
+    out = tmp_path / "out"
+    assert main(["-q", "run", "fbl-reach-avoid", "--controller", str(path), "--out", str(out)]) == 2
+    assert capsys.readouterr().err == (
+        f"error: {path}:assumptions.mass: certificate is for mass = 1 kg, the simulated UAV "
+        "has 0.5\n"
+    )
+    assert not out.exists()
