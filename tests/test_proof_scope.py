@@ -18,8 +18,16 @@ def _shipped(name: str) -> Certificate:
 @pytest.mark.parametrize("name", ["paper", "improved-map0-calm", "flat-map0", "flat-map1"])
 def test_an_8_state_certificate_does_not_cover_the_rotor_level_flight(name):
     scope = proof_scope(_shipped(name), 0.01)
-    assert scope == proof_scope(_shipped(name), 0.01, model="ideal")  # sampled there too
-    assert (scope.claim, scope.covers_flight) == ("proof for the 8-state model", False)
+    assert (scope.claim, scope.covers_flight) == (
+        "proof for the 8-state model; the rotor-level flight is checked, not proven",
+        False,
+    )
+    ideal = proof_scope(_shipped(name), 0.01, model="ideal")  # the law is sampled there too
+    assert not ideal.covers_flight
+    assert ideal.claim == (
+        "proof for the 8-state model in continuous time; flown sampled every 0.01 s, "
+        "which is checked, not proven"
+    )
 
 
 def test_a_continuous_time_rate_law_leaves_the_sampling_checked_not_proven():
@@ -37,6 +45,7 @@ def test_a_proven_hold_covers_the_rotor_level_flight_only(name):
         scope.claim == "proof for the rigid body under the rate law sampled and held for <= 0.01 s"
     )
     assert not proof_scope(certificate, 0.01, model="ideal").covers_flight
+    assert not proof_scope(certificate, 0.02).covers_flight  # a hold longer than proven
 
 
 def test_a_certificate_without_a_proof_covers_nothing():

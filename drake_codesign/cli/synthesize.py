@@ -15,13 +15,13 @@ import logging
 import time
 
 from drake_codesign.control.modes import MODES
-from drake_codesign.control.synthesis.assemble import is_proof, synthesize_certificate
+from drake_codesign.control.synthesis.assemble import is_proof, synthesize_verified
 from drake_codesign.control.synthesis.ellipsoid import SynthesisError
 from drake_codesign.control.synthesis.engine import describe_status
 from drake_codesign.control.synthesis.settings import load_settings
 from drake_codesign.control.synthesis.uncertain_model import InconsistentLimitsError
-from drake_codesign.control.verify import verify_certificate
 from drake_codesign.errors import InputError, NoSolutionError
+from drake_codesign.outputs import check_output_file
 
 _LOG = logging.getLogger("drake_codesign.synthesize")
 
@@ -42,6 +42,7 @@ def _progress(report) -> None:
 def run(args: argparse.Namespace) -> int:
     """Synthesizes with the settings of ``args.config``, verifies and writes ``args.out``."""
     settings = load_settings(args.config)
+    check_output_file(args.out, "--out")  # before the synthesis, not after it
     _LOG.info(
         "synthesizing: mode %s, model %s, objective %s%s",
         settings.mode,
@@ -58,27 +59,23 @@ def run(args: argparse.Namespace) -> int:
             settings.mode,
             settings.model,
         )
+    started = time.perf_counter()
     try:
-        certificate, result = synthesize_certificate(settings, progress=_progress)
+        certificate, result, verify_s = synthesize_verified(
+            settings,
+            progress=_progress,
+            verify_progress=lambda line: _LOG.info(
+                "verify: %s (%.0f s)", line, time.perf_counter() - started
+            ),
+        )
     except InconsistentLimitsError as error:
         raise InputError(args.config or "settings", "", str(error)) from None
     except SynthesisError as error:
         raise NoSolutionError(f"synthesis failed: {error}; nothing written") from None
-    started = time.perf_counter()
-    report = verify_certificate(
-        certificate,
-        progress=lambda line: _LOG.info("verify: %s (%.0f s)", line, time.perf_counter() - started),
-    )
-    if not report.passed:
-        failed = [
-            line
-            for line, check in zip(report.lines(), report.checks, strict=True)
-            if not check.passed
-        ]
-        raise NoSolutionError(
-            f"the synthesized candidate fails the verify re-check ({failed[0]}); nothing written"
-        )
-    certificate.save(args.out)
+    try:
+        certificate.save(args.out)
+    except OSError as error:
+        raise InputError("--out", "", f"cannot write {args.out}: {error.strerror}") from None
     attitude_unit = " (ratio)" if MODES[certificate.mode].attitude_is_ratio else " rad"
     _LOG.info(
         "wrote %s: delta %.4g, position %.4g m, velocity %.4g m/s, attitude %.4g%s "
@@ -90,7 +87,7 @@ def run(args: argparse.Namespace) -> int:
         certificate.delta_attitude,
         attitude_unit,
         result.wall_time_s,
-        time.perf_counter() - started,
+        verify_s,
         "a proof" if certificate.proof else "numerically checked only, not a proof",
     )
     return 0

@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from drake_codesign.control.modes import MODE_NAMES
+from drake_codesign.control.modes import MODE_NAMES, MODES
 from drake_codesign.control.polynomial import (
     MaxOfPolynomials,
     SparsePolynomial,
@@ -375,7 +375,7 @@ def certificate_from_json(data: Any, source: str) -> Certificate:
     solver = data.get("solver", "")
     if not isinstance(solver, str):
         raise InputError(source, "solver", "expected a string")
-    return Certificate(
+    certificate = Certificate(
         mode=mode,
         variables=tuple(variables),
         V=lyapunov(data["V"]),
@@ -387,6 +387,11 @@ def certificate_from_json(data: Any, source: str) -> Certificate:
         notes=notes,
         **deltas,
     )
+    if MODES[mode].rigid_body:  # its rate law drives the flight: checked here, naming the file
+        from drake_codesign.control.flat_rate import law_from_certificate
+
+        law_from_certificate(certificate, source)
+    return certificate
 
 
 def _assumptions_from_json(data: Any, source: str, number) -> Assumptions:
@@ -410,6 +415,15 @@ def _assumptions_from_json(data: Any, source: str, number) -> Assumptions:
             raise InputError(source, f"assumptions.{key}", "expected 3 numbers")
         return tuple(number(f"assumptions.{key}[{i}]", v) for i, v in enumerate(value))
 
+    held = data.get("hold_period") is not None
+    if held != (data.get("crackle") is not None):
+        given, missing = ("hold_period", "crackle") if held else ("crackle", "hold_period")
+        raise InputError(
+            source,
+            f"assumptions.{missing}",
+            f"missing: a proven sample-and-hold needs both hold_period and crackle (the file "
+            f"gives {given} only)",
+        )
     lower, upper = triple("input_lower"), triple("input_upper")
     if np.any(np.asarray(lower) > np.asarray(upper)):
         raise InputError(source, "assumptions.input_lower", "lower bound above upper bound")
