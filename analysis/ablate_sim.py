@@ -35,7 +35,7 @@ import numpy as np
 from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 from pydrake.systems.framework import EventStatus
 
-from drake_codesign.control.certificate import Certificate, select_certificate
+from drake_codesign.control.certificate import Certificate, PlanFacts, select_certificate
 from drake_codesign.mission import fbl_reach_avoid
 from drake_codesign.sim import WindSettings, random_winds
 from drake_codesign.systems import diagram
@@ -94,7 +94,9 @@ def main() -> None:
     if args.controller:
         name, certificate = args.controller, Certificate.load(args.controller)
     else:
-        name, certificate = select_certificate(fbl_reach_avoid(2).limits, spline="min-jerk")
+        name, certificate = select_certificate(
+            fbl_reach_avoid(2).limits, PlanFacts(spline="min-jerk")
+        )
     variants = ["base", "free-law", "no-logs"] + (["calm"] if args.wind > 0 else [])
     tour = np.array([[0, 0, 0], [0.6, 0, 0], [0.6, 0.6, -0.3], [0, 0.6, -0.3]])
     n_segments = int(np.ceil(args.duration / 2.0))

@@ -43,7 +43,7 @@ import statistics
 
 import numpy as np
 
-from drake_codesign.control.certificate import Certificate, select_certificate
+from drake_codesign.control.certificate import Certificate, PlanFacts, select_certificate
 from drake_codesign.mission import fbl_reach_avoid
 from drake_codesign.sim import simulate
 from drake_codesign.systems.reference import rest_to_rest_min_jerk
@@ -76,7 +76,9 @@ def main() -> None:
         name, certificate = args.controller, Certificate.load(args.controller)
     else:
         # the tours below are min-jerk, so no flat-rate (min-snap only) certificate
-        name, certificate = select_certificate(fbl_reach_avoid(2).limits, spline="min-jerk")
+        name, certificate = select_certificate(
+            fbl_reach_avoid(2).limits, PlanFacts(spline="min-jerk")
+        )
     segment = 2.0
     n_segments = int(np.ceil(args.duration / segment))
     tour = np.array([[0, 0, 0], [0.6, 0, 0], [0.6, 0.6, -0.3], [0, 0.6, -0.3]])

@@ -27,7 +27,7 @@ import argparse
 import json
 from pathlib import Path
 
-from drake_codesign.control.certificate import Certificate, select_certificate
+from drake_codesign.control.certificate import Certificate, PlanFacts, select_certificate
 from drake_codesign.errors import InputError
 from drake_codesign.mission import load_mission
 from drake_codesign.pipeline import RunOptions, run_codesign
@@ -58,10 +58,11 @@ WIND_SEED = 1
 def certificate_for(mission, mode: str, wind: float) -> tuple[str, Certificate] | None:
     """The tightest shipped certificate of ``mode`` covering the mission's limits and the
     wind, or None."""
+    # No segment duration: a certificate proving the 100 Hz hold does not cover it, so the
+    # table compares the continuous-time certificates (README lists the 100 Hz flights).
+    plan = PlanFacts(spline=mission.planner.spline)
     try:
-        return select_certificate(
-            mission.limits, wind=wind, mode=mode, spline=mission.planner.spline
-        )
+        return select_certificate(mission.limits, plan, wind=wind, mode=mode)
     except InputError:
         return None
 

@@ -34,6 +34,7 @@ from typing import Any
 
 from drake_codesign.control.certificate import (
     Certificate,
+    PlanFacts,
     current_name,
     select_certificate,
     shipped_certificates,
@@ -191,11 +192,7 @@ def check_segment_grid(mission: Mission, certificate: Certificate, control_perio
         return
     if certificate.assumptions.hold_period is not None:
         certificate.check_covers(
-            mission.limits,
-            source="certificate",
-            spline=mission.planner.spline,
-            segment_duration=float(mission.planner.segment_duration),
-            control_period=control_period,
+            mission.limits, PlanFacts.of(mission.planner, control_period), source="certificate"
         )
     duration = float(mission.planner.segment_duration)
     ratio = duration / control_period
@@ -333,29 +330,18 @@ def mission_certificate(mission: Mission, wind: float = 0.0) -> tuple[str, Certi
     """
     if mission.controller is not None:
         return mission.controller, Certificate.load(shipped_certificates()[mission.controller])
+    plan = PlanFacts.of(mission.planner)
     # A flat-rate certificate is a claim about the rotor-level stack that flies (roll and
     # pitch rates as states, torques the rotors can give); the others about the 8-state model.
     for mode in tuple(name for name, m in MODES.items() if m.rigid_body) + (None,):
         try:
-            return select_certificate(
-                mission.limits,
-                wind=wind,
-                mode=mode,
-                spline=mission.planner.spline,
-                segment_duration=mission.planner.segment_duration,
-            )
+            return select_certificate(mission.limits, plan, wind=wind, mode=mode)
         except InputError:
             pass
     limits = mission.limits
     asked = f"|v| <= {limits.velocity:g}, |a| <= {limits.acceleration:g}, |j| <= {limits.jerk:g}"
     shipped = [Certificate.load(path) for path in shipped_certificates().values()]
-    covering = [
-        c.assumptions.wind
-        for c in shipped
-        if c.covers(
-            limits, spline=mission.planner.spline, segment_duration=mission.planner.segment_duration
-        )  # fmt: skip
-    ]
+    covering = [c.assumptions.wind for c in shipped if c.covers(limits, plan)]
     if covering:
         what = (
             f"no shipped certificate covers wind {wind:g} m/s^2 at the mission's limits "
@@ -423,8 +409,7 @@ def plan_for_certificate(
     """
     from drake_codesign.planning import plan
 
-    certificate.check_covers(mission.limits, source=certificate_name, spline=mission.planner.spline,
-                             segment_duration=mission.planner.segment_duration)  # fmt: skip
+    certificate.check_covers(mission.limits, PlanFacts.of(mission.planner), source=certificate_name)
     margin = required_margin(mission.spec, certificate.delta_position, certificate.delta_velocity)
     log.info(
         "certificate %s: delta_position %.3f m -> required robustness margin %.3f m",

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from drake_codesign.control.certificate import Certificate, shipped_certificates
+from drake_codesign.control.certificate import Certificate, PlanFacts, shipped_certificates
 from drake_codesign.errors import InputError
 from drake_codesign.mission import Limits, load_mission
 from drake_codesign.pipeline import mission_certificate
@@ -102,10 +102,10 @@ def test_a_hold_certificate_refuses_the_counterexample_reference():
     held = replace(base, assumptions=replace(base.assumptions, hold_period=0.01, crackle=280.0))
     limits = Limits(velocity=1.0, acceleration=2.0, jerk=5.0, snap=40.0)
     with pytest.raises(InputError, match="off the 0.01 s sample grid"):
-        held.check_covers(limits, spline="min-snap", segment_duration=0.0301, control_period=0.01)
+        held.check_covers(limits, PlanFacts("min-snap", 0.0301, 0.01))
     with pytest.raises(InputError, match="assumptions.crackle|crackle"):
-        held.check_covers(limits, spline="min-snap", segment_duration=0.03, control_period=0.01)
-    held.check_covers(limits, spline="min-snap", segment_duration=1.0, control_period=0.01)
+        held.check_covers(limits, PlanFacts("min-snap", 0.03, 0.01))
+    held.check_covers(limits, PlanFacts("min-snap", 1.0, 0.01))
 
 
 def test_100_hz_flight_with_snap_jumps_on_the_grid_stays_in_its_set():
@@ -236,22 +236,22 @@ def test_sampled_certificate_coverage():
     min-snap shape, re-derived from the shape polynomial."""
     certificate = Certificate.load(shipped_certificates()[SAMPLED])
     limits = Limits(velocity=0.75, acceleration=1.0, jerk=5.0, snap=40.0)
-    ok = {"spline": "min-snap", "segment_duration": 1.0, "control_period": 0.01}
-    certificate.check_covers(limits, wind=0.0, **ok)
+    ok = PlanFacts("min-snap", 1.0, 0.01)
+    certificate.check_covers(limits, ok, wind=0.0)
     refused = [
-        ({**ok, "segment_duration": 1.005}, "off the 0.01 s sample grid"),
-        ({**ok, "segment_duration": 0.5}, "assumptions.crackle"),
-        ({**ok, "control_period": 0.02}, "hold of at most 0.01"),
-        ({**ok, "control_period": 0.003}, "off the 0.003 s sample grid"),
-        ({**ok, "wind": 0.1}, "assumptions.wind"),
-        ({**ok, "segment_duration": None}, "segment duration must be given"),
-        ({**ok, "spline": "min-jerk"}, "min-snap plans only"),
+        (replace(ok, segment_duration=1.005), 0.0, "off the 0.01 s sample grid"),
+        (replace(ok, segment_duration=0.5), 0.0, "assumptions.crackle"),
+        (replace(ok, control_period=0.02), 0.0, "hold of at most 0.01"),
+        (replace(ok, control_period=0.003), 0.0, "off the 0.003 s sample grid"),
+        (ok, 0.1, "assumptions.wind"),
+        (replace(ok, segment_duration=None), 0.0, "segment duration must be given"),
+        (replace(ok, spline="min-jerk"), 0.0, "min-snap plans only"),
     ]
-    for kwargs, message in refused:
+    for plan, wind, message in refused:
         with pytest.raises(InputError, match=message):
-            certificate.check_covers(limits, **kwargs)
+            certificate.check_covers(limits, plan, wind=wind)
     with pytest.raises(InputError, match="assumptions.crackle"):
-        certificate.check_covers(replace(limits, snap=41.0), **ok)
+        certificate.check_covers(replace(limits, snap=41.0), ok)
     name, chosen = mission_certificate(load_mission(str(MISSIONS / "fbl-reach-avoid.yaml")))
     assert name == SAMPLED and chosen.assumptions.hold_period == 0.01
     shape = np.polynomial.Polynomial([0, 0, 0, 0, 35 / 6, -49 / 6, 35 / 9, -5 / 9])
@@ -337,8 +337,7 @@ def _break_sample_reads(
 def test_every_accepted_break_is_read_as_the_new_segment():
     certificate = Certificate.load(shipped_certificates()[SAMPLED])
     limits = Limits(velocity=0.75, acceleration=1.0, jerk=5.0, snap=40.0)
-    certificate.check_covers(limits, spline="min-snap", segment_duration=1.05,
-                             control_period=0.01, wind=0.0)  # fmt: skip
+    certificate.check_covers(limits, PlanFacts("min-snap", 1.05, 0.01), wind=0.0)
     assert all(_break_sample_reads(1.0)[k][1] == _break_sample_reads(1.0)[k][2]
                for k in range(7))  # fmt: skip
     # The audit's finding: check_covers (and check_segment_grid, relative tolerance 1e-9)

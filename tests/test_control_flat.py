@@ -12,6 +12,7 @@ import pytest
 from drake_codesign.control import flat
 from drake_codesign.control.certificate import (
     Certificate,
+    PlanFacts,
     select_certificate,
     shipped_certificates,
 )
@@ -214,7 +215,7 @@ def _scaled(polynomial: SparsePolynomial, factor: float) -> SparsePolynomial:
 )  # fmt: skip
 def test_the_main_job_picks_the_flat_certificates_in_wind(acceleration, wind, expected):
     limits = SimpleNamespace(velocity=0.75, acceleration=acceleration, jerk=5.0)
-    name, _ = select_certificate(limits, wind=wind)
+    name, _ = select_certificate(limits, PlanFacts(), wind=wind)
     assert name == expected
 
 
@@ -226,7 +227,7 @@ def test_flat_certificates_claim_their_jerk_bound_and_fail_beyond_it(name):
     jerk = PRESETS[name].jerk
     assert certificate.assumptions.jerk == jerk
     limits = SimpleNamespace(velocity=0.75, acceleration=PRESETS[name].acceleration, jerk=2 * jerk)
-    assert not certificate.covers(limits)
+    assert not certificate.covers(limits, PlanFacts())
     assert verify_certificate(certificate, SAMPLING_ONLY).passed
     claims_more = replace(certificate, assumptions=replace(certificate.assumptions, jerk=20.0))
     assert not verify_certificate(claims_more, SAMPLING_ONLY).passed

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from drake_codesign.control import flat_rate as fr
-from drake_codesign.control.certificate import Certificate
+from drake_codesign.control.certificate import Certificate, PlanFacts
 from drake_codesign.control.polynomial import MaxOfPolynomials, SparsePolynomial
 from drake_codesign.control.synthesis.assemble import synthesize_certificate
 from drake_codesign.control.synthesis.rate_axes import law_parameters, rate_blocks, recheck
@@ -192,18 +192,18 @@ def test_verify_accepts_the_certificate_and_refutes_broken_ones(certificate):
 
 def test_coverage_needs_a_jerk_continuous_plan(certificate):
     limits = Limits(velocity=0.75, acceleration=1.0, jerk=5.0, snap=20.0)
-    assert certificate.covers(limits, spline="min-snap")
+    assert certificate.covers(limits, PlanFacts("min-snap"))
     for spline in ("min-jerk", None):  # a min-jerk plan's jerk jumps, whatever its snap limit
-        assert not certificate.covers(limits, spline=spline)
+        assert not certificate.covers(limits, PlanFacts(spline))
     with pytest.raises(InputError, match="min-snap plans only"):
-        certificate.check_covers(limits, spline="min-jerk")
+        certificate.check_covers(limits, PlanFacts("min-jerk"))
 
 
 def test_coverage_needs_a_snap_bound(certificate):
     limits = Limits(velocity=0.75, acceleration=1.0, jerk=5.0)
-    assert not certificate.covers(limits, wind=0.5)  # a min-jerk plan bounds no snap
+    assert not certificate.covers(limits, PlanFacts(), wind=0.5)  # a min-jerk plan bounds no snap
     with pytest.raises(InputError, match="snap"):
-        certificate.check_covers(limits)
+        certificate.check_covers(limits, PlanFacts())
 
 
 def test_settings_need_a_snap_bound():

@@ -22,6 +22,7 @@ import pytest
 
 from drake_codesign.control.certificate import (
     Certificate,
+    PlanFacts,
     select_certificate,
     shipped_certificates,
 )
@@ -117,7 +118,7 @@ def planned_for_wind(request):
     """Like ``planned``, with the certificate that covers the wind; skips where none does."""
     mission = load_mission(request.param)
     try:
-        name, certificate = select_certificate(mission.limits, wind=WIND)
+        name, certificate = select_certificate(mission.limits, PlanFacts(), wind=WIND)
     except InputError:
         pytest.skip(f"no shipped certificate covers {mission.name}'s limits with wind {WIND}")
     margin, plan, _ = plan_for_certificate(mission, certificate, name)

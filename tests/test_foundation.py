@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from drake_codesign.cli.main import main
-from drake_codesign.control.certificate import Assumptions, Certificate
+from drake_codesign.control.certificate import Assumptions, Certificate, PlanFacts
 from drake_codesign.control.polynomial import SparsePolynomial
 from drake_codesign.errors import InputError
 
@@ -99,11 +99,14 @@ def test_certificate_refuses_weaker_assumptions():
     from types import SimpleNamespace
 
     certificate = _quadratic_certificate()
-    certificate.check_covers(SimpleNamespace(velocity=0.75, acceleration=1.0, jerk=5.0))
+    plan = PlanFacts()  # a plan the certificate's assumptions do not depend on
+    certificate.check_covers(SimpleNamespace(velocity=0.75, acceleration=1.0, jerk=5.0), plan)
     with pytest.raises(InputError, match="acceleration"):
-        certificate.check_covers(SimpleNamespace(velocity=0.5, acceleration=2.0, jerk=1.0))
+        certificate.check_covers(SimpleNamespace(velocity=0.5, acceleration=2.0, jerk=1.0), plan)
     with pytest.raises(InputError, match="wind"):
-        certificate.check_covers(SimpleNamespace(velocity=0.5, acceleration=1.0, jerk=1.0), wind=1)
+        certificate.check_covers(
+            SimpleNamespace(velocity=0.5, acceleration=1.0, jerk=1.0), plan, wind=1
+        )
 
 
 @pytest.mark.parametrize(

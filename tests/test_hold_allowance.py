@@ -8,7 +8,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from drake_codesign.control.certificate import Certificate, shipped_certificates
+from drake_codesign.control.certificate import Certificate, PlanFacts, shipped_certificates
 from drake_codesign.control.flat_rate import reference_ratio_derivatives
 from drake_codesign.control.hold_allowance import (
     MIN_SNAP_CRACKLE_RATIO,
@@ -27,7 +27,7 @@ from drake_codesign.control.synthesis.settings import PRESETS
 from drake_codesign.control.verify import VerifyOptions, verify_certificate
 from drake_codesign.control.verify_rate import _Problem, feedback_gains, held_drift
 from drake_codesign.errors import InputError
-from drake_codesign.mission import Limits
+from drake_codesign.mission import Limits, fbl_reach_avoid
 from drake_codesign.planning.shapes import MIN_SNAP
 
 FAST = VerifyOptions(n_boundary=200, n_interior=100, n_adversarial=10, climb_steps=5)
@@ -110,9 +110,9 @@ def test_check_covers_the_hold_assumption():
     base = Certificate.load(shipped_certificates()["flat-rate-map1-calm"])
     limits = Limits(velocity=1.0, acceleration=2.0, jerk=5.0, snap=40.0)
     held = _hold_certificate(base)
-    held.check_covers(limits, spline="min-snap", segment_duration=1.0, control_period=0.01)
-    held.check_covers(limits, spline="min-snap", segment_duration=1.0)  # default 100 Hz
-    assert held.covers(limits, spline="min-snap", segment_duration=2.0, control_period=0.005)
+    held.check_covers(limits, PlanFacts("min-snap", 1.0, 0.01))
+    held.check_covers(limits, PlanFacts("min-snap", 1.0))  # default 100 Hz
+    assert held.covers(limits, PlanFacts("min-snap", 2.0, 0.005))
     refusals = {
         "segment duration must be given": dict(control_period=0.01),
         "holds for 0.02": dict(segment_duration=1.0, control_period=0.02),
@@ -121,10 +121,17 @@ def test_check_covers_the_hold_assumption():
     }
     for message, plan in refusals.items():
         with pytest.raises(InputError, match=message):
-            held.check_covers(limits, source="held", spline="min-snap", **plan)
-        assert not held.covers(limits, spline="min-snap", **plan)
+            held.check_covers(limits, PlanFacts("min-snap", **plan), source="held")
+        assert not held.covers(limits, PlanFacts("min-snap", **plan))
     # A certificate without the hold assumption keeps today's meaning (not checked).
-    assert base.covers(limits, spline="min-snap", segment_duration=0.5, control_period=0.02)
+    assert base.covers(limits, PlanFacts("min-snap", 0.5, 0.02))
+    # A mission's facts carry the segment duration a spline-only plan lacks.
+    mission = fbl_reach_avoid(2)
+    facts = PlanFacts.of(mission.planner)
+    assert facts == PlanFacts("min-snap", 1.0, None)
+    assert PlanFacts.of(mission.planner, 0.005).control_period == 0.005
+    assert held.covers(limits, facts)
+    assert not held.covers(limits, PlanFacts(mission.planner.spline))
     # The assumption survives the file round trip; absent, it is not written.
     data = held.to_json()
     assert data["assumptions"]["hold_period"] == 0.01 and data["assumptions"]["crackle"] == 280

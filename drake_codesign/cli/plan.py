@@ -33,7 +33,7 @@ from typing import Any
 
 from drake_codesign.cli.certificates import resolve_certificate
 from drake_codesign.cluster import check_cluster_options
-from drake_codesign.control.certificate import write_json_atomically
+from drake_codesign.control.certificate import PlanFacts, write_json_atomically
 from drake_codesign.errors import InputError, NoSolutionError
 from drake_codesign.mission import Mission, load_mission
 from drake_codesign.outputs import check_owned, staged_output
@@ -109,8 +109,7 @@ def _margin(
     else:
         name, certificate = mission_certificate(mission)
         source = f"the mission's default certificate {name}; --delta 0 plans without a margin"
-    certificate.check_covers(mission.limits, source=name, spline=mission.planner.spline,
-                             segment_duration=mission.planner.segment_duration)  # fmt: skip
+    certificate.check_covers(mission.limits, PlanFacts.of(mission.planner), source=name)
     deltas = {
         "delta": certificate.delta,
         "delta_position": certificate.delta_position,

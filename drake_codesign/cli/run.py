@@ -23,7 +23,7 @@ from pathlib import Path
 from drake_codesign.cli.certificates import resolve_certificate
 from drake_codesign.cli.progress import ProgressLine
 from drake_codesign.cluster import check_cluster_options
-from drake_codesign.control.certificate import Certificate, shipped_certificates
+from drake_codesign.control.certificate import Certificate, PlanFacts, shipped_certificates
 from drake_codesign.control.modes import MODES
 from drake_codesign.errors import ChainFailedError, InputError, NoSolutionError
 from drake_codesign.mission import Mission, load_mission
@@ -121,13 +121,9 @@ def _certificate(args: argparse.Namespace, mission: Mission) -> tuple[str, Certi
     """
     if args.controller:
         name, certificate = resolve_certificate(args.controller)
-        spline = mission.planner.spline
-        segment = mission.planner.segment_duration
-        if not certificate.covers(mission.limits, spline=spline, segment_duration=segment):
-            certificate.check_covers(mission.limits, source=name, spline=spline,
-                                     segment_duration=segment)  # exit 2  # fmt: skip
-        if not certificate.covers(mission.limits, wind=args.wind, spline=spline,
-                                  segment_duration=segment):  # fmt: skip
+        plan = PlanFacts.of(mission.planner)
+        certificate.check_covers(mission.limits, plan, source=name)  # exit 2
+        if not certificate.covers(mission.limits, plan, wind=args.wind):
             log.warning(
                 "warning: %s assumes wind <= %g m/s^2, the flight has %g: the chain's wind "
                 "link fails (exit 4); add --synthesize to synthesize a certificate for it",
@@ -140,10 +136,7 @@ def _certificate(args: argparse.Namespace, mission: Mission) -> tuple[str, Certi
         return _synthesize(mission, args.wind)
     name, certificate = mission_certificate(mission, wind=args.wind)
     if not certificate.covers(  # a mission's `controller` key
-        mission.limits,
-        wind=args.wind,
-        spline=mission.planner.spline,
-        segment_duration=mission.planner.segment_duration,
+        mission.limits, PlanFacts.of(mission.planner), wind=args.wind
     ):
         log.warning(
             "warning: the mission's certificate %s assumes wind <= %g m/s^2, the flight has "
@@ -175,11 +168,7 @@ def _synthesize(mission: Mission, wind: float) -> tuple[str, Certificate, float]
         covering = [
             (c.assumptions.wind, -c.delta_position, stem)
             for c, stem in covering
-            if c.covers(
-                mission.limits,
-                spline=mission.planner.spline,
-                segment_duration=mission.planner.segment_duration,
-            )  # fmt: skip
+            if c.covers(mission.limits, PlanFacts.of(mission.planner))
         ]
         if not covering:
             raise InputError(

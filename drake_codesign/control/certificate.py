@@ -40,6 +40,32 @@ _LIMIT_TOLERANCE = 1e-9
 
 
 @dataclass(frozen=True)
+class PlanFacts:
+    """What a coverage check (:meth:`Certificate.check_covers`) needs to know about a flight
+    beyond its limits: built once per flight (:meth:`of`), passed whole to every check.
+
+    Attributes:
+        spline: the plan's spline family (``"min-jerk"``, ``"min-snap"``); None: unknown
+            (a certificate with a snap assumption does not cover it).
+        segment_duration: the plan's segment duration, s; None: unknown (a certificate
+            that proves the sample-and-hold does not cover it).
+        control_period: the flight computer's sample period, s; None: the default flight
+            computer's (``ControlTiming().attitude_period``).
+    """
+
+    spline: str | None = None
+    segment_duration: float | None = None
+    control_period: float | None = None
+
+    @classmethod
+    def of(cls, planner, control_period: float | None = None) -> PlanFacts:
+        """The facts of a mission's planner settings (a
+        :class:`~drake_codesign.mission.PlannerSettings`: spline, segment_duration in s)
+        flown at ``control_period`` s (None: the default flight computer's)."""
+        return cls(planner.spline, float(planner.segment_duration), control_period)
+
+
+@dataclass(frozen=True)
 class Assumptions:
     """What the certificate assumes about the planned trajectory, the UAV and the wind.
 
@@ -173,41 +199,36 @@ class Certificate:
     def check_covers(
         self,
         limits,
+        plan: PlanFacts,
         source: str = "certificate",
         wind: float | None = None,
-        spline: str | None = None,
-        segment_duration: float | None = None,
-        control_period: float | None = None,
     ) -> None:
         """Raises InputError unless the certificate's assumptions cover the mission's limits.
 
         Args:
             limits: a :class:`drake_codesign.mission.Limits` (per-axis v, a, j bounds).
+            plan: the plan's spline family, segment duration and the flight's control
+                period (:class:`PlanFacts`). A certificate with a snap assumption needs a
+                jerk-continuous plan, so it covers ``plan.spline == "min-snap"`` only. A
+                certificate with ``assumptions.hold_period`` (a proven sample-and-hold)
+                covers a flight only when the segment duration is given, the period is at
+                most hold_period, every segment break (where a min-snap plan's snap jumps)
+                is a sample instant (segment_duration a whole number of periods) and the
+                plan's crackle bound 7 snap / segment_duration is within
+                ``assumptions.crackle``. Without hold_period they are not checked.
             source: the certificate's name for the message.
             wind: the wind bound the flight will see, m/s^2; None: not checked.
-            spline: the plan's spline family (``"min-jerk"``, ``"min-snap"``); a certificate
-                with a snap assumption needs a jerk-continuous plan, so it covers
-                ``"min-snap"`` only (None, unknown: not covered).
-            segment_duration: the plan's segment duration, s; control_period: the flight
-                computer's sample period, s (None: the default flight computer's,
-                ``ControlTiming().attitude_period``). A certificate with
-                ``assumptions.hold_period`` (a proven sample-and-hold) covers a flight only
-                when the segment duration is given, the period is at most hold_period,
-                every segment break (where a min-snap plan's snap jumps) is a sample
-                instant (segment_duration a whole number of periods) and the plan's
-                crackle bound 7 snap / segment_duration is within ``assumptions.crackle``.
-                Without hold_period they are not checked.
         """
         assumed = self.assumptions
         if assumed.hold_period is not None:
-            _check_hold(assumed, limits, source, segment_duration, control_period)
-        if assumed.snap is not None and spline != "min-snap":
+            _check_hold(assumed, limits, source, plan.segment_duration, plan.control_period)
+        if assumed.snap is not None and plan.spline != "min-snap":
             raise InputError(
                 source,
                 "assumptions.snap",
                 f"certificate assumes a jerk-continuous reference with |snap| <= "
                 f"{assumed.snap:g} per axis: it covers min-snap plans only, the mission plans "
-                f"{spline or 'an unnamed spline family'} (whose jerk jumps at every waypoint)",
+                f"{plan.spline or 'an unnamed spline family'} (whose jerk jumps at every waypoint)",
             )
         for name in ("velocity", "acceleration", "jerk", "snap"):
             bound = getattr(assumed, name)
@@ -233,19 +254,10 @@ class Certificate:
                 f"certificate assumes wind <= {assumed.wind:g} m/s^2, asked for {wind:g}",
             )
 
-    def covers(
-        self,
-        limits,
-        wind: float | None = None,
-        spline: str | None = None,
-        segment_duration: float | None = None,
-        control_period: float | None = None,
-    ) -> bool:
+    def covers(self, limits, plan: PlanFacts, wind: float | None = None) -> bool:
         """True when :meth:`check_covers` would not raise."""
         try:
-            self.check_covers(limits, wind=wind, spline=spline,
-                              segment_duration=segment_duration,
-                              control_period=control_period)  # fmt: skip
+            self.check_covers(limits, plan, wind=wind)
         except InputError:
             return False
         return True
@@ -452,12 +464,7 @@ def shipped_certificates() -> dict[str, Path]:
 
 
 def select_certificate(
-    limits,
-    wind: float = 0.0,
-    mode: str | None = None,
-    spline: str | None = None,
-    segment_duration: float | None = None,
-    control_period: float | None = None,
+    limits, plan: PlanFacts, wind: float = 0.0, mode: str | None = None
 ) -> tuple[str, Certificate]:
     """The shipped certificate with the smallest delta_position that covers ``limits``,
     one that proves the sample-and-hold (``assumptions.hold_period``, which covers the
@@ -465,11 +472,11 @@ def select_certificate(
 
     Args:
         limits: the mission's :class:`~drake_codesign.mission.Limits`.
+        plan: the plan's spline family, segment duration and the flight's control period
+            (see :meth:`Certificate.check_covers`).
         wind: the wind bound it must also cover, m/s^2.
         mode: only certificates of this mode (a name of
             :data:`~drake_codesign.control.modes.MODES`); None: any.
-        spline, segment_duration, control_period: the plan's spline family, segment
-            duration and the flight's control period (see :meth:`Certificate.check_covers`).
 
     Raises InputError when no shipped certificate covers them.
     """
@@ -478,9 +485,7 @@ def select_certificate(
         certificate = Certificate.load(path)
         if mode not in (None, certificate.mode):
             continue
-        if certificate.covers(limits, wind=wind, spline=spline,
-                              segment_duration=segment_duration,
-                              control_period=control_period):  # fmt: skip
+        if certificate.covers(limits, plan, wind=wind):
             unproven_hold = certificate.assumptions.hold_period is None
             candidates.append((unproven_hold, certificate.delta_position, name, certificate))
     if not candidates:
