@@ -126,7 +126,7 @@ def test_100_hz_flight_with_snap_jumps_on_the_grid_stays_in_its_set():
     "has no solution at map1 with jerk 5 at 10 or 5 ms; with jerk 3.5 it proves 10 ms, "
     "flat-rate-map1-calm-100hz, 38.3 mm). This counterexample's reference "
     "breaks the hold assumption (snap jumps at t = 0.1806 s, 0.6 ms after a sample; a hold "
-    "certificate refuses it, test above) and reaches V/eta = 1.291 at t = 0.19 s (zero "
+    "certificate refuses it, test above) and reaches V/eta = 1.262 (zero "
     "clamps, zero clips; at 500 Hz and 1 kHz it stays <= 1); with the snap jumps on the "
     "grid the 100 Hz flight stays <= 1 (test above, checked, not proven). Mechanism: the "
     "law holds the old snap's feed-forward d2rho/dt2 for 9.4 ms, so de10/dt is off by about "
