@@ -44,6 +44,7 @@ from pathlib import Path
 from drake_codesign.cluster import check_cluster_options, dask_client
 from drake_codesign.control.certificate import (
     Certificate,
+    PlanFacts,
     select_certificate,
     shipped_certificates,
 )
@@ -122,21 +123,12 @@ def resolve(mission: Mission, which: str, wind: float) -> tuple[str, Certificate
     """
     if which == "auto":
         return mission_certificate(mission, wind=wind)
-    planner = mission.planner
+    plan = PlanFacts.of(mission.planner, control_period(RunOptions()))
     if which in MODES:
-        return select_certificate(
-            mission.limits,
-            wind=wind,
-            mode=which,
-            spline=planner.spline,
-            segment_duration=planner.segment_duration,
-            control_period=control_period(RunOptions()),
-        )
+        return select_certificate(mission.limits, plan, wind=wind, mode=which)
     certificate = Certificate.load(shipped_certificates()[which])
-    certificate.check_covers(mission.limits, source=which, spline=planner.spline,
-                             segment_duration=planner.segment_duration)  # fmt: skip
-    if not certificate.covers(mission.limits, wind=wind, spline=planner.spline,
-                              segment_duration=planner.segment_duration):  # fmt: skip
+    certificate.check_covers(mission.limits, plan, source=which)
+    if not certificate.covers(mission.limits, plan, wind=wind):
         raise InputError(which, "assumptions.wind", f"assumes less wind than {wind:g} m/s^2")
     return which, certificate
 

@@ -23,7 +23,7 @@ from pathlib import Path
 from drake_codesign.cli.certificates import resolve_certificate
 from drake_codesign.cli.progress import ProgressLine
 from drake_codesign.cluster import check_cluster_options
-from drake_codesign.control.certificate import Certificate, shipped_certificates
+from drake_codesign.control.certificate import Certificate, PlanFacts, shipped_certificates
 from drake_codesign.control.modes import MODES
 from drake_codesign.control.proof_scope import proof_scope
 from drake_codesign.errors import ChainFailedError, InputError, NoSolutionError
@@ -138,9 +138,9 @@ def _check_limits_and_warn_wind(
     """Refuses (InputError, exit 2, before any work) a certificate whose assumptions do not
     cover the mission's limits and plan; warns, when they do, that a wind beyond its
     assumption makes the chain's wind link fail (exit 4)."""
-    spline, segment = mission.planner.spline, mission.planner.segment_duration
-    certificate.check_covers(mission.limits, source=name, spline=spline, segment_duration=segment)
-    if not certificate.covers(mission.limits, wind=wind, spline=spline, segment_duration=segment):
+    plan = PlanFacts.of(mission.planner)
+    certificate.check_covers(mission.limits, plan, source=name)
+    if not certificate.covers(mission.limits, plan, wind=wind):
         log.warning(
             "warning: %s assumes wind <= %g m/s^2, the flight has %g: the chain's wind link "
             "fails (exit 4)%s",
@@ -171,11 +171,7 @@ def _synthesize(mission: Mission, wind: float) -> tuple[str, Certificate, float]
         covering = [
             (c.assumptions.wind, -c.delta_position, stem)
             for c, stem in covering
-            if c.covers(
-                mission.limits,
-                spline=mission.planner.spline,
-                segment_duration=mission.planner.segment_duration,
-            )  # fmt: skip
+            if c.covers(mission.limits, PlanFacts.of(mission.planner))
         ]
         if not covering:
             raise InputError(
