@@ -10,9 +10,8 @@ the same load, and gives each variant's time over the unchanged flight's:
 - ``free-law``: every FlightComputer sample is a Python callback that returns at once (the
   held command and rotor speeds stay as they are): what the flight stack's arithmetic costs,
   hence the most a faster law (numba, C++) could save; the Drake callback remains.
-- ``no-logs``: both fleet logs record only the held command (a 3-vector per UAV): the cost
-  of logging the state, reference and rotor speeds (dense, every control period) and the
-  acceleration (sampled).
+- ``no-logs``: the fleet log records only the held command (a 3-vector per UAV): the cost
+  of logging the state, reference and rotor speeds every control period.
 - ``calm`` (rows with --wind > 0): no wind sources and no wind drift in the plant.
 
 The ablated flights fly differently (a free law hovers at the start), so only their step
@@ -57,14 +56,12 @@ def _advance_cpu_s(mission, plan, certificate, winds, duration: float, variant: 
         patches.append(mock.patch.object(FlightComputer, "_sample", _return_at_once))
     if variant == "no-logs":
         patches.append(mock.patch.object(diagram, "LOGGED_PORTS", ("command",)))
-        patches.append(mock.patch.object(diagram, "DENSE_PORTS", ("command",)))
     for patch in patches:
         patch.start()
     try:
         fleet = make_fleet_diagram(
-            plan, FlightStack(certificate), mission.planner.sample_period,
-            None if variant == "calm" else winds, dense_period=0.01,
-        )  # fmt: skip
+            plan, FlightStack(certificate), 0.01, None if variant == "calm" else winds
+        )
     finally:
         for patch in reversed(patches):
             patch.stop()

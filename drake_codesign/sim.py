@@ -6,17 +6,23 @@ mission's start states, and turns the logs into a :class:`~drake_codesign.trace.
 (positions, velocities, accelerations; extra columns ``<drone>.phi``,
 ``<drone>.theta`` and, for the full model, rotor speeds ``<drone>.w1..w4``).
 
-Dense log: besides the sampled log (every mission sample period, all ports;
-:attr:`SimulationResult.trace`, sim.csv), the fleet is logged at the control
-period (the largest period that divides the mission's sample period and is at
-most the digital loops' periods, :func:`log_period`; 0.01 s by default, where
-every loop updates): positions, velocities, attitude, rotor speeds and the
-reference, not the accelerations (:attr:`SimulationResult.dense_trace`). The
-tracking errors and the flown robustness are measured on the dense log. Both logs share
-one time grid, the same numbers: the dense log's Drake event times k * period (the flight
-computer's sample instants) and the sampled log published at k = stride * j (not at
-j * sample_period, which differs by a rounding step at some j), so that at every sample
-both hold the values from before the loops' update at that instant.
+Logs: the fleet is logged once, at the control period (the largest period that divides
+the mission's sample period and is at most the digital loops' periods, :func:`log_period`;
+0.01 s by default, where every loop updates): positions, velocities, attitude, rotor speeds,
+the held command and the reference (:attr:`SimulationResult.dense_trace`, without the
+accelerations). The tracking errors and the flown robustness are measured on it. The
+sampled trace (:attr:`SimulationResult.trace`, sim.csv) is its every stride-th sample
+(the mission's sample period), the same numbers at the same instants k * period (the
+flight computer's sample instants, Drake's event times, not j * sample_period, which
+differs by a rounding step at some j), so that at every sample both hold the values from
+before the loops' update at that instant; its accelerations are the plant's, computed
+after the flight from the logged state, rotor speeds (or command) and wind by the plant's
+own formula (:func:`~drake_codesign.systems.diagram.logged_acceleration`: the same floats
+as the plant's ``acceleration`` output there). One log instead of a second one published
+after every ``AdvanceTo`` to a sample instant lets the simulator run for a second at a
+time (one ``AdvanceTo`` per divergence check) and evaluates no Python system for the
+trace: 0.60x the CPU time of a 16-UAV flight (measured against the two-log code).
+
 Between two dense samples the position error is bounded in continuous time by
 :meth:`SimulationResult.position_error_bound`: the position error's derivative
 is the velocity error (for a C^1 reference; the planner's min-jerk splines are
@@ -66,7 +72,13 @@ from drake_codesign.control.flat_rate import body_rates, flat_rate_error
 from drake_codesign.control.modes import MODES
 from drake_codesign.control.sample_set import sample_levels, sample_time_ratio
 from drake_codesign.errors import InputError
-from drake_codesign.systems.diagram import Fleet, FleetLog, FlightStack, make_fleet_diagram
+from drake_codesign.systems.diagram import (
+    Fleet,
+    FleetLog,
+    FlightStack,
+    logged_acceleration,
+    make_fleet_diagram,
+)
 from drake_codesign.systems.parameters import (
     AttitudeLoopGains,
     ControlTiming,
@@ -410,43 +422,40 @@ def simulate(
         raise ValueError(f"group_size must be an integer >= 1, got {group_size!r}")
     for first in range(0, len(names), group_size):
         group = names[first : first + group_size]
-        fleet = make_fleet_diagram(  # the sampled log is published on the dense grid below
-            {n: trajectories[n] for n in group}, stack, None,
-            None if winds is None else {n: winds[n] for n in group}, dense_period=period,
+        fleet = make_fleet_diagram(
+            {n: trajectories[n] for n in group}, stack, period,
+            None if winds is None else {n: winds[n] for n in group},
         )  # fmt: skip
         simulator = Simulator(fleet.diagram)
         ResetIntegratorFromFlags(simulator, integrator, max_step or timing.attitude_period)
         _set_initial_states(fleet, mission, simulator.get_mutable_context())
         groups.append((fleet, simulator))
     started, cpu_started = time.perf_counter(), time.process_time()
-    for fleet, simulator in groups:
+    for _, simulator in groups:
         simulator.Initialize()
-        fleet.sampled.publish(simulator.get_context())
-    n_samples = int(round(duration / sample_period)) + 1
+    last = int(round(duration / sample_period))  # the trace's samples are j = 0..last
     chunk = max(1, int(round(1.0 / sample_period)))  # check for divergence every ~1 s
-    for j in range(1, n_samples):
-        # Sample j at the dense log's instant j * stride (the same number as Drake's event
-        # time of the dense log and the flight computer, not j * sample_period): after
-        # AdvanceTo, both logs hold the values from before the loops' update at t.
-        t = (j * stride) * period
-        for fleet, simulator in groups:  # in lockstep: a divergence is found at the same chunk
+    for j in range(chunk, last + chunk, chunk):
+        # Up to sample j at the log's instant j * stride, the same number as Drake's event
+        # time of the log and the flight computer (not j * sample_period, which differs by a
+        # rounding step at some j): no extra step, and the log, published at the end of the
+        # step to each instant, holds the values from before the loops' update there.
+        t = (min(j, last) * stride) * period
+        for _, simulator in groups:  # in lockstep: a divergence is found at the same chunk
             simulator.AdvanceTo(t)
-            fleet.sampled.publish(simulator.get_context())
-        if j % chunk and j != n_samples - 1:
-            continue
         if any(_diverged_now(fleet, simulator.get_context()) for fleet, simulator in groups):
             for fleet, simulator in groups:  # the first UAV in mission order, as one Diagram
                 _check_divergence(fleet, simulator.get_context())
         if progress is not None:
             progress(t, duration)
     for fleet, simulator in groups:
-        _check_divergence(fleet, simulator.get_context())  # every dense sample, once
+        _check_divergence(fleet, simulator.get_context())  # every logged sample, once
     wall_time = time.perf_counter() - started
     cpu_time = time.process_time() - cpu_started
     log.debug("simulated %d UAVs for %.1f s in %.2f s", len(names), duration, wall_time)
     result = _result(
-        [(fleet, simulator.get_context()) for fleet, simulator in groups], certificate,
-        n_samples, period, stride, model, wall_time, wind_settings,
+        [(fleet, simulator.get_context()) for fleet, simulator in groups], stack, winds,
+        last + 1, period, stride, wall_time, wind_settings,
         error_acceleration_bound(trajectories, duration, model, parameters, certificate, wind),
     )  # fmt: skip
     return replace(result, cpu_time_s=cpu_time)
@@ -479,12 +488,13 @@ def _diverged_now(fleet: Fleet, context) -> bool:
 
 
 def _check_divergence(fleet: Fleet, context) -> None:
-    """Raises SimulationDiverged at the first dense sample with a non-finite or flipped state."""
-    times, logs = fleet.dense.read(context)
+    """Raises SimulationDiverged at the first logged sample with a non-finite or flipped state."""
+    times, logs = fleet.logs(context)
     for name, logged in logs.items():
-        states = logged["state8"]
+        states = logged["state"] if "state" in logged else logged["state8"]
         finite = np.all(np.isfinite(states), axis=0)
-        upright = np.all(np.abs(np.nan_to_num(states[6:8], nan=np.inf)) < MAX_TILT, axis=0)
+        tilt = logged["state8"][6:8]
+        upright = np.all(np.abs(np.nan_to_num(tilt, nan=np.inf)) < MAX_TILT, axis=0)
         bad = np.flatnonzero(~(finite & upright))
         if bad.size:
             k = bad[0]
@@ -497,22 +507,32 @@ def _check_divergence(fleet: Fleet, context) -> None:
 
 
 def _result(
-    flown: list[tuple[Fleet, object]], certificate: Certificate, n_samples: int,
-    dense_period: float, stride: int, model: str, wall_time: float, wind: WindSettings,
-    acceleration_bound: np.ndarray,
+    flown: list[tuple[Fleet, object]], stack: FlightStack,
+    winds: Mapping[str, PiecewisePolynomial] | None, n_samples: int, period: float,
+    stride: int, wall_time: float, wind: WindSettings, acceleration_bound: np.ndarray,
 ) -> SimulationResult:  # fmt: skip
     """Turns the logs of the ``flown`` (fleet, root context) pairs into a SimulationResult: the
-    sampled logs' first ``n_samples`` samples as the trace, the dense logs' (``stride`` per
-    sample period, every ``dense_period`` s) up to the same time as the dense trace; UAVs in
-    the pairs' order. Both on one grid: the trace's t is the dense trace's every
-    ``stride``-th, the same numbers k * dense_period."""
-    dense_t = dense_period * np.arange((n_samples - 1) * stride + 1)
-    sampled, errors, commands, _, _, _ = _log_trace(
-        _read_logs([(fleet.sampled, context) for fleet, context in flown]), certificate,
-        dense_t[::stride],
-    )  # fmt: skip
-    dense, dense_errors, _, dense_lyapunov, dense_yaw_rate, dense_ratio = _log_trace(
-        _read_logs([(fleet.dense, context) for fleet, context in flown]), certificate, dense_t,
+    logs' samples (every ``period`` s) up to the trace's ``n_samples``-th as the dense trace,
+    every ``stride``-th of them as the trace, with the plant's accelerations there
+    (:func:`~drake_codesign.systems.diagram.logged_acceleration`, in the ``winds`` flown);
+    UAVs in the pairs' order. Both on one grid: the trace's t is the dense trace's every
+    ``stride``-th, the same numbers k * period."""
+    certificate = stack.certificate
+    dense_t = period * np.arange((n_samples - 1) * stride + 1)
+    times, logged = _read_logs([(fleet.log, context) for fleet, context in flown])
+    dense, dense_errors, commands, dense_lyapunov, dense_yaw_rate, dense_ratio = _log_trace(
+        (times, logged), certificate, dense_t
+    )
+    states = dense.states[:, ::stride].copy()
+    sample_times = times[: dense_t.shape[0] : stride]
+    for i, name in enumerate(dense.drone_names):
+        at_samples = {port: values[:, : dense_t.shape[0] : stride]
+                      for port, values in logged[name].items()}  # fmt: skip
+        wind_values = None if winds is None else winds[name].vector_values(sample_times)
+        states[i, :, 6:9] = logged_acceleration(stack, at_samples, wind_values).T
+    sampled = Trace(
+        t=dense_t[::stride], drone_names=dense.drone_names, states=states,
+        extra={column: values[::stride] for column, values in dense.extra.items()},
     )  # fmt: skip
     saturations, clamps = {}, {}
     for fleet, context in flown:
@@ -526,12 +546,12 @@ def _result(
             )
     return SimulationResult(
         trace=sampled,
-        tracking_error=errors,
-        commands=commands,
+        tracking_error={name: error[::stride] for name, error in dense_errors.items()},
+        commands={name: command[::stride] for name, command in commands.items()},
         saturation_events=saturations,
         mixer_clamps=clamps,
         wall_time_s=wall_time,
-        model=model,
+        model=stack.model,
         dense_trace=dense,
         dense_tracking_error=dense_errors,
         error_acceleration_bound=acceleration_bound,
@@ -561,9 +581,9 @@ def _log_trace(
 ) -> tuple[Trace, dict[str, np.ndarray], dict[str, np.ndarray], dict[str, np.ndarray],
            dict[str, np.ndarray], dict[str, np.ndarray]]:  # fmt: skip
     """The first n samples, at the times ``t`` (n,) s, of a fleet log ``read`` (:func:`_read_logs`)
-    as a Trace (accelerations NaN, i.e. absent, when the log has none), tracking errors (n, 8),
-    when logged, commands (n, 3), the certificate's V at the controller's variables (n,) and,
-    when the full plant state is logged, the body yaw rate |w_z| (n,), rad/s, and, for a
+    as a Trace (accelerations NaN: absent), tracking errors (n, 8), commands (n, 3), the
+    certificate's V at the controller's variables (n,) and, for a flat-rate certificate (whose
+    errors need the whole plant state), the body yaw rate |w_z| (n,), rad/s, and, for a
     sampled-data certificate, max_k c_k V_k (n,) (:func:`sample_time_ratio`)."""
     n = t.shape[0]
     times, logged = read
@@ -572,21 +592,21 @@ def _log_trace(
     names = tuple(logged)
     states = np.full((len(names), n, 9), np.nan)
     extra, errors, commands, lyapunov, yaw_rate, ratio = {}, {}, {}, {}, {}, {}
+    rigid_body = MODES[certificate.mode].rigid_body
     for i, name in enumerate(names):
         logs = {port: values[:, :n].T for port, values in logged[name].items()}
         state8, reference = logs["state8"], logs["reference"]
         states[i, :, 0:6] = state8[:, 0:6]
-        if "acceleration" in logs:
-            states[i, :, 6:9] = logs["acceleration"]
         extra[f"{name}.phi"], extra[f"{name}.theta"] = state8[:, 6], state8[:, 7]
         if "rotor_speeds" in logs:
             for r in range(4):
                 extra[f"{name}.w{r + 1}"] = logs["rotor_speeds"][:, r]
-        if MODES[certificate.mode].rigid_body:  # e1..e10 of the whole plant state
+        if rigid_body:  # e1..e10 of the whole plant state
             variables = flat_rate_error(
                 logs["state"], reference[:, 0:3], reference[:, 3:6], reference[:, 6:9],
                 reference[:, 9:12], certificate.assumptions.g,
             )  # fmt: skip
+            yaw_rate[name] = np.abs(body_rates(logs["state"])[:, 2])
         else:
             variables = controller_variables(
                 certificate, state8, reference[:, 0:3], reference[:, 3:6], reference[:, 6:9],
@@ -597,9 +617,6 @@ def _log_trace(
         at_samples = sample_time_ratio(certificate, variables)
         if at_samples is not None:
             ratio[name] = at_samples.reshape(n)
-        if "command" in logs:
-            commands[name] = logs["command"]
-        if "state" in logs and logs["state"].shape[-1] == 12:
-            yaw_rate[name] = np.abs(body_rates(logs["state"])[:, 2])
+        commands[name] = logs["command"]
     trace = Trace(t=t, drone_names=names, states=states, extra=extra)
     return trace, errors, commands, lyapunov, yaw_rate, ratio

@@ -23,11 +23,12 @@ can be compared flight for flight.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.systems.framework import Diagram, DiagramBuilder, TriggerType
+from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import (
     MatrixGain,
     Multiplexer,
@@ -46,24 +47,33 @@ from drake_codesign.systems.parameters import (
     ControlTiming,
     QuadrotorParameters,
 )
-from drake_codesign.systems.quadrotor import FULL_TO_IDEAL, IdealQuadrotor8, QuadrotorPlant
+from drake_codesign.systems.quadrotor import (
+    FULL_TO_IDEAL,
+    IdealQuadrotor8,
+    QuadrotorPlant,
+    ideal_derivatives,
+    rigid_body_derivatives,
+    rotor_wrench,
+)
 from drake_codesign.systems.reference import make_reference_source, on_sample_grid
-from drake_codesign.systems.rigid_body import make_rigid_body_plant
+from drake_codesign.systems.rigid_body import linear_acceleration, make_rigid_body_plant
 from drake_codesign.systems.tracking_controller import TrackingController
 
 MODELS = ("full", "ideal")
+_CALM = (0.0, 0.0, 0.0)
 LAYOUTS = ("fused", "separate")
 RIGID_BODIES = ("drake", "python")
 """Full model's plant: Drake's C++ QuadrotorPlant with our wind and rotors
 (:func:`~drake_codesign.systems.rigid_body.make_rigid_body_plant`, the default) or the
 Python :class:`~drake_codesign.systems.quadrotor.QuadrotorPlant` (same ODE, slower)."""
-LOGGED_PORTS = ("state8", "acceleration", "reference", "command", "rotor_speeds")
-"""Output ports of a UAV subdiagram that :func:`make_fleet_diagram` logs at the sample period
-(rotor_speeds: full)."""
-DENSE_PORTS = ("state8", "reference", "rotor_speeds")
-"""Output ports it also logs at the dense period: what the tracking errors need, and the rotor
-speeds; not the acceleration, which the plant computes in Python from its full dynamics
-(logging it every 0.01 s made a 4-UAV flight 20 % slower, measured)."""
+LOGGED_PORTS = ("state", "state8", "reference", "command", "rotor_speeds")
+"""Output ports of a UAV subdiagram that :func:`make_fleet_diagram` logs every log period (those
+the UAV has): what the trace, the tracking errors and the counters-free columns need. A UAV
+with the full ``state`` has its ``state8`` read out of the state's rows (:class:`FleetLog`),
+not logged twice. Not the acceleration: the plant computes it in Python from its dynamics,
+and logging it every 0.01 s made a 4-UAV flight 20 % slower (measured); the trace's
+accelerations are computed afterwards from the logged state, rotor speeds (or command) and
+wind by the plant's own formula (:func:`logged_acceleration`)."""
 
 
 @dataclass(frozen=True)
@@ -197,11 +207,12 @@ class FleetLog:
 
     Attributes:
         logger: the VectorLogSink.
-        rows: UAV name -> logged port name -> the logger's rows holding that port.
+        rows: UAV name -> logged port name -> the logger's rows holding that port (a slice,
+            or for ``state8`` of a full-state UAV the state's rows it selects).
     """
 
     logger: VectorLogSink
-    rows: dict[str, dict[str, slice]]
+    rows: dict[str, dict[str, slice | np.ndarray]]
 
     def read(self, context) -> tuple[np.ndarray, dict[str, dict[str, np.ndarray]]]:
         """The samples logged so far in the root ``context``.
@@ -217,11 +228,6 @@ class FleetLog:
         }
         return record.sample_times(), values
 
-    def publish(self, context) -> None:
-        """Logs one sample now, at the root ``context``'s time (a log built with period
-        None records only these)."""
-        self.logger.ForcedPublish(self.logger.GetMyContextFromRoot(context))
-
 
 @dataclass(frozen=True)
 class Fleet:
@@ -230,41 +236,37 @@ class Fleet:
     Attributes:
         diagram: the whole Diagram; its subsystems are named after the UAVs.
         uavs: UAV name -> its closed-loop subdiagram.
-        sampled: the log of :data:`LOGGED_PORTS` at the sample period (or, built with
-            ``sample_period=None``, whenever :meth:`FleetLog.publish` is called).
-        dense: the log of :data:`DENSE_PORTS` at the dense period.
+        log: the log of :data:`LOGGED_PORTS` every log period.
     """
 
     diagram: Diagram
     uavs: dict[str, Diagram]
-    sampled: FleetLog
-    dense: FleetLog
+    log: FleetLog
 
     def logs(self, context) -> tuple[np.ndarray, dict[str, dict[str, np.ndarray]]]:
-        """The sampled log so far (:meth:`FleetLog.read`)."""
-        return self.sampled.read(context)
+        """The log so far (:meth:`FleetLog.read`)."""
+        return self.log.read(context)
 
 
-def _add_log(builder: DiagramBuilder, name: str, uavs: Mapping[str, Diagram], ports, period):
-    """A :class:`FleetLog` named ``name`` of the ``ports`` each UAV has, every ``period`` s
-    (None: only when :meth:`FleetLog.publish` is called)."""
+def _add_log(builder: DiagramBuilder, uavs: Mapping[str, Diagram], period: float) -> FleetLog:
+    """A :class:`FleetLog` named ``log`` of the :data:`LOGGED_PORTS` each UAV has, every
+    ``period`` s."""
     rows, logged = {}, []
     for uav_name, uav in uavs.items():
         rows[uav_name] = {}
-        for port in (p for p in ports if uav.HasOutputPort(p)):
+        for port in (p for p in LOGGED_PORTS if uav.HasOutputPort(p)):
+            if port == "state8" and "state" in rows[uav_name]:
+                rows[uav_name][port] = rows[uav_name]["state"].start + np.array(FULL_TO_IDEAL)
+                continue
             start = sum(output.size() for output in logged)
             logged.append(uav.GetOutputPort(port))
             rows[uav_name][port] = slice(start, start + logged[-1].size())
-    stack_ports = builder.AddNamedSystem(f"{name}_stack", Multiplexer([p.size() for p in logged]))
+    stack_ports = builder.AddNamedSystem("log_stack", Multiplexer([p.size() for p in logged]))
     for i, output in enumerate(logged):
         builder.Connect(output, stack_ports.get_input_port(i))
-    size = stack_ports.get_output_port().size()
-    sink = (
-        VectorLogSink(size, {TriggerType.kForced})
-        if period is None
-        else VectorLogSink(size, period)
+    logger = builder.AddNamedSystem(
+        "log", VectorLogSink(stack_ports.get_output_port().size(), period)
     )
-    logger = builder.AddNamedSystem(name, sink)
     builder.Connect(stack_ports.get_output_port(), logger.get_input_port())
     return FleetLog(logger=logger, rows=rows)
 
@@ -272,25 +274,20 @@ def _add_log(builder: DiagramBuilder, name: str, uavs: Mapping[str, Diagram], po
 def make_fleet_diagram(
     trajectories: Mapping[str, PiecewisePolynomial],
     stack: FlightStack,
-    sample_period: float | None,
+    period: float,
     winds: Mapping[str, PiecewisePolynomial] | None = None,
-    dense_period: float | None = None,
 ) -> Fleet:
-    """One closed loop per UAV, their :data:`LOGGED_PORTS` logged every ``sample_period`` s and
-    their :data:`DENSE_PORTS` every ``dense_period`` s.
+    """One closed loop per UAV, their :data:`LOGGED_PORTS` logged every ``period`` s.
 
     Args:
         trajectories: UAV name -> planned position (3x1 PiecewisePolynomial), in order.
         stack: the flight stack every UAV uses.
-        sample_period: period of the sampled log, s (the trace's sample period); None: the
-            sampled log records only when :meth:`FleetLog.publish` is called (the
-            simulation publishes it on the dense grid, so that both logs share their
-            instants exactly: Drake's periodic times k * period of two periods, e.g.
-            3 * 0.05 and 15 * 0.01, can differ by a rounding step).
+        period: period of the log, s (:func:`drake_codesign.sim.log_period`: the control
+            period, so that the errors are checked wherever the digital loops update; the
+            trace is every stride-th sample of it, on the same instants exactly: Drake's
+            periodic times k * period of two periods, e.g. 3 * 0.05 and 15 * 0.01, can
+            differ by a rounding step).
         winds: UAV name -> wind acceleration (3x1, m/s^2) over time; missing: no wind.
-        dense_period: period of the dense log, s (:func:`drake_codesign.sim.log_period`: the
-            control period, so that the errors are checked wherever the digital loops
-            update); None: ``sample_period``.
     """
     builder = DiagramBuilder()
     uavs = {}
@@ -301,13 +298,42 @@ def make_fleet_diagram(
         if windy:
             wind = builder.AddNamedSystem(f"{name}_wind", TrajectorySource(winds[name]))
             builder.Connect(wind.get_output_port(), uav.GetInputPort("wind"))
-    # A flat-rate certificate's errors need the rates and the yaw: the whole plant state.
-    extra = ("state",) if MODES[stack.certificate.mode].rigid_body else ()
-    sampled = _add_log(builder, "log", uavs, LOGGED_PORTS + extra, sample_period)
-    dense_period = dense_period or sample_period
-    if dense_period is None:
-        raise ValueError("an on-demand sampled log needs a dense_period")
-    dense = _add_log(builder, "dense_log", uavs, DENSE_PORTS + extra, dense_period)
+    log = _add_log(builder, uavs, period)
     diagram = builder.Build()
     diagram.set_name("fleet")
-    return Fleet(diagram=diagram, uavs=uavs, sampled=sampled, dense=dense)
+    return Fleet(diagram=diagram, uavs=uavs, log=log)
+
+
+def logged_acceleration(
+    stack: FlightStack, logged: Mapping[str, np.ndarray], wind: np.ndarray | None
+) -> np.ndarray:
+    """(3, n) world-frame dv/dt, m/s^2, at n logged samples of one UAV: the plant's own
+    ``acceleration`` output at those states, computed by the same function on the same floats.
+
+    Args:
+        stack: the UAV's flight stack (which plant flew).
+        logged: port name -> values (port size, n) of the UAV's log (:meth:`FleetLog.read`):
+            ``state`` and ``rotor_speeds`` (full model) or ``state8`` and ``command`` (ideal).
+        wind: (3, n) the wind input at the samples, m/s^2; None: calm.
+    """
+    parameters = stack.parameters
+    if stack.model == "ideal":
+        states, inputs = logged["state8"].T.tolist(), logged["command"].T.tolist()
+    else:
+        states, inputs = logged["state"].T.tolist(), logged["rotor_speeds"].T.tolist()
+    winds = [_CALM] * len(states) if wind is None else wind.T.tolist()
+    acceleration = []
+    for state, drive, w in zip(states, inputs, winds, strict=True):
+        if stack.model == "ideal":
+            derivatives = ideal_derivatives(state, drive, w, parameters, math.sin, math.cos)
+            acceleration.append(derivatives[3:6])
+        elif stack.rigid_body == "drake":
+            thrust = rotor_wrench(drive, parameters)[0]
+            acceleration.append(linear_acceleration(state, thrust, w, parameters))
+        else:
+            thrust, *torques = rotor_wrench(drive, parameters)
+            derivatives = rigid_body_derivatives(
+                state, thrust, torques, w, parameters, math.sin, math.cos
+            )
+            acceleration.append(derivatives[6:9])
+    return np.array(acceleration, dtype=float).reshape(-1, 3).T

@@ -60,7 +60,9 @@ class Accelerometer(LeafSystem):
     ``acceleration`` output (:func:`linear_acceleration`).
 
     Input ports: state (12,), rotor_speeds (4,) rad/s, wind (3,) m/s^2 (unconnected: none).
-    Output port: acceleration (3,). Evaluated only where something reads it (the sampled log).
+    Output port: acceleration (3,). Evaluated only where something reads it (a simulation
+    computes the trace's accelerations after the flight with the same function:
+    :func:`~drake_codesign.systems.diagram.logged_acceleration`).
     """
 
     def __init__(self, parameters: QuadrotorParameters):
