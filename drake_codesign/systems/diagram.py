@@ -143,9 +143,11 @@ def make_uav_closed_loop(
         builder.Connect(controller.GetOutputPort("command"), plant.GetInputPort("u"))
         builder.ExportOutput(plant.GetOutputPort("state"), "state8")
     else:
+        # The fused flight computer holds Drake's rotor inputs (its plant squares nothing).
+        fused_drake = (stack.layout, stack.rigid_body) == ("fused", "drake")
         plant = builder.AddNamedSystem(
             "plant",
-            make_rigid_body_plant(stack.parameters, wind)
+            make_rigid_body_plant(stack.parameters, wind, rotor_inputs=fused_drake)
             if stack.rigid_body == "drake"
             else QuadrotorPlant(stack.parameters),
         )
@@ -176,7 +178,8 @@ def make_uav_closed_loop(
             builder.Connect(plant.GetOutputPort("state"), attitude.GetInputPort("plant_state"))
             builder.Connect(controller.GetOutputPort("command"), attitude.GetInputPort("command"))
             builder.Connect(attitude.GetOutputPort("wrench"), rotors.GetInputPort("wrench"))
-        builder.Connect(rotors.GetOutputPort("rotor_speeds"), plant.GetInputPort("rotor_speeds"))
+        drive = "rotor_inputs" if fused_drake else "rotor_speeds"
+        builder.Connect(rotors.GetOutputPort(drive), plant.GetInputPort(drive))
         builder.ExportOutput(rotors.GetOutputPort("rotor_speeds"), "rotor_speeds")
         builder.ExportOutput(rotors.GetOutputPort("clamp_events"), "clamp_events")
     if plant.HasInputPort("wind"):

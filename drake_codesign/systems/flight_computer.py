@@ -36,10 +36,15 @@ from drake_codesign.systems.parameters import (
     QuadrotorParameters,
 )
 from drake_codesign.systems.quadrotor import FULL_TO_IDEAL
+from drake_codesign.systems.rigid_body import drake_rotor_inputs
 from drake_codesign.systems.tracking_controller import ClippedController
 
 _select_state8 = itemgetter(*FULL_TO_IDEAL)
 """Plant state (12,) -> the 8-state [p, v, phi, theta] (a tuple)."""
+
+
+_SUCCEEDED = EventStatus.Succeeded()
+"""Every sample's status (one object: building it costs a pybind call per sample)."""
 
 
 def _count(discrete_state, index: int) -> None:
@@ -73,6 +78,10 @@ class FlightComputer(LeafSystem):
         saturation_events: (1,) number of outer samples at which any input was clipped.
         rotor_speeds: (4,) rad/s, held between inner samples (hover speed until the first).
         clamp_events: (1,) number of inner samples at which a rotor speed was clamped.
+        rotor_inputs: (4,) the held rotor speeds squared, in the order of Drake's C++
+            QuadrotorPlant (:func:`~drake_codesign.systems.rigid_body.drake_rotor_inputs`):
+            its input, held with them (a separate system squaring them cost a Python
+            callback per step, about a tenth of a step).
     """
 
     def __init__(
@@ -93,12 +102,7 @@ class FlightComputer(LeafSystem):
         self._reference_port = self.DeclareVectorInputPort("reference", 12)
         self._command = self.DeclareDiscreteState(np.array(self._law.hover_command))
         self._saturations = self.DeclareDiscreteState(1)
-        self._rotor_speeds = self.DeclareDiscreteState(np.full(4, parameters.hover_rotor_speed))
-        self._clamps = self.DeclareDiscreteState(1)
-        self.DeclareStateOutputPort("command", self._command)
-        self.DeclareStateOutputPort("saturation_events", self._saturations)
-        self.DeclareStateOutputPort("rotor_speeds", self._rotor_speeds)
-        self.DeclareStateOutputPort("clamp_events", self._clamps)
+        self._declare_rotor_outputs(parameters)
         if timing.tracking_period == timing.attitude_period:
             self.DeclarePeriodicDiscreteUpdateEvent(timing.attitude_period, 0.0, self._sample)
         else:
@@ -107,6 +111,18 @@ class FlightComputer(LeafSystem):
             )
             self.DeclarePeriodicDiscreteUpdateEvent(timing.attitude_period, 0.0, self._sample_mixer)
         self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
+
+    def _declare_rotor_outputs(self, parameters: QuadrotorParameters) -> None:
+        """The held rotor speeds and clamp counter, and the outputs of every held group."""
+        hover = np.full(4, parameters.hover_rotor_speed)
+        self._rotor_speeds = self.DeclareDiscreteState(hover)
+        self._clamps = self.DeclareDiscreteState(1)
+        self._rotor_inputs = self.DeclareDiscreteState(drake_rotor_inputs(hover.tolist()))
+        self.DeclareStateOutputPort("command", self._command)
+        self.DeclareStateOutputPort("saturation_events", self._saturations)
+        self.DeclareStateOutputPort("rotor_speeds", self._rotor_speeds)
+        self.DeclareStateOutputPort("clamp_events", self._clamps)
+        self.DeclareStateOutputPort("rotor_inputs", self._rotor_inputs)
 
     def _declare_rate_law(self, certificate, parameters, timing: ControlTiming) -> None:
         if timing.tracking_period != timing.attitude_period:
@@ -118,12 +134,7 @@ class FlightComputer(LeafSystem):
         self._snap_port = self.DeclareVectorInputPort("snap", 3)
         self._command = self.DeclareDiscreteState(3)
         self._saturations = self.DeclareDiscreteState(1)
-        self._rotor_speeds = self.DeclareDiscreteState(np.full(4, parameters.hover_rotor_speed))
-        self._clamps = self.DeclareDiscreteState(1)
-        self.DeclareStateOutputPort("command", self._command)
-        self.DeclareStateOutputPort("saturation_events", self._saturations)
-        self.DeclareStateOutputPort("rotor_speeds", self._rotor_speeds)
-        self.DeclareStateOutputPort("clamp_events", self._clamps)
+        self._declare_rotor_outputs(parameters)
         self.DeclarePeriodicDiscreteUpdateEvent(timing.attitude_period, 0.0, self._sample_rate_law)
 
     def _sample_rate_law(self, context, discrete_state) -> EventStatus:
@@ -133,21 +144,21 @@ class FlightComputer(LeafSystem):
             self._reference_port.Eval(context).tolist(),
             self._snap_port.Eval(context).tolist(),
         )
-        discrete_state.get_mutable_value(self._command)[:] = feedback
+        discrete_state.set_value(self._command, feedback)
         speeds, clamped = mix(wrench, self._parameters)
-        discrete_state.get_mutable_value(self._rotor_speeds)[:] = speeds
+        self._hold(speeds, discrete_state)
         if clipped:
             _count(discrete_state, self._saturations)
         if clamped:
             _count(discrete_state, self._clamps)
-        return EventStatus.Succeeded()
+        return _SUCCEEDED
 
     def _hold_command(self, state: list[float], context, discrete_state) -> bool:
         """Outer sample for plant ``state`` (12,): holds the clipped command; True if clipped."""
         command, clipped = self._law(
             _select_state8(state), self._reference_port.Eval(context).tolist()
         )
-        discrete_state.get_mutable_value(self._command)[:] = command
+        discrete_state.set_value(self._command, command)
         return clipped
 
     def _hold_rotor_speeds(self, state: list[float], command: list[float], discrete_state) -> bool:
@@ -157,12 +168,17 @@ class FlightComputer(LeafSystem):
         """
         wrench = attitude_wrench(state, command, self._parameters, self._gains)
         speeds, clamped = mix(wrench, self._parameters)
-        discrete_state.get_mutable_value(self._rotor_speeds)[:] = speeds
+        self._hold(speeds, discrete_state)
         return clamped
+
+    def _hold(self, speeds: list[float], discrete_state) -> None:
+        """Holds the rotor speeds (4,) rad/s and the plant's input made of them."""
+        discrete_state.set_value(self._rotor_speeds, speeds)
+        discrete_state.set_value(self._rotor_inputs, drake_rotor_inputs(speeds))
 
     def _initialize(self, context, discrete_state) -> EventStatus:
         self._hold_command(self._state_port.Eval(context).tolist(), context, discrete_state)
-        return EventStatus.Succeeded()
+        return _SUCCEEDED
 
     def _sample(self, context, discrete_state) -> EventStatus:
         """Inner and outer sample at once; ``discrete_state`` starts as a copy of the state."""
@@ -172,12 +188,12 @@ class FlightComputer(LeafSystem):
             _count(discrete_state, self._clamps)
         if self._hold_command(state, context, discrete_state):
             _count(discrete_state, self._saturations)
-        return EventStatus.Succeeded()
+        return _SUCCEEDED
 
     def _sample_controller(self, context, discrete_state) -> EventStatus:
         if self._hold_command(self._state_port.Eval(context).tolist(), context, discrete_state):
             _count(discrete_state, self._saturations)
-        return EventStatus.Succeeded()
+        return _SUCCEEDED
 
     def _sample_mixer(self, context, discrete_state) -> EventStatus:
         # From the context: an outer sample at the same time may already have replaced the
@@ -186,4 +202,4 @@ class FlightComputer(LeafSystem):
         state = self._state_port.Eval(context).tolist()
         if self._hold_rotor_speeds(state, held_command, discrete_state):
             _count(discrete_state, self._clamps)
-        return EventStatus.Succeeded()
+        return _SUCCEEDED

@@ -11,7 +11,10 @@ and the ODE of the Python plant::
 
     rotor_speeds -> rotor_inputs (w_i^2, Drake's rotor order) -> rigid_body --+
     wind ---------> wind_drift (double integrator of the wind) ------------> state (sum)
-    state, rotor_speeds, wind -> accelerometer -> acceleration
+    state, rotor inputs, wind -> accelerometer -> acceleration
+
+(the FlightComputer holds the rotor inputs with the rotor speeds, and its plant takes them
+directly: ``rotor_inputs=True``).
 
 Wind is an acceleration added to dv/dt and nothing else depends on it, so the
 flown state is the sum of the rigid body flown without wind and the wind's
@@ -32,12 +35,25 @@ from pydrake.systems.framework import BasicVector, Diagram, DiagramBuilder, Leaf
 from pydrake.systems.primitives import Adder, AffineSystem, ConstantVectorSource
 
 from drake_codesign.systems.parameters import QuadrotorParameters
-from drake_codesign.systems.quadrotor import rotor_wrench
 
 _CALM = (0.0, 0.0, 0.0)
 
 DRAKE_ROTOR_ORDER = (1, 2, 3, 0)
 """Drake's rotors 0..3 are our rotors 2, 3, 4, 1 (0-based indices into our rotor_speeds)."""
+
+
+def drake_rotor_inputs(rotor_speeds) -> list[float]:
+    """Drake's QuadrotorPlant input (4,) rad^2/s^2 for our rotor speeds w (4,) rad/s: the squared
+    speeds w_i * w_i in Drake's rotor order (:data:`DRAKE_ROTOR_ORDER`)."""
+    return [rotor_speeds[i] * rotor_speeds[i] for i in DRAKE_ROTOR_ORDER]
+
+
+def rotor_inputs_thrust(rotor_inputs, parameters: QuadrotorParameters) -> float:
+    """Total thrust f_t, N, of Drake's rotor inputs (4,) (:func:`drake_rotor_inputs`): the
+    thrust of :func:`~drake_codesign.systems.quadrotor.rotor_wrench`, the same sum in the same
+    order (our rotors 1..4), so the same float."""
+    u = rotor_inputs
+    return parameters.thrust_coefficient * (u[3] + u[0] + u[1] + u[2])
 
 
 def linear_acceleration(state, thrust, wind, parameters: QuadrotorParameters) -> list[float]:
@@ -59,7 +75,8 @@ class Accelerometer(LeafSystem):
     """World-frame linear acceleration dv/dt (3,) m/s^2 of the full plant: the Python plant's
     ``acceleration`` output (:func:`linear_acceleration`).
 
-    Input ports: state (12,), rotor_speeds (4,) rad/s, wind (3,) m/s^2 (unconnected: none).
+    Input ports: state (12,), rotor_inputs (4,) (Drake's, :func:`drake_rotor_inputs`), wind
+    (3,) m/s^2 (unconnected: none).
     Output port: acceleration (3,). Evaluated only where something reads it (a simulation
     computes the trace's accelerations after the flight with the same function:
     :func:`~drake_codesign.systems.diagram.logged_acceleration`).
@@ -69,12 +86,12 @@ class Accelerometer(LeafSystem):
         super().__init__()
         self._parameters = parameters
         self._state_port = self.DeclareVectorInputPort("state", 12)
-        self._rotor_port = self.DeclareVectorInputPort("rotor_speeds", 4)
+        self._rotor_port = self.DeclareVectorInputPort("rotor_inputs", 4)
         self._wind_port = self.DeclareVectorInputPort("wind", 3)
         self.DeclareVectorOutputPort("acceleration", 3, self._calc)
 
     def _calc(self, context, output: BasicVector) -> None:
-        thrust = rotor_wrench(self._rotor_port.Eval(context).tolist(), self._parameters)[0]
+        thrust = rotor_inputs_thrust(self._rotor_port.Eval(context).tolist(), self._parameters)
         state = self._state_port.Eval(context).tolist()
         wind = _CALM
         if self._wind_port.HasValue(context):
@@ -83,8 +100,7 @@ class Accelerometer(LeafSystem):
 
 
 class RotorInputs(LeafSystem):
-    """Rotor speeds (4,) rad/s -> Drake's QuadrotorPlant input: the squared speeds in Drake's
-    rotor order (:data:`DRAKE_ROTOR_ORDER`).
+    """Rotor speeds (4,) rad/s -> Drake's QuadrotorPlant input (:func:`drake_rotor_inputs`).
 
     The output depends on the input alone (declared so: it is computed once per held rotor
     command, not at every integrator stage).
@@ -100,8 +116,7 @@ class RotorInputs(LeafSystem):
         )  # fmt: skip
 
     def _calc(self, context, output: BasicVector) -> None:
-        w = self._rotor_port.Eval(context).tolist()
-        output.SetFromVector([w[i] * w[i] for i in DRAKE_ROTOR_ORDER])
+        output.SetFromVector(drake_rotor_inputs(self._rotor_port.Eval(context).tolist()))
 
 
 def _wind_drift(parameters: QuadrotorParameters, drake_g: float) -> AffineSystem:
@@ -118,14 +133,18 @@ def _wind_drift(parameters: QuadrotorParameters, drake_g: float) -> AffineSystem
     return AffineSystem(A=A, B=B, f0=f0, C=C, D=np.zeros((12, 3)), y0=np.zeros(12))
 
 
-def make_rigid_body_plant(parameters: QuadrotorParameters, wind: bool = True) -> Diagram:
+def make_rigid_body_plant(
+    parameters: QuadrotorParameters, wind: bool = True, rotor_inputs: bool = False
+) -> Diagram:
     """The full plant as a Diagram on Drake's C++ QuadrotorPlant, with the Python plant's ports.
 
-    Input ports: rotor_speeds (4,) rad/s (our rotor numbering); with ``wind``, wind (3,)
-    m/s^2, which must then be connected (zeros for none). Output ports: state (12,)
-    QuadrotorState, acceleration (3,). Continuous state: the rigid body's (12,) first
-    (:func:`set_rigid_body_state`), then, with ``wind`` or a g other than Drake's, the wind
-    drift's (6,), zero at the start (without them the plant has no drift: every state
+    Input ports: rotor_speeds (4,) rad/s (our rotor numbering), or with ``rotor_inputs``
+    Drake's input itself, rotor_inputs (4,) (:func:`drake_rotor_inputs`: a flight computer
+    that holds them saves the squaring system and its Python callback per step); with
+    ``wind``, wind (3,) m/s^2, which must then be connected (zeros for none). Output ports:
+    state (12,) QuadrotorState, acceleration (3,). Continuous state: the rigid body's (12,)
+    first (:func:`set_rigid_body_state`), then, with ``wind`` or a g other than Drake's, the
+    wind drift's (6,), zero at the start (without them the plant has no drift: every state
     integrated costs the integrator a little).
     """
     builder = DiagramBuilder()
@@ -137,11 +156,15 @@ def make_rigid_body_plant(parameters: QuadrotorParameters, wind: bool = True) ->
             parameters.drag_coefficient,
         ),
     )  # fmt: skip
-    rotors = builder.AddNamedSystem("rotor_inputs", RotorInputs())
     accelerometer = builder.AddNamedSystem("accelerometer", Accelerometer(parameters))
-    builder.Connect(rotors.get_output_port(), rigid_body.get_input_port())
-    builder.ExportInput(rotors.get_input_port(), "rotor_speeds")
-    builder.ConnectInput("rotor_speeds", accelerometer.GetInputPort("rotor_speeds"))
+    if rotor_inputs:
+        builder.ExportInput(rigid_body.get_input_port(), "rotor_inputs")
+        builder.ConnectInput("rotor_inputs", accelerometer.GetInputPort("rotor_inputs"))
+    else:
+        rotors = builder.AddNamedSystem("rotor_inputs", RotorInputs())
+        builder.Connect(rotors.get_output_port(), rigid_body.get_input_port())
+        builder.Connect(rotors.get_output_port(), accelerometer.GetInputPort("rotor_inputs"))
+        builder.ExportInput(rotors.get_input_port(), "rotor_speeds")
     state = rigid_body.get_output_port()
     if wind or parameters.g != rigid_body.g():
         drift = builder.AddNamedSystem("wind_drift", _wind_drift(parameters, rigid_body.g()))

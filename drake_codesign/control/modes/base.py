@@ -127,3 +127,11 @@ def state_error(state8: np.ndarray, ref_p: np.ndarray, ref_v: np.ndarray) -> np.
     error[..., :3] -= ref_p
     error[..., 3:6] -= ref_v
     return error
+
+
+def scalar_state_error(state8: Sequence[float], reference: Sequence[float]) -> list[float]:
+    """[p - p_ref, v - v_ref] (6,) on floats, for state8 (8,) and the reference [p, v, ...];
+    written out (a comprehension over the six costs more than the subtractions, at every
+    control sample)."""
+    s, r = state8, reference
+    return [s[0] - r[0], s[1] - r[1], s[2] - r[2], s[3] - r[3], s[4] - r[4], s[5] - r[5]]

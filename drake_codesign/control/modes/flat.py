@@ -16,7 +16,12 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from drake_codesign.control import flat
-from drake_codesign.control.modes.base import ERROR_VARIABLES, CoordinateMode, state_error
+from drake_codesign.control.modes.base import (
+    ERROR_VARIABLES,
+    CoordinateMode,
+    scalar_state_error,
+    state_error,
+)
 from drake_codesign.control.polynomial import SparsePolynomial
 
 if TYPE_CHECKING:
@@ -77,7 +82,7 @@ class FlatMode(CoordinateMode):
     def scalar_variables(
         self, state8: Sequence[float], reference: Sequence[float], assumptions: Assumptions
     ) -> list[float]:
-        error = [state8[i] - reference[i] for i in range(6)]
+        error = scalar_state_error(state8, reference)
         g, m = assumptions.g, assumptions.mass
         ax, ay, gamma = reference[6], reference[7], reference[8] + g
         jx, jy, jz = reference[9], reference[10], reference[11]

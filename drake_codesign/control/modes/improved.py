@@ -20,7 +20,12 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from drake_codesign.control.dynamics import reference_attitude_rates, reference_thrust_attitude
-from drake_codesign.control.modes.base import ERROR_VARIABLES, CoordinateMode, state_error
+from drake_codesign.control.modes.base import (
+    ERROR_VARIABLES,
+    CoordinateMode,
+    scalar_state_error,
+    state_error,
+)
 from drake_codesign.control.polynomial import SparsePolynomial
 
 if TYPE_CHECKING:
@@ -75,7 +80,7 @@ class ImprovedMode(CoordinateMode):
     def scalar_variables(
         self, state8: Sequence[float], reference: Sequence[float], assumptions: Assumptions
     ) -> list[float]:
-        error = [state8[i] - reference[i] for i in range(6)] + [state8[6], state8[7]]
+        error = scalar_state_error(state8, reference) + [state8[6], state8[7]]
         ax, ay, az = reference[6], reference[7], reference[8] + assumptions.g
         jx, jy, jz = reference[9], reference[10], reference[11]
         horizontal_sq = ax * ax + az * az

@@ -14,7 +14,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from drake_codesign.control.modes.base import ERROR_VARIABLES, CoordinateMode, state_error
+from drake_codesign.control.modes.base import (
+    ERROR_VARIABLES,
+    CoordinateMode,
+    scalar_state_error,
+    state_error,
+)
 from drake_codesign.control.polynomial import SparsePolynomial
 
 if TYPE_CHECKING:
@@ -48,7 +53,7 @@ class PaperMode(CoordinateMode):
     def scalar_variables(
         self, state8: Sequence[float], reference: Sequence[float], assumptions: Assumptions
     ) -> list[float]:
-        return [state8[i] - reference[i] for i in range(6)] + [state8[6], state8[7]]
+        return scalar_state_error(state8, reference) + [state8[6], state8[7]]
 
     def controller_polynomials(self, K, assumptions):
         n_vars = len(self.variables)
