@@ -477,12 +477,16 @@ def _set_initial_states(fleet: Fleet, mission, context) -> None:
 
 
 def _diverged_now(fleet: Fleet, context) -> bool:
-    """Whether some UAV's state8 is non-finite or flipped now: the check after every chunk
-    (reading the whole dense log after every chunk cost time quadratic in the duration; the
-    dense log is checked, from its first sample, when this finds something and at the end)."""
+    """Whether some UAV's state is non-finite or flipped now: the check after every chunk
+    (reading the whole log after every chunk cost time quadratic in the duration; the log is
+    checked, from its first sample, when this finds something and at the end)."""
     for uav in fleet.uavs.values():
-        state = uav.GetOutputPort("state8").Eval(uav.GetMyContextFromRoot(context))
-        if not (np.all(np.isfinite(state)) and np.all(np.abs(state[6:8]) < MAX_TILT)):
+        full = uav.HasOutputPort("state")
+        state = uav.GetOutputPort("state" if full else "state8").Eval(
+            uav.GetMyContextFromRoot(context)
+        )
+        tilt = state[3:5] if full else state[6:8]  # roll, pitch
+        if not (np.all(np.isfinite(state)) and np.all(np.abs(tilt) < MAX_TILT)):
             return True
     return False
 

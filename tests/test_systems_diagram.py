@@ -7,7 +7,13 @@ import pytest
 from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 from test_sim_support import lqr_certificate, square_reference
 
-from drake_codesign.systems.diagram import FlightStack, make_fleet_diagram, make_uav_closed_loop
+from drake_codesign.systems.diagram import (
+    FlightStack,
+    logged_acceleration,
+    make_fleet_diagram,
+    make_uav_closed_loop,
+)
+from drake_codesign.systems.quadrotor import FULL_TO_IDEAL
 
 CERTIFICATE = lqr_certificate()
 
@@ -104,3 +110,39 @@ def test_reference_breaks_are_put_on_the_sample_instants():
     assert on_sample_grid(rest_to_rest_min_snap(waypoints, 1.0), 0.01) is not None
     odd = PiecewisePolynomial.FirstOrderHold([0.0, 1.005, 2.0], np.zeros((1, 3)))
     assert on_sample_grid(odd, 0.01).get_segment_times() == [0.0, 1.005, 2.0]
+
+
+def test_fleet_uavs_fly_without_monitors_and_the_log_selects_state8():
+    """A fleet's UAVs have no state8 selector and no accelerometer (nothing in the loop reads
+    them); the log's state8 is the state's [p, v, phi, theta] rows."""
+    fleet = make_fleet_diagram({"uav1": square_reference()}, FlightStack(CERTIFICATE), 0.01)
+    uav = fleet.uavs["uav1"]
+    assert not uav.HasOutputPort("state8") and not uav.HasOutputPort("acceleration")
+    assert not uav.HasSubsystemNamed("state8")
+    simulator = Simulator(fleet.diagram)
+    ResetIntegratorFromFlags(simulator, "runge_kutta2", 0.01)
+    simulator.AdvanceTo(0.5)
+    times, logs = fleet.logs(simulator.get_context())
+    assert times.shape == (51,)
+    state, state8 = logs["uav1"]["state"], logs["uav1"]["state8"]
+    np.testing.assert_array_equal(state8, state[list(FULL_TO_IDEAL)])
+    assert np.ptp(state8[0]) > 0.0  # the UAV moved
+
+
+@pytest.mark.parametrize("stack", [FlightStack(CERTIFICATE), FlightStack(CERTIFICATE, "ideal"),
+                                   FlightStack(CERTIFICATE, rigid_body="python")])  # fmt: skip
+def test_logged_acceleration_is_the_plants_acceleration_output(stack):
+    """logged_acceleration at the logged ports is the monitored UAV's ``acceleration`` output,
+    float for float, in wind."""
+    uav = make_uav_closed_loop("uav1", square_reference(), stack)
+    context = uav.CreateDefaultContext()
+    wind = np.array([0.2, -0.1, 0.05])
+    uav.GetInputPort("wind").FixValue(context, wind)
+    simulator = Simulator(uav, context)
+    ResetIntegratorFromFlags(simulator, "runge_kutta2", 0.01)
+    simulator.AdvanceTo(0.73)
+    ports = ("state", "state8", "rotor_speeds", "command")
+    logged = {p: uav.GetOutputPort(p).Eval(context)[:, None] for p in ports if uav.HasOutputPort(p)}
+    expected = uav.GetOutputPort("acceleration").Eval(context)
+    np.testing.assert_array_equal(logged_acceleration(stack, logged, wind[:, None])[:, 0], expected)
+    assert np.any(expected != 0.0)

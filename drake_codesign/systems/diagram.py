@@ -68,12 +68,13 @@ RIGID_BODIES = ("drake", "python")
 Python :class:`~drake_codesign.systems.quadrotor.QuadrotorPlant` (same ODE, slower)."""
 LOGGED_PORTS = ("state", "state8", "reference", "command", "rotor_speeds")
 """Output ports of a UAV subdiagram that :func:`make_fleet_diagram` logs every log period (those
-the UAV has): what the trace, the tracking errors and the counters-free columns need. A UAV
-with the full ``state`` has its ``state8`` read out of the state's rows (:class:`FleetLog`),
-not logged twice. Not the acceleration: the plant computes it in Python from its dynamics,
-and logging it every 0.01 s made a 4-UAV flight 20 % slower (measured); the trace's
-accelerations are computed afterwards from the logged state, rotor speeds (or command) and
-wind by the plant's own formula (:func:`logged_acceleration`)."""
+the UAV has): what the traces and the tracking errors need. A full-state UAV's ``state8`` is
+read out of the state's rows (:class:`FleetLog`), not logged twice (nor selected by a system:
+:func:`make_uav_closed_loop` with ``monitors=False``). Not the acceleration: the plant
+computes it in Python from its dynamics, and logging it every 0.01 s made a 4-UAV flight
+20 % slower (measured); the trace's accelerations are computed afterwards from the logged
+state, rotor speeds (or command) and wind by the plant's own formula
+(:func:`logged_acceleration`)."""
 
 
 @dataclass(frozen=True)
@@ -109,7 +110,11 @@ def _selection_matrix() -> np.ndarray:
 
 
 def make_uav_closed_loop(
-    name: str, trajectory: PiecewisePolynomial, stack: FlightStack, wind: bool = True
+    name: str,
+    trajectory: PiecewisePolynomial,
+    stack: FlightStack,
+    wind: bool = True,
+    monitors: bool = True,
 ) -> Diagram:
     """The closed loop of one UAV tracking the position ``trajectory`` (3x1), named ``name``.
 
@@ -123,6 +128,14 @@ def make_uav_closed_loop(
     Exported outputs: ``state8`` (8,), ``acceleration`` (3,), ``reference`` (12,), ``command``
     (3,), ``saturation_events`` (1,), and for the full model ``state`` (12,), ``rotor_speeds``
     (4,), ``clamp_events`` (1,).
+
+    ``monitors=False`` (a simulation's fleet, :func:`make_fleet_diagram`): the full model
+    without the systems that only feed outputs nothing in the loop reads, the ``state8``
+    selector of the fused layout and Drake's plant's accelerometer, hence without the
+    ``state8`` and ``acceleration`` outputs; the log reads state8 out of the state's rows
+    and the trace's accelerations are computed from the log (:func:`logged_acceleration`).
+    Each leaf system costs Drake's simulator bookkeeping at every step even when nothing
+    evaluates it: the two cost about a tenth of a step (measured, 4 UAVs calm).
     """
     if stack.model not in MODELS:
         raise ValueError(f"model must be one of {MODELS}, got {stack.model!r}")
@@ -147,14 +160,17 @@ def make_uav_closed_loop(
         fused_drake = (stack.layout, stack.rigid_body) == ("fused", "drake")
         plant = builder.AddNamedSystem(
             "plant",
-            make_rigid_body_plant(stack.parameters, wind, rotor_inputs=fused_drake)
+            make_rigid_body_plant(
+                stack.parameters, wind, rotor_inputs=fused_drake, accelerometer=monitors
+            )
             if stack.rigid_body == "drake"
             else QuadrotorPlant(stack.parameters),
         )
-        selector = builder.AddNamedSystem("state8", MatrixGain(_selection_matrix()))
-        builder.Connect(plant.GetOutputPort("state"), selector.get_input_port())
         builder.ExportOutput(plant.GetOutputPort("state"), "state")
-        builder.ExportOutput(selector.get_output_port(), "state8")
+        if monitors or stack.layout == "separate":  # the separate controller reads state8
+            selector = builder.AddNamedSystem("state8", MatrixGain(_selection_matrix()))
+            builder.Connect(plant.GetOutputPort("state"), selector.get_input_port())
+            builder.ExportOutput(selector.get_output_port(), "state8")
         if stack.layout == "fused":
             controller = builder.AddNamedSystem(
                 "flight_computer",
@@ -184,7 +200,8 @@ def make_uav_closed_loop(
         builder.ExportOutput(rotors.GetOutputPort("clamp_events"), "clamp_events")
     if plant.HasInputPort("wind"):
         builder.ExportInput(plant.GetInputPort("wind"), "wind")
-    builder.ExportOutput(plant.GetOutputPort("acceleration"), "acceleration")
+    if plant.HasOutputPort("acceleration"):
+        builder.ExportOutput(plant.GetOutputPort("acceleration"), "acceleration")
     builder.ExportOutput(reference.get_output_port(), "reference")
     builder.ExportOutput(controller.GetOutputPort("command"), "command")
     builder.ExportOutput(controller.GetOutputPort("saturation_events"), "saturation_events")
@@ -257,9 +274,11 @@ def _add_log(builder: DiagramBuilder, uavs: Mapping[str, Diagram], period: float
     rows, logged = {}, []
     for uav_name, uav in uavs.items():
         rows[uav_name] = {}
-        for port in (p for p in LOGGED_PORTS if uav.HasOutputPort(p)):
+        for port in LOGGED_PORTS:
             if port == "state8" and "state" in rows[uav_name]:
                 rows[uav_name][port] = rows[uav_name]["state"].start + np.array(FULL_TO_IDEAL)
+                continue
+            if not uav.HasOutputPort(port):
                 continue
             start = sum(output.size() for output in logged)
             logged.append(uav.GetOutputPort(port))
@@ -280,7 +299,8 @@ def make_fleet_diagram(
     period: float,
     winds: Mapping[str, PiecewisePolynomial] | None = None,
 ) -> Fleet:
-    """One closed loop per UAV, their :data:`LOGGED_PORTS` logged every ``period`` s.
+    """One closed loop per UAV (without monitors, :func:`make_uav_closed_loop`), their
+    :data:`LOGGED_PORTS` logged every ``period`` s.
 
     Args:
         trajectories: UAV name -> planned position (3x1 PiecewisePolynomial), in order.
@@ -296,7 +316,9 @@ def make_fleet_diagram(
     uavs = {}
     for name, trajectory in trajectories.items():
         windy = winds is not None and name in winds
-        uav = builder.AddNamedSystem(name, make_uav_closed_loop(name, trajectory, stack, windy))
+        uav = builder.AddNamedSystem(
+            name, make_uav_closed_loop(name, trajectory, stack, windy, monitors=False)
+        )
         uavs[name] = uav
         if windy:
             wind = builder.AddNamedSystem(f"{name}_wind", TrajectorySource(winds[name]))

@@ -134,7 +134,10 @@ def _wind_drift(parameters: QuadrotorParameters, drake_g: float) -> AffineSystem
 
 
 def make_rigid_body_plant(
-    parameters: QuadrotorParameters, wind: bool = True, rotor_inputs: bool = False
+    parameters: QuadrotorParameters,
+    wind: bool = True,
+    rotor_inputs: bool = False,
+    accelerometer: bool = True,
 ) -> Diagram:
     """The full plant as a Diagram on Drake's C++ QuadrotorPlant, with the Python plant's ports.
 
@@ -142,10 +145,10 @@ def make_rigid_body_plant(
     Drake's input itself, rotor_inputs (4,) (:func:`drake_rotor_inputs`: a flight computer
     that holds them saves the squaring system and its Python callback per step); with
     ``wind``, wind (3,) m/s^2, which must then be connected (zeros for none). Output ports:
-    state (12,) QuadrotorState, acceleration (3,). Continuous state: the rigid body's (12,)
-    first (:func:`set_rigid_body_state`), then, with ``wind`` or a g other than Drake's, the
-    wind drift's (6,), zero at the start (without them the plant has no drift: every state
-    integrated costs the integrator a little).
+    state (12,) QuadrotorState, and with ``accelerometer`` acceleration (3,). Continuous
+    state: the rigid body's (12,) first (:func:`set_rigid_body_state`), then, with ``wind``
+    or a g other than Drake's, the wind drift's (6,), zero at the start (without them the
+    plant has no drift: every state integrated costs the integrator a little).
     """
     builder = DiagramBuilder()
     inertia = np.diag([parameters.Ix, parameters.Iy, parameters.Iz])
@@ -156,14 +159,11 @@ def make_rigid_body_plant(
             parameters.drag_coefficient,
         ),
     )  # fmt: skip
-    accelerometer = builder.AddNamedSystem("accelerometer", Accelerometer(parameters))
     if rotor_inputs:
         builder.ExportInput(rigid_body.get_input_port(), "rotor_inputs")
-        builder.ConnectInput("rotor_inputs", accelerometer.GetInputPort("rotor_inputs"))
     else:
         rotors = builder.AddNamedSystem("rotor_inputs", RotorInputs())
         builder.Connect(rotors.get_output_port(), rigid_body.get_input_port())
-        builder.Connect(rotors.get_output_port(), accelerometer.GetInputPort("rotor_inputs"))
         builder.ExportInput(rotors.get_input_port(), "rotor_speeds")
     state = rigid_body.get_output_port()
     if wind or parameters.g != rigid_body.g():
@@ -174,13 +174,20 @@ def make_rigid_body_plant(
         state = total.get_output_port()
         if wind:
             builder.ExportInput(drift.get_input_port(), "wind")
-            builder.ConnectInput("wind", accelerometer.GetInputPort("wind"))
         else:
             calm = builder.AddNamedSystem("calm", ConstantVectorSource(np.zeros(3)))
             builder.Connect(calm.get_output_port(), drift.get_input_port())
-    builder.Connect(state, accelerometer.GetInputPort("state"))
     builder.ExportOutput(state, "state")
-    builder.ExportOutput(accelerometer.GetOutputPort("acceleration"), "acceleration")
+    if accelerometer:
+        sensor = builder.AddNamedSystem("accelerometer", Accelerometer(parameters))
+        builder.Connect(state, sensor.GetInputPort("state"))
+        if rotor_inputs:
+            builder.ConnectInput("rotor_inputs", sensor.GetInputPort("rotor_inputs"))
+        else:
+            builder.Connect(rotors.get_output_port(), sensor.GetInputPort("rotor_inputs"))
+        if wind:
+            builder.ConnectInput("wind", sensor.GetInputPort("wind"))
+        builder.ExportOutput(sensor.GetOutputPort("acceleration"), "acceleration")
     diagram = builder.Build()
     diagram.set_name("plant")
     return diagram
