@@ -72,9 +72,9 @@ from drake_codesign.control.flat_rate import body_rates, flat_rate_error
 from drake_codesign.control.modes import MODES
 from drake_codesign.control.sample_set import sample_levels, sample_time_ratio
 from drake_codesign.errors import InputError
+from drake_codesign.lockstep import FlownGroup, fly
 from drake_codesign.systems.diagram import (
     Fleet,
-    FleetLog,
     FlightStack,
     logged_acceleration,
     make_fleet_diagram,
@@ -96,6 +96,8 @@ MAX_TILT = 1.5
 
 _PARAMETER_TOLERANCE = 1e-9
 _STRIDE_TOLERANCE = 1e-6
+_TIME_TOLERANCE = 1e-9
+"""s: a logged sample time at most this after a divergence check's instant is at it."""
 
 FLEET_GROUP_SIZE = 1
 """UAVs per Diagram: a fleet flies as groups of this many closed loops (by default every UAV
@@ -354,6 +356,7 @@ def simulate(
     layout: str = "fused",
     rigid_body: str = "drake",
     group_size: int = FLEET_GROUP_SIZE,
+    workers: int = 1,
 ) -> SimulationResult:
     """Flies every UAV of ``mission`` along its planned trajectory with the certificate controller.
 
@@ -381,6 +384,10 @@ def simulate(
             (:mod:`drake_codesign.systems.rigid_body`).
         group_size: UAVs per Diagram (:data:`FLEET_GROUP_SIZE`); the flight does not depend
             on it, only its speed (a size >= the fleet's: one Diagram, as before groups).
+        workers: processes flying the groups (:func:`drake_codesign.lockstep.fly`): 1, this
+            one, or more, this one and forked children (POSIX), each a share of the groups;
+            the flight does not depend on it, only its wall time (on idle cores). Keep 1
+            where the cores are busy already (a campaign's workers).
 
     Raises:
         InputError: a certificate for other UAV parameters, a missing, non-finite or
@@ -430,32 +437,26 @@ def simulate(
         ResetIntegratorFromFlags(simulator, integrator, max_step or timing.attitude_period)
         _set_initial_states(fleet, mission, simulator.get_mutable_context())
         groups.append((fleet, simulator))
-    started, cpu_started = time.perf_counter(), time.process_time()
-    for _, simulator in groups:
-        simulator.Initialize()
     last = int(round(duration / sample_period))  # the trace's samples are j = 0..last
     chunk = max(1, int(round(1.0 / sample_period)))  # check for divergence every ~1 s
-    for j in range(chunk, last + chunk, chunk):
-        # Up to sample j at the log's instant j * stride, the same number as Drake's event
-        # time of the log and the flight computer (not j * sample_period, which differs by a
-        # rounding step at some j): no extra step, and the log, published at the end of the
-        # step to each instant, holds the values from before the loops' update there.
-        t = (min(j, last) * stride) * period
-        for _, simulator in groups:  # in lockstep: a divergence is found at the same chunk
-            simulator.AdvanceTo(t)
-        if any(_diverged_now(fleet, simulator.get_context()) for fleet, simulator in groups):
-            for fleet, simulator in groups:  # the first UAV in mission order, as one Diagram
-                _check_divergence(fleet, simulator.get_context())
-        if progress is not None:
-            progress(t, duration)
-    for fleet, simulator in groups:
-        _check_divergence(fleet, simulator.get_context())  # every logged sample, once
+    # Up to sample j at the log's instant j * stride, the same number as Drake's event time of
+    # the log and the flight computer (not j * sample_period, which differs by a rounding step
+    # at some j): no extra step, and the log, published at the end of the step to each
+    # instant, holds the values from before the loops' update there.
+    instants = [(min(j, last) * stride) * period for j in range(chunk, last + chunk, chunk)]
+    started, cpu_started = time.perf_counter(), time.process_time()
+    flown, stopped_at, children_cpu = fly(
+        groups, instants, MAX_TILT, workers,
+        None if progress is None else lambda t: progress(t, duration),
+    )  # fmt: skip
+    until = None if math.isnan(stopped_at) else stopped_at
+    for group in flown:  # the first UAV in mission order with a bad sample, as in one Diagram
+        _check_divergence(group, until)
     wall_time = time.perf_counter() - started
-    cpu_time = time.process_time() - cpu_started
+    cpu_time = time.process_time() - cpu_started + children_cpu
     log.debug("simulated %d UAVs for %.1f s in %.2f s", len(names), duration, wall_time)
     result = _result(
-        [(fleet, simulator.get_context()) for fleet, simulator in groups], stack, winds,
-        last + 1, period, stride, wall_time, wind_settings,
+        flown, stack, winds, last + 1, period, stride, wall_time, wind_settings,
         error_acceleration_bound(trajectories, duration, model, parameters, certificate, wind),
     )  # fmt: skip
     return replace(result, cpu_time_s=cpu_time)
@@ -476,28 +477,15 @@ def _set_initial_states(fleet: Fleet, mission, context) -> None:
             plant.GetMyMutableContextFromRoot(context).SetContinuousState(state[:])
 
 
-def _diverged_now(fleet: Fleet, context) -> bool:
-    """Whether some UAV's state is non-finite or flipped now: the check after every chunk
-    (reading the whole log after every chunk cost time quadratic in the duration; the log is
-    checked, from its first sample, when this finds something and at the end)."""
-    for uav in fleet.uavs.values():
-        full = uav.HasOutputPort("state")
-        state = uav.GetOutputPort("state" if full else "state8").Eval(
-            uav.GetMyContextFromRoot(context)
-        )
-        tilt = state[3:5] if full else state[6:8]  # roll, pitch
-        if not (np.all(np.isfinite(state)) and np.all(np.abs(tilt) < MAX_TILT)):
-            return True
-    return False
-
-
-def _check_divergence(fleet: Fleet, context) -> None:
-    """Raises SimulationDiverged at the first logged sample with a non-finite or flipped state."""
-    times, logs = fleet.logs(context)
-    for name, logged in logs.items():
-        states = logged["state"] if "state" in logged else logged["state8"]
+def _check_divergence(group: FlownGroup, until: float | None) -> None:
+    """Raises SimulationDiverged at the group's first logged sample (up to ``until`` s; None:
+    all) with a non-finite or flipped state."""
+    keep = slice(None) if until is None else group.times <= until + _TIME_TOLERANCE
+    times = group.times[keep]
+    for name, logged in group.logs.items():
+        states = (logged["state"] if "state" in logged else logged["state8"])[:, keep]
         finite = np.all(np.isfinite(states), axis=0)
-        tilt = logged["state8"][6:8]
+        tilt = logged["state8"][6:8, keep]
         upright = np.all(np.abs(np.nan_to_num(tilt, nan=np.inf)) < MAX_TILT, axis=0)
         bad = np.flatnonzero(~(finite & upright))
         if bad.size:
@@ -511,19 +499,19 @@ def _check_divergence(fleet: Fleet, context) -> None:
 
 
 def _result(
-    flown: list[tuple[Fleet, object]], stack: FlightStack,
+    flown: list[FlownGroup], stack: FlightStack,
     winds: Mapping[str, PiecewisePolynomial] | None, n_samples: int, period: float,
     stride: int, wall_time: float, wind: WindSettings, acceleration_bound: np.ndarray,
 ) -> SimulationResult:  # fmt: skip
-    """Turns the logs of the ``flown`` (fleet, root context) pairs into a SimulationResult: the
-    logs' samples (every ``period`` s) up to the trace's ``n_samples``-th as the dense trace,
-    every ``stride``-th of them as the trace, with the plant's accelerations there
+    """Turns the ``flown`` groups into a SimulationResult: the logs' samples (every ``period``
+    s) up to the trace's ``n_samples``-th as the dense trace, every ``stride``-th of them as
+    the trace, with the plant's accelerations there
     (:func:`~drake_codesign.systems.diagram.logged_acceleration`, in the ``winds`` flown);
-    UAVs in the pairs' order. Both on one grid: the trace's t is the dense trace's every
+    UAVs in the groups' order. Both on one grid: the trace's t is the dense trace's every
     ``stride``-th, the same numbers k * period."""
     certificate = stack.certificate
     dense_t = period * np.arange((n_samples - 1) * stride + 1)
-    times, logged = _read_logs([(fleet.log, context) for fleet, context in flown])
+    times, logged = _merged_logs(flown)
     dense, dense_errors, commands, dense_lyapunov, dense_yaw_rate, dense_ratio = _log_trace(
         (times, logged), certificate, dense_t
     )
@@ -538,22 +526,12 @@ def _result(
         t=dense_t[::stride], drone_names=dense.drone_names, states=states,
         extra={column: values[::stride] for column, values in dense.extra.items()},
     )  # fmt: skip
-    saturations, clamps = {}, {}
-    for fleet, context in flown:
-        for name, uav in fleet.uavs.items():
-            uav_context = uav.GetMyContextFromRoot(context)
-            saturations[name] = int(uav.GetOutputPort("saturation_events").Eval(uav_context)[0])
-            clamps[name] = (
-                int(uav.GetOutputPort("clamp_events").Eval(uav_context)[0])
-                if uav.HasOutputPort("clamp_events")
-                else 0
-            )
     return SimulationResult(
         trace=sampled,
         tracking_error={name: error[::stride] for name, error in dense_errors.items()},
         commands={name: command[::stride] for name, command in commands.items()},
-        saturation_events=saturations,
-        mixer_clamps=clamps,
+        saturation_events={n: c for group in flown for n, c in group.saturation_events.items()},
+        mixer_clamps={n: c for group in flown for n, c in group.mixer_clamps.items()},
         wall_time_s=wall_time,
         model=stack.model,
         dense_trace=dense,
@@ -566,17 +544,16 @@ def _result(
     )
 
 
-def _read_logs(logs: list[tuple[FleetLog, object]]) -> tuple[np.ndarray, dict]:
-    """:meth:`FleetLog.read` of every (log, root context) pair, merged in order: sample times
-    (n,) s and UAV name -> port -> values (port size, n). Raises RuntimeError unless every
-    log sampled at the same times (the groups of one flight do)."""
+def _merged_logs(flown: list[FlownGroup]) -> tuple[np.ndarray, dict]:
+    """The groups' logs merged in order: sample times (n,) s and UAV name -> port -> values
+    (port size, n). Raises RuntimeError unless every group logged at the same times (the
+    groups of one flight do)."""
     times, merged = None, {}
-    for fleet_log, context in logs:
-        group_times, values = fleet_log.read(context)
-        if times is not None and not np.array_equal(group_times, times):
+    for group in flown:
+        if times is not None and not np.array_equal(group.times, times):
             raise RuntimeError("the fleet's logs sampled at different times")
-        times = group_times
-        merged.update(values)
+        times = group.times
+        merged.update(group.logs)
     return times, merged
 
 
@@ -584,7 +561,7 @@ def _log_trace(
     read: tuple[np.ndarray, dict], certificate: Certificate, t: np.ndarray
 ) -> tuple[Trace, dict[str, np.ndarray], dict[str, np.ndarray], dict[str, np.ndarray],
            dict[str, np.ndarray], dict[str, np.ndarray]]:  # fmt: skip
-    """The first n samples, at the times ``t`` (n,) s, of a fleet log ``read`` (:func:`_read_logs`)
+    """The first n samples, at the times ``t`` (n,) s, of the log ``read`` (:func:`_merged_logs`)
     as a Trace (accelerations NaN: absent), tracking errors (n, 8), commands (n, 3), the
     certificate's V at the controller's variables (n,) and, for a flat-rate certificate (whose
     errors need the whole plant state), the body yaw rate |w_z| (n,), rad/s, and, for a

@@ -134,16 +134,34 @@ def test_non_finite_trajectory_is_refused():
         simulate(MISSION, plan, CERTIFICATE)
 
 
-def test_non_finite_state_stops_the_simulation():
+@pytest.mark.parametrize("workers", [1, 2])
+def test_non_finite_state_stops_the_simulation(workers):
     """A NaN in the controller makes uav2's state NaN: stopped at the first bad sample of
-    the dense log (every 0.01 s, the control period), one control period in."""
+    the dense log (every 0.01 s, the control period), one control period in; the first UAV
+    in mission order whether or not the UAVs flew in processes of their own."""
     controller = dict(CERTIFICATE.controller)
     thrust = controller["thrust"]
     controller["thrust"] = SparsePolynomial(thrust.exponents, thrust.coefficients * np.nan)
     bad = dataclasses.replace(CERTIFICATE, controller=controller)
     mission = dataclasses.replace(MISSION, drones=MISSION.drones[::-1])  # uav2 first
     with pytest.raises(SimulationDiverged, match=r"simulation:uav2 at t=0.010 s: .*not finite"):
-        simulate(mission, reach_plan(), bad)
+        simulate(mission, reach_plan(), bad, workers=workers)
+
+
+def test_workers_fly_the_same_flight(flown):
+    """The groups shared out over two processes (this one and a forked child) fly exactly
+    the flight of one process."""
+    shared = simulate(MISSION, reach_plan(), CERTIFICATE, workers=2)
+    np.testing.assert_array_equal(shared.trace.states, flown.trace.states)
+    np.testing.assert_array_equal(shared.dense_trace.states, flown.dense_trace.states)
+    for name in MISSION.drone_names:
+        np.testing.assert_array_equal(shared.commands[name], flown.commands[name])
+        np.testing.assert_array_equal(shared.dense_lyapunov[name], flown.dense_lyapunov[name])
+    assert shared.trace.drone_names == flown.trace.drone_names
+    assert shared.saturation_events == flown.saturation_events
+    assert shared.mixer_clamps == flown.mixer_clamps
+    with pytest.raises(ValueError, match="workers"):
+        simulate(MISSION, reach_plan(), CERTIFICATE, duration=1.0, workers=0)
 
 
 def test_trace_round_trips_through_sim_csv(flown, tmp_path):
