@@ -67,6 +67,10 @@ def main() -> None:
         help="also fly each fleet as one Diagram (group_size = its size) for the groups/one column",
     )  # fmt: skip
     parser.add_argument(
+        "--workers", type=int, default=1,
+        help="also fly each fleet in this many processes (simulate(workers=N)): last column",
+    )  # fmt: skip
+    parser.add_argument(
         "--no-baseline", dest="baseline", action="store_false",
         help="do not fly the old configuration (Python plant) for the new/old column",
     )  # fmt: skip
@@ -82,10 +86,11 @@ def main() -> None:
     tour = np.array([[0, 0, 0], [0.6, 0, 0], [0.6, 0.6, -0.3], [0, 0.6, -0.3]])
     print(f"controller {name} ({certificate.mode}), {args.duration:g} s, wind {args.wind:g} "
           f"m/s^2, median of {args.repeats}")  # fmt: skip
-    print(f"{'model':<7}{'UAVs':>5}{'wall s':>9}{'x real time':>13}{'vs 1 full':>11}"
+    print(f"{'model':<7}{'UAVs':>5}{'wall s':>9}{'x real time':>13}{'(cpu)':>7}{'vs 1 full':>11}"
           + (f"{'old x rt':>10}{'new/old':>9}{'(cpu)':>7}" if args.baseline else "")
           + (f"{'separate/fused':>16}" if args.separate else "")
-          + (f"{'groups/one':>12}{'(cpu)':>7}" if args.one_diagram else ""))  # fmt: skip
+          + (f"{'groups/one':>12}{'(cpu)':>7}" if args.one_diagram else "")
+          + (f"{f'{args.workers} proc x rt':>13}" if args.workers > 1 else ""))  # fmt: skip
     baseline = None
     for model in args.models:
         for size in args.sizes:
@@ -104,6 +109,8 @@ def main() -> None:
                 variants["old"] = {"layout": "fused", "rigid_body": "python"}
             if args.one_diagram:
                 variants["one"] = {"layout": "fused", "group_size": size}
+            if args.workers > 1:
+                variants["workers"] = {"layout": "fused", "workers": args.workers}
             walls = {variant: [] for variant in variants}
             cpus = {variant: [] for variant in variants}
             for _ in range(args.repeats):  # interleaved: every variant sees the same load
@@ -116,7 +123,8 @@ def main() -> None:
                     cpus[variant].append(flown.cpu_time_s)
             wall = statistics.median(walls["fused"])
             baseline = baseline or wall
-            row = (f"{model:<7}{size:>5}{wall:>9.3f}{args.duration / wall:>13.1f}"
+            cpu_rt = args.duration / statistics.median(cpus["fused"])
+            row = (f"{model:<7}{size:>5}{wall:>9.3f}{args.duration / wall:>13.1f}{cpu_rt:>7.1f}"
                    f"{wall / baseline:>11.2f}")  # fmt: skip
             if args.baseline:
                 if "old" in walls:
@@ -132,6 +140,8 @@ def main() -> None:
                 one = statistics.median(walls["one"])
                 cpu = statistics.median(cpus["fused"]) / statistics.median(cpus["one"])
                 row += f"{wall / one:>12.2f}{cpu:>7.2f}"
+            if args.workers > 1:
+                row += f"{args.duration / statistics.median(walls['workers']):>13.1f}"
             print(row)
 
 

@@ -28,7 +28,8 @@ def test_bench_sim_prints_its_table(tmp_path):
         ["ideal", "1"],
         ["ideal", "2"],
     ]
-    assert float(rows[0][4]) == 1.0 and all(float(row[3]) > 0 for row in rows)
+    # wall s, x real time, (cpu: simulated s per CPU s), vs 1 full
+    assert float(rows[0][5]) == 1.0 and all(float(row[3]) > 0 < float(row[4]) for row in rows)
 
 
 ABLATION = SCRIPT.parent / "ablate_sim.py"
