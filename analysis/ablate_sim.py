@@ -15,12 +15,13 @@ the same load, and gives each variant's time over the unchanged flight's:
 - ``calm`` (rows with --wind > 0): no wind sources and no wind drift in the plant.
 
 The ablated flights fly differently (a free law hovers at the start), so only their step
-cost is comparable, not their trajectories. Measured on 2026-12-16 with the machine shared
-(load average 7 on 2 cores), 16 UAVs, 4 s, wind 0.3, medians of 4: free-law 0.57-0.66,
-no-logs 0.78-0.85, calm 0.74, of the base flight's CPU time: the law is a third of a step
-and the rest is Drake's per-step work for about ten systems per UAV (cache invalidation
-after every state and time change, event dispatch, the continuous-state supervector),
-Drake's C++ rigid body and the loggers.
+cost is comparable, not their trajectories. Measured on 2026-12-22 (after the single log,
+the flight computer holding Drake's rotor inputs and the UAVs built without monitors) with
+the machine shared (load 11-15 on 2 cores), 4 and 16 UAVs, 4 s, wind 0.3, medians of 3:
+free-law 0.36-0.47, no-logs 0.89-0.94, calm 0.38-0.66 of the base flight's CPU time (132-144
+us per UAV and step): the law is half or more of a step, the wind's source, drift and sum
+the next largest part, the log a tenth. (On 2026-12-16, before those changes, at load 7:
+free-law 0.57-0.66, no-logs 0.78-0.85, calm 0.74.)
 """
 
 from __future__ import annotations

@@ -20,15 +20,19 @@ size, as before :data:`drake_codesign.sim.FLEET_GROUP_SIZE` put each UAV in a Di
 its own) and gives the default's wall and CPU time over that (16 UAVs x 20 s, load 7 on
 2 cores, medians of 3: 0.57-0.72 wall, 0.62-0.65 CPU, calm and wind 0.3; 1-4 UAVs: within
 the noise of 1).
-Target: 16 UAVs x 20 s at >= 20x real time (not reached). The FlightComputer's
-Python update, one per UAV and control period, is about 40 % of a step's
-instructions (callgrind, 16 UAVs in wind: 118k of 278k per UAV and step) but only
-a third to a half of its CPU time; making the law free (analysis/ablate_sim.py,
-``free-law``) leaves 0.55-0.66 of the time at 1-16 UAVs, so no faster law alone
-reaches the target: the rest is Drake's per-step work for the ten or so systems of
-each UAV (cache invalidation after every state and time change, event dispatch,
-the continuous-state supervector), its C++ rigid body, the wind drift (calm
-flights: about 0.7 of a windy one's time) and the loggers (about 0.8-0.95).
+The "(cpu)" column is the real-time factor per CPU second of this process (steadier than
+wall time on a shared machine); --workers N adds the wall-time factor with the fleet's
+groups shared over N processes (``simulate(workers=N)``, forked children).
+Target: 16 UAVs x 20 s at >= 20x real time. Measured on 2026-12-22, calm, medians of 3, on
+the shared 2-core machine at load 13-22 (a process got a quarter to a half of a core),
+alternating with main's code (bead9ca) in the same run: 1, 4, 16 UAVs at 10-13x, 2.6-3.5x,
+0.7-1.0x wall (main: 6.0-6.5x, 1.3-2.1x, 0.2-0.3x), 126-134x, 33-35x, 8.1-9.0x per CPU
+second; in 2 processes 5.0x (4 UAVs) and 0.9-1.4x (16) wall. CPU time over main's: 0.70, 0.59, 0.48
+(:mod:`drake_codesign.sim` docstring). The wall-time target is not shown: it needs about
+31 us per UAV and step in one process (72 us measured at that load) or 62 us in each of two
+processes on two idle cores. Where the rest of a step goes: analysis/ablate_sim.py (the
+FlightComputer's Python update is half or more of it; the wind's source, drift and sum
+the next largest part).
 On a machine shared with other jobs the timings swing by 2x from
 run to run; instruction counts do not: ``valgrind --tool=callgrind
 --collect-atstart=no --toggle-collect='drake::systems::Simulator<double>::AdvanceTo*'``

@@ -40,7 +40,28 @@ tests/test_sim_accuracy.py, at about half RK3's cost).
 
 Fleet groups: the fleet flies as groups of :data:`FLEET_GROUP_SIZE` UAVs (1: each UAV on its
 own), one Diagram and Simulator each, advanced in lockstep (the UAVs do not interact: the
-same flights).
+same flights), in this process or, with ``workers`` > 1, shared out over forked processes
+(:mod:`drake_codesign.lockstep`; the same flights, bit for bit).
+
+Speed (issue 14's target: 16 UAVs x 20 s at >= 20x real time, analysis/bench_sim.py).
+A fleet's UAV is the design's units and nothing else: reference, flight computer (which
+holds Drake's rotor inputs with the rotor speeds, so no system squares them), Drake's
+plant (itself, when calm: no Diagram around it; with the wind drift when windy) and the one
+log; no state8 selector or accelerometer (the log and :func:`~drake_codesign.systems.
+diagram.logged_acceleration` give both). Measured on 2026-12-22 on the shared 2-core
+machine (load 12-22), calm, the bench's tours, CPU time of ``simulate`` (medians of 3,
+alternating with main's code at bead9ca in the same run): 1, 4, 16 UAVs 0.148, 0.567,
+2.32 s (135x, 35x, 8.6x real time per CPU second; about 72 us per UAV and step at every
+fleet size) against main's 0.210, 0.962, 4.88 s (0.70x, 0.59x, 0.48x; main's per-UAV cost
+grew with the fleet: 105 to 152 us). At that load a process got a quarter to a half of a
+core: bench_sim's wall-time real-time factors were 10-13x, 2.6-3.5x, 0.7-1.0x (main:
+6.0-6.5x, 1.3-2.1x, 0.2-0.3x), and 0.9-1.4x for 16 UAVs in 2 processes. The wall-time
+target needs 31 us per UAV and step in one process or 62 us in each of two on two idle
+cores; it was not shown here (no idle cores to show it on). What is left of a step is
+mostly the FlightComputer's Python update and, in wind, the wind: analysis/ablate_sim.py
+(the fleet in one Diagram, wind 0.3, 4 and 16 UAVs x 4 s, medians of 3) kept 0.36-0.47 of
+the step's CPU time with the law made free, 0.38-0.66 calm (no wind source, drift or sum),
+0.89-0.94 without the log's ports.
 
 Plant: the full model's rigid body is integrated by Drake's C++ ``QuadrotorPlant``
 with our wind, g and rotor numbering around it
