@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 import os
 import pickle
+import signal
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -120,21 +121,36 @@ def fly(
     """
     if not (isinstance(workers, int) and workers >= 1):
         raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
-    shares = [list(s) for s in np.array_split(np.arange(len(groups)), min(workers, len(groups)))]
+    split = np.array_split(np.arange(len(groups)), min(workers, len(groups)))
+    shares = [[int(i) for i in share] for share in split]
     children = [(_fork(groups, share, instants, max_tilt), share) for share in shares[1:]]
     cpu_before = os.times()
-    flown = {}
-    own = fly_share([groups[i] for i in shares[0]], instants, max_tilt, progress)
-    stops = [own.stopped_at]
+    flown, stops = {}, []
+    try:
+        own = fly_share([groups[i] for i in shares[0]], instants, max_tilt, progress)
+    except BaseException:
+        for (pid, reader), _ in children:  # no one will read them: stop them
+            os.close(reader)
+            os.kill(pid, signal.SIGKILL)
+            os.waitpid(pid, 0)
+        raise
+    stops.append(own.stopped_at)
     flown.update(zip(shares[0], own.groups, strict=True))
+    failures = []
     for (pid, reader), share in children:
-        with os.fdopen(reader, "rb") as pipe:
-            status, payload = pickle.load(pipe)
+        try:
+            with os.fdopen(reader, "rb") as pipe:
+                status, payload = pickle.load(pipe)
+        except (EOFError, pickle.UnpicklingError) as error:  # it died before sending
+            status, payload = "error", f"no result ({type(error).__name__})"
         os.waitpid(pid, 0)
         if status != "ok":
-            raise RuntimeError(f"a simulation worker failed: {payload}")
+            failures.append(payload)
+            continue
         stops.append(payload.stopped_at)
         flown.update(zip(share, payload.groups, strict=True))
+    if failures:
+        raise RuntimeError(f"a simulation worker failed: {failures[0]}")
     cpu_after = os.times()
     children_cpu = sum(cpu_after[2:4]) - sum(cpu_before[2:4])
     stopped = [t for t in stops if not math.isnan(t)]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import os
 
 import numpy as np
 import pytest
@@ -162,6 +163,22 @@ def test_workers_fly_the_same_flight(flown):
     assert shared.mixer_clamps == flown.mixer_clamps
     with pytest.raises(ValueError, match="workers"):
         simulate(MISSION, reach_plan(), CERTIFICATE, duration=1.0, workers=0)
+
+
+def test_a_failing_worker_is_an_error(monkeypatch):
+    """An exception in a forked worker reaches the caller as one RuntimeError naming it."""
+    from drake_codesign import lockstep
+
+    parent, real = os.getpid(), lockstep.fly_share
+
+    def failing_in_children(groups, instants, max_tilt, progress=None):
+        if os.getpid() != parent:
+            raise RuntimeError("injected")
+        return real(groups, instants, max_tilt, progress)
+
+    monkeypatch.setattr(lockstep, "fly_share", failing_in_children)
+    with pytest.raises(RuntimeError, match="worker failed: RuntimeError: injected"):
+        simulate(MISSION, reach_plan(), CERTIFICATE, duration=1.0, workers=2)
 
 
 def test_trace_round_trips_through_sim_csv(flown, tmp_path):
