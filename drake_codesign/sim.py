@@ -46,9 +46,9 @@ same flights), in this process or, with ``workers`` > 1, shared out over forked 
 Speed (issue 14's target: 16 UAVs x 20 s at >= 20x real time, analysis/bench_sim.py).
 A fleet's UAV is the design's units and nothing else: reference, flight computer (which
 holds Drake's rotor inputs with the rotor speeds, so no system squares them), Drake's
-plant (itself, when calm: no Diagram around it; with the wind drift when windy) and the one
-log; no state8 selector or accelerometer (the log and :func:`~drake_codesign.systems.
-diagram.logged_acceleration` give both). Measured on 2026-12-22 on the shared 2-core
+plant (with the wind drift and its sum when windy) and the one log; no state8 selector or
+accelerometer (the log and :func:`~drake_codesign.systems.diagram.logged_acceleration`
+give both). Measured on 2026-12-22 on the shared 2-core
 machine (load 12-22), calm, the bench's tours, CPU time of ``simulate`` (medians of 3,
 alternating with main's code at bead9ca in the same run): 1, 4, 16 UAVs 0.148, 0.567,
 2.32 s (135x, 35x, 8.6x real time per CPU second; about 72 us per UAV and step at every
@@ -61,7 +61,12 @@ cores; it was not shown here (no idle cores to show it on). What is left of a st
 mostly the FlightComputer's Python update and, in wind, the wind: analysis/ablate_sim.py
 (the fleet in one Diagram, wind 0.3, 4 and 16 UAVs x 4 s, medians of 3) kept 0.36-0.47 of
 the step's CPU time with the law made free, 0.38-0.66 calm (no wind source, drift or sum),
-0.89-0.94 without the log's ports.
+0.89-0.94 without the log's ports. Instructions (callgrind, ``AdvanceTo`` and, for main,
+its ``ForcedPublish`` calls; 4 UAVs x 1 s calm) fell less than CPU time: 84.2M against
+main's 101.0M, 0.83x (a calm plant as Drake's plant itself, without the Diagram around
+it, saved 0.1 % of them, so it was not kept); the count leaves out main's Python loop
+around its 20 ``AdvanceTo`` calls per UAV and second, and the CPU times were taken with
+the caches shared with other jobs.
 
 Plant: the full model's rigid body is integrated by Drake's C++ ``QuadrotorPlant``
 with our wind, g and rotor numbering around it

@@ -194,14 +194,8 @@ def make_uav_closed_loop(
             builder.Connect(plant.GetOutputPort("state"), attitude.GetInputPort("plant_state"))
             builder.Connect(controller.GetOutputPort("command"), attitude.GetInputPort("command"))
             builder.Connect(attitude.GetOutputPort("wrench"), rotors.GetInputPort("wrench"))
-        if fused_drake:  # Drake's plant's input
-            builder.Connect(
-                rotors.GetOutputPort("rotor_inputs"), plant.GetInputPort("propeller_force")
-            )
-        else:
-            builder.Connect(
-                rotors.GetOutputPort("rotor_speeds"), plant.GetInputPort("rotor_speeds")
-            )
+        drive = "rotor_inputs" if fused_drake else "rotor_speeds"
+        builder.Connect(rotors.GetOutputPort(drive), plant.GetInputPort(drive))
         builder.ExportOutput(rotors.GetOutputPort("rotor_speeds"), "rotor_speeds")
         builder.ExportOutput(rotors.GetOutputPort("clamp_events"), "clamp_events")
     if plant.HasInputPort("wind"):

@@ -31,7 +31,7 @@ import math
 
 import numpy as np
 from pydrake.examples import QuadrotorPlant as DrakeQuadrotorPlant
-from pydrake.systems.framework import BasicVector, Diagram, DiagramBuilder, LeafSystem, System
+from pydrake.systems.framework import BasicVector, Diagram, DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import Adder, AffineSystem, ConstantVectorSource
 
 from drake_codesign.systems.parameters import QuadrotorParameters
@@ -138,41 +138,35 @@ def make_rigid_body_plant(
     wind: bool = True,
     rotor_inputs: bool = False,
     accelerometer: bool = True,
-) -> System:
+) -> Diagram:
     """The full plant as a Diagram on Drake's C++ QuadrotorPlant, with the Python plant's ports.
 
     Input ports: rotor_speeds (4,) rad/s (our rotor numbering), or with ``rotor_inputs``
-    Drake's input itself, propeller_force (4,) (its name; :func:`drake_rotor_inputs`: a
-    flight computer that holds them saves the squaring system and its Python callback per
-    step); with
+    Drake's input itself, rotor_inputs (4,) (:func:`drake_rotor_inputs`: a flight computer
+    that holds them saves the squaring system and its Python callback per step); with
     ``wind``, wind (3,) m/s^2, which must then be connected (zeros for none). Output ports:
     state (12,) QuadrotorState, and with ``accelerometer`` acceleration (3,). Continuous
     state: the rigid body's (12,) first (:func:`set_rigid_body_state`), then, with ``wind``
     or a g other than Drake's, the wind drift's (6,), zero at the start (without them the
-    plant has no drift: every state integrated costs the integrator a little). With
-    ``rotor_inputs``, no ``accelerometer`` and no drift there is nothing around Drake's plant:
-    it is returned itself, named ``plant`` (a Diagram around one system costs the simulator a
-    little at every step), with the same ports and state.
+    plant has no drift: every state integrated costs the integrator a little).
     """
-    inertia = np.diag([parameters.Ix, parameters.Iy, parameters.Iz])
-    body = DrakeQuadrotorPlant(
-        parameters.mass, parameters.arm_length, inertia, parameters.thrust_coefficient,
-        parameters.drag_coefficient,
-    )  # fmt: skip
-    drifts = wind or parameters.g != body.g()
-    if rotor_inputs and not accelerometer and not drifts:
-        body.set_name("plant")
-        return body
     builder = DiagramBuilder()
-    rigid_body = builder.AddNamedSystem("rigid_body", body)
+    inertia = np.diag([parameters.Ix, parameters.Iy, parameters.Iz])
+    rigid_body = builder.AddNamedSystem(
+        "rigid_body",
+        DrakeQuadrotorPlant(
+            parameters.mass, parameters.arm_length, inertia, parameters.thrust_coefficient,
+            parameters.drag_coefficient,
+        ),
+    )  # fmt: skip
     if rotor_inputs:
-        builder.ExportInput(rigid_body.get_input_port(), "propeller_force")
+        builder.ExportInput(rigid_body.get_input_port(), "rotor_inputs")
     else:
         rotors = builder.AddNamedSystem("rotor_inputs", RotorInputs())
         builder.Connect(rotors.get_output_port(), rigid_body.get_input_port())
         builder.ExportInput(rotors.get_input_port(), "rotor_speeds")
     state = rigid_body.get_output_port()
-    if drifts:
+    if wind or parameters.g != rigid_body.g():
         drift = builder.AddNamedSystem("wind_drift", _wind_drift(parameters, rigid_body.g()))
         total = builder.AddNamedSystem("state", Adder(2, 12))
         builder.Connect(state, total.get_input_port(0))
@@ -188,7 +182,7 @@ def make_rigid_body_plant(
         sensor = builder.AddNamedSystem("accelerometer", Accelerometer(parameters))
         builder.Connect(state, sensor.GetInputPort("state"))
         if rotor_inputs:
-            builder.ConnectInput("propeller_force", sensor.GetInputPort("rotor_inputs"))
+            builder.ConnectInput("rotor_inputs", sensor.GetInputPort("rotor_inputs"))
         else:
             builder.Connect(rotors.get_output_port(), sensor.GetInputPort("rotor_inputs"))
         if wind:
@@ -199,11 +193,8 @@ def make_rigid_body_plant(
     return diagram
 
 
-def set_rigid_body_state(plant: System, root_context, state) -> None:
+def set_rigid_body_state(plant: Diagram, root_context, state) -> None:
     """Sets the plant of :func:`make_rigid_body_plant` to ``state`` (12,) with no wind drift."""
-    if not isinstance(plant, Diagram):  # Drake's plant itself
-        plant.GetMyMutableContextFromRoot(root_context).SetContinuousState(np.asarray(state, float))
-        return
     rigid_body = plant.GetSubsystemByName("rigid_body").GetMyMutableContextFromRoot(root_context)
     rigid_body.SetContinuousState(np.asarray(state, dtype=float))
     if plant.HasSubsystemNamed("wind_drift"):
