@@ -28,11 +28,12 @@ the shared 2-core machine at load 13-22 (a process got a quarter to a half of a 
 alternating with main's code (bead9ca) in the same run: 1, 4, 16 UAVs at 10-13x, 2.6-3.5x,
 0.7-1.0x wall (main: 6.0-6.5x, 1.3-2.1x, 0.2-0.3x), 126-134x, 33-35x, 8.1-9.0x per CPU
 second; in 2 processes 5.0x (4 UAVs) and 0.9-1.4x (16) wall. CPU time over main's: 0.70, 0.59, 0.48
-(:mod:`drake_codesign.sim` docstring). The wall-time target is not shown: it needs about
-31 us per UAV and step in one process (72 us measured at that load) or 62 us in each of two
-processes on two idle cores. Where the rest of a step goes: analysis/ablate_sim.py (the
-FlightComputer's Python update is half or more of it; the wind's source, drift and sum
-the next largest part).
+(:mod:`drake_codesign.sim` docstring). At load about 2 (one core mostly free), medians of
+3-5: 210-301x, 65-77x, 15.6-19.1x wall (main: 186-242x, 49-61x, 7.7-9.6x), 16 UAVs in 2
+processes 15.2-22.7x: the target is reached only in two processes with a free second core;
+one process would need 31 us per UAV and step (33 us measured). Where the rest of a step
+goes: analysis/ablate_sim.py (the FlightComputer's Python update is half or more of it;
+the wind's source, drift and sum the next largest part).
 On a machine shared with other jobs the timings swing by 2x from
 run to run; instruction counts do not: ``valgrind --tool=callgrind
 --collect-atstart=no --toggle-collect='drake::systems::Simulator<double>::AdvanceTo*'``

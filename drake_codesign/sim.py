@@ -55,9 +55,13 @@ alternating with main's code at bead9ca in the same run): 1, 4, 16 UAVs 0.148, 0
 fleet size) against main's 0.210, 0.962, 4.88 s (0.70x, 0.59x, 0.48x; main's per-UAV cost
 grew with the fleet: 105 to 152 us). At that load a process got a quarter to a half of a
 core: bench_sim's wall-time real-time factors were 10-13x, 2.6-3.5x, 0.7-1.0x (main:
-6.0-6.5x, 1.3-2.1x, 0.2-0.3x), and 0.9-1.4x for 16 UAVs in 2 processes. The wall-time
-target needs 31 us per UAV and step in one process or 62 us in each of two on two idle
-cores; it was not shown here (no idle cores to show it on). What is left of a step is
+6.0-6.5x, 1.3-2.1x, 0.2-0.3x), and 0.9-1.4x for 16 UAVs in 2 processes. When the load
+fell to about 2 (one core mostly free), bench_sim (medians of 3 and 5, alternating with
+main): 210-301x, 65-77x, 15.6-19.1x wall (main: 186-242x, 49-61x, 7.7-9.6x); 16 UAVs in
+2 processes 15.2-22.7x (faster only when the second core was free, once in four runs).
+So the 20x target was reached only by two processes on free cores, not by one process
+(33 us per UAV and step then; 31 us would be needed).
+What is left of a step is
 mostly the FlightComputer's Python update and, in wind, the wind: analysis/ablate_sim.py
 (the fleet in one Diagram, wind 0.3, 4 and 16 UAVs x 4 s, medians of 3) kept 0.36-0.47 of
 the step's CPU time with the law made free, 0.38-0.66 calm (no wind source, drift or sum),
