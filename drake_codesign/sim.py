@@ -60,7 +60,8 @@ fell to about 2 (one core mostly free), bench_sim (medians of 3 and 5, alternati
 main): 210-301x, 65-77x, 15.6-19.1x wall (main: 186-242x, 49-61x, 7.7-9.6x); 16 UAVs in
 2 processes 15.2-22.7x (faster only when the second core was free, once in four runs).
 So the 20x target was reached only by two processes on free cores, not by one process
-(33 us per UAV and step then; 31 us would be needed).
+(33 us per UAV and step then; 31 us would be needed). In wind 0.3 at load about 1, 4 and
+16 UAVs: 59x and 14.7x wall (main: 36x and 7.4x).
 What is left of a step is
 mostly the FlightComputer's Python update and, in wind, the wind: analysis/ablate_sim.py
 (the fleet in one Diagram, wind 0.3, 4 and 16 UAVs x 4 s, medians of 3) kept 0.36-0.47 of
