@@ -20,15 +20,20 @@ size, as before :data:`drake_codesign.sim.FLEET_GROUP_SIZE` put each UAV in a Di
 its own) and gives the default's wall and CPU time over that (16 UAVs x 20 s, load 7 on
 2 cores, medians of 3: 0.57-0.72 wall, 0.62-0.65 CPU, calm and wind 0.3; 1-4 UAVs: within
 the noise of 1).
-Target: 16 UAVs x 20 s at >= 20x real time (not reached). The FlightComputer's
-Python update, one per UAV and control period, is about 40 % of a step's
-instructions (callgrind, 16 UAVs in wind: 118k of 278k per UAV and step) but only
-a third to a half of its CPU time; making the law free (analysis/ablate_sim.py,
-``free-law``) leaves 0.55-0.66 of the time at 1-16 UAVs, so no faster law alone
-reaches the target: the rest is Drake's per-step work for the ten or so systems of
-each UAV (cache invalidation after every state and time change, event dispatch,
-the continuous-state supervector), its C++ rigid body, the wind drift (calm
-flights: about 0.7 of a windy one's time) and the loggers (about 0.8-0.95).
+The "(cpu)" column is the real-time factor per CPU second of this process (steadier than
+wall time on a shared machine); --workers N adds the wall-time factor with the fleet's
+groups shared over N processes (``simulate(workers=N)``, forked children).
+Target: 16 UAVs x 20 s at >= 20x real time. Measured on 2026-12-22, calm, medians of 3, on
+the shared 2-core machine at load 13-22 (a process got a quarter to a half of a core),
+alternating with main's code (bead9ca) in the same run: 1, 4, 16 UAVs at 10-13x, 2.6-3.5x,
+0.7-1.0x wall (main: 6.0-6.5x, 1.3-2.1x, 0.2-0.3x), 126-134x, 33-35x, 8.1-9.0x per CPU
+second; in 2 processes 5.0x (4 UAVs) and 0.9-1.4x (16) wall. CPU time over main's: 0.70, 0.59, 0.48
+(:mod:`drake_codesign.sim` docstring). At load about 2 (one core mostly free), medians of
+3-5: 210-301x, 65-77x, 15.6-19.1x wall (main: 186-242x, 49-61x, 7.7-9.6x), 16 UAVs in 2
+processes 15.2-22.7x: the target is reached only in two processes with a free second core;
+one process would need 31 us per UAV and step (33 us measured). Where the rest of a step
+goes: analysis/ablate_sim.py (the FlightComputer's Python update is half or more of it;
+the wind's source, drift and sum the next largest part).
 On a machine shared with other jobs the timings swing by 2x from
 run to run; instruction counts do not: ``valgrind --tool=callgrind
 --collect-atstart=no --toggle-collect='drake::systems::Simulator<double>::AdvanceTo*'``
@@ -67,6 +72,10 @@ def main() -> None:
         help="also fly each fleet as one Diagram (group_size = its size) for the groups/one column",
     )  # fmt: skip
     parser.add_argument(
+        "--workers", type=int, default=1,
+        help="also fly each fleet in this many processes (simulate(workers=N)): last column",
+    )  # fmt: skip
+    parser.add_argument(
         "--no-baseline", dest="baseline", action="store_false",
         help="do not fly the old configuration (Python plant) for the new/old column",
     )  # fmt: skip
@@ -84,10 +93,11 @@ def main() -> None:
     tour = np.array([[0, 0, 0], [0.6, 0, 0], [0.6, 0.6, -0.3], [0, 0.6, -0.3]])
     print(f"controller {name} ({certificate.mode}), {args.duration:g} s, wind {args.wind:g} "
           f"m/s^2, median of {args.repeats}")  # fmt: skip
-    print(f"{'model':<7}{'UAVs':>5}{'wall s':>9}{'x real time':>13}{'vs 1 full':>11}"
+    print(f"{'model':<7}{'UAVs':>5}{'wall s':>9}{'x real time':>13}{'(cpu)':>7}{'vs 1 full':>11}"
           + (f"{'old x rt':>10}{'new/old':>9}{'(cpu)':>7}" if args.baseline else "")
           + (f"{'separate/fused':>16}" if args.separate else "")
-          + (f"{'groups/one':>12}{'(cpu)':>7}" if args.one_diagram else ""))  # fmt: skip
+          + (f"{'groups/one':>12}{'(cpu)':>7}" if args.one_diagram else "")
+          + (f"{f'{args.workers} proc x rt':>13}" if args.workers > 1 else ""))  # fmt: skip
     baseline = None
     for model in args.models:
         for size in args.sizes:
@@ -106,6 +116,8 @@ def main() -> None:
                 variants["old"] = {"layout": "fused", "rigid_body": "python"}
             if args.one_diagram:
                 variants["one"] = {"layout": "fused", "group_size": size}
+            if args.workers > 1:
+                variants["workers"] = {"layout": "fused", "workers": args.workers}
             walls = {variant: [] for variant in variants}
             cpus = {variant: [] for variant in variants}
             for _ in range(args.repeats):  # interleaved: every variant sees the same load
@@ -118,7 +130,8 @@ def main() -> None:
                     cpus[variant].append(flown.cpu_time_s)
             wall = statistics.median(walls["fused"])
             baseline = baseline or wall
-            row = (f"{model:<7}{size:>5}{wall:>9.3f}{args.duration / wall:>13.1f}"
+            cpu_rt = args.duration / statistics.median(cpus["fused"])
+            row = (f"{model:<7}{size:>5}{wall:>9.3f}{args.duration / wall:>13.1f}{cpu_rt:>7.1f}"
                    f"{wall / baseline:>11.2f}")  # fmt: skip
             if args.baseline:
                 if "old" in walls:
@@ -134,6 +147,8 @@ def main() -> None:
                 one = statistics.median(walls["one"])
                 cpu = statistics.median(cpus["fused"]) / statistics.median(cpus["one"])
                 row += f"{wall / one:>12.2f}{cpu:>7.2f}"
+            if args.workers > 1:
+                row += f"{args.duration / statistics.median(walls['workers']):>13.1f}"
             print(row)
 
 

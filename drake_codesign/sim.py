@@ -6,17 +6,23 @@ mission's start states, and turns the logs into a :class:`~drake_codesign.trace.
 (positions, velocities, accelerations; extra columns ``<drone>.phi``,
 ``<drone>.theta`` and, for the full model, rotor speeds ``<drone>.w1..w4``).
 
-Dense log: besides the sampled log (every mission sample period, all ports;
-:attr:`SimulationResult.trace`, sim.csv), the fleet is logged at the control
-period (the largest period that divides the mission's sample period and is at
-most the digital loops' periods, :func:`log_period`; 0.01 s by default, where
-every loop updates): positions, velocities, attitude, rotor speeds and the
-reference, not the accelerations (:attr:`SimulationResult.dense_trace`). The
-tracking errors and the flown robustness are measured on the dense log. Both logs share
-one time grid, the same numbers: the dense log's Drake event times k * period (the flight
-computer's sample instants) and the sampled log published at k = stride * j (not at
-j * sample_period, which differs by a rounding step at some j), so that at every sample
-both hold the values from before the loops' update at that instant.
+Logs: the fleet is logged once, at the control period (the largest period that divides
+the mission's sample period and is at most the digital loops' periods, :func:`log_period`;
+0.01 s by default, where every loop updates): positions, velocities, attitude, rotor speeds,
+the held command and the reference (:attr:`SimulationResult.dense_trace`, without the
+accelerations). The tracking errors and the flown robustness are measured on it. The
+sampled trace (:attr:`SimulationResult.trace`, sim.csv) is its every stride-th sample
+(the mission's sample period), the same numbers at the same instants k * period (the
+flight computer's sample instants, Drake's event times, not j * sample_period, which
+differs by a rounding step at some j), so that at every sample both hold the values from
+before the loops' update at that instant; its accelerations are the plant's, computed
+after the flight from the logged state, rotor speeds (or command) and wind by the plant's
+own formula (:func:`~drake_codesign.systems.diagram.logged_acceleration`: the same floats
+as the plant's ``acceleration`` output there). One log instead of a second one published
+after every ``AdvanceTo`` to a sample instant lets the simulator run for a second at a
+time (one ``AdvanceTo`` per divergence check) and evaluates no Python system for the
+trace: 0.60x the CPU time of a 16-UAV flight (measured against the two-log code).
+
 Between two dense samples the position error is bounded in continuous time by
 :meth:`SimulationResult.position_error_bound`: the position error's derivative
 is the velocity error (for a C^1 reference; the planner's min-jerk splines are
@@ -34,7 +40,38 @@ tests/test_sim_accuracy.py, at about half RK3's cost).
 
 Fleet groups: the fleet flies as groups of :data:`FLEET_GROUP_SIZE` UAVs (1: each UAV on its
 own), one Diagram and Simulator each, advanced in lockstep (the UAVs do not interact: the
-same flights).
+same flights), in this process or, with ``workers`` > 1, shared out over forked processes
+(:mod:`drake_codesign.lockstep`; the same flights, bit for bit).
+
+Speed (issue 14's target: 16 UAVs x 20 s at >= 20x real time, analysis/bench_sim.py).
+A fleet's UAV is the design's units and nothing else: reference, flight computer (which
+holds Drake's rotor inputs with the rotor speeds, so no system squares them), Drake's
+plant (with the wind drift and its sum when windy) and the one log; no state8 selector or
+accelerometer (the log and :func:`~drake_codesign.systems.diagram.logged_acceleration`
+give both). Measured on 2026-12-22 on the shared 2-core
+machine (load 12-22), calm, the bench's tours, CPU time of ``simulate`` (medians of 3,
+alternating with main's code at bead9ca in the same run): 1, 4, 16 UAVs 0.148, 0.567,
+2.32 s (135x, 35x, 8.6x real time per CPU second; about 72 us per UAV and step at every
+fleet size) against main's 0.210, 0.962, 4.88 s (0.70x, 0.59x, 0.48x; main's per-UAV cost
+grew with the fleet: 105 to 152 us). At that load a process got a quarter to a half of a
+core: bench_sim's wall-time real-time factors were 10-13x, 2.6-3.5x, 0.7-1.0x (main:
+6.0-6.5x, 1.3-2.1x, 0.2-0.3x), and 0.9-1.4x for 16 UAVs in 2 processes. When the load
+fell to about 2 (one core mostly free), bench_sim (medians of 3 and 5, alternating with
+main): 210-301x, 65-77x, 15.6-19.1x wall (main: 186-242x, 49-61x, 7.7-9.6x); 16 UAVs in
+2 processes 15.2-22.7x (faster only when the second core was free, once in four runs).
+So the 20x target was reached only by two processes on free cores, not by one process
+(33 us per UAV and step then; 31 us would be needed). In wind 0.3 at load about 1, 4 and
+16 UAVs: 59x and 14.7x wall (main: 36x and 7.4x).
+What is left of a step is
+mostly the FlightComputer's Python update and, in wind, the wind: analysis/ablate_sim.py
+(the fleet in one Diagram, wind 0.3, 4 and 16 UAVs x 4 s, medians of 3) kept 0.36-0.47 of
+the step's CPU time with the law made free, 0.38-0.66 calm (no wind source, drift or sum),
+0.89-0.94 without the log's ports. Instructions (callgrind, ``AdvanceTo`` and, for main,
+its ``ForcedPublish`` calls; 4 UAVs x 1 s calm) fell less than CPU time: 84.2M against
+main's 101.0M, 0.83x (a calm plant as Drake's plant itself, without the Diagram around
+it, saved 0.1 % of them, so it was not kept); the count leaves out main's Python loop
+around its 20 ``AdvanceTo`` calls per UAV and second, and the CPU times were taken with
+the caches shared with other jobs.
 
 Plant: the full model's rigid body is integrated by Drake's C++ ``QuadrotorPlant``
 with our wind, g and rotor numbering around it
@@ -66,7 +103,13 @@ from drake_codesign.control.flat_rate import body_rates, flat_rate_error
 from drake_codesign.control.modes import MODES
 from drake_codesign.control.sample_set import sample_levels, sample_time_ratio
 from drake_codesign.errors import InputError
-from drake_codesign.systems.diagram import Fleet, FleetLog, FlightStack, make_fleet_diagram
+from drake_codesign.lockstep import FlownGroup, fly
+from drake_codesign.systems.diagram import (
+    Fleet,
+    FlightStack,
+    logged_acceleration,
+    make_fleet_diagram,
+)
 from drake_codesign.systems.parameters import (
     AttitudeLoopGains,
     ControlTiming,
@@ -84,6 +127,8 @@ MAX_TILT = 1.5
 
 _PARAMETER_TOLERANCE = 1e-9
 _STRIDE_TOLERANCE = 1e-6
+_TIME_TOLERANCE = 1e-9
+"""s: a logged sample time at most this after a divergence check's instant is at it."""
 
 FLEET_GROUP_SIZE = 1
 """UAVs per Diagram: a fleet flies as groups of this many closed loops (by default every UAV
@@ -342,6 +387,7 @@ def simulate(
     layout: str = "fused",
     rigid_body: str = "drake",
     group_size: int = FLEET_GROUP_SIZE,
+    workers: int = 1,
 ) -> SimulationResult:
     """Flies every UAV of ``mission`` along its planned trajectory with the certificate controller.
 
@@ -369,6 +415,10 @@ def simulate(
             (:mod:`drake_codesign.systems.rigid_body`).
         group_size: UAVs per Diagram (:data:`FLEET_GROUP_SIZE`); the flight does not depend
             on it, only its speed (a size >= the fleet's: one Diagram, as before groups).
+        workers: processes flying the groups (:func:`drake_codesign.lockstep.fly`): 1, this
+            one, or more, this one and forked children (POSIX), each a share of the groups;
+            the flight does not depend on it, only its wall time (on idle cores). Keep 1
+            where the cores are busy already (a campaign's workers).
 
     Raises:
         InputError: a certificate for other UAV parameters, a missing, non-finite or
@@ -410,43 +460,34 @@ def simulate(
         raise ValueError(f"group_size must be an integer >= 1, got {group_size!r}")
     for first in range(0, len(names), group_size):
         group = names[first : first + group_size]
-        fleet = make_fleet_diagram(  # the sampled log is published on the dense grid below
-            {n: trajectories[n] for n in group}, stack, None,
-            None if winds is None else {n: winds[n] for n in group}, dense_period=period,
+        fleet = make_fleet_diagram(
+            {n: trajectories[n] for n in group}, stack, period,
+            None if winds is None else {n: winds[n] for n in group},
         )  # fmt: skip
         simulator = Simulator(fleet.diagram)
         ResetIntegratorFromFlags(simulator, integrator, max_step or timing.attitude_period)
         _set_initial_states(fleet, mission, simulator.get_mutable_context())
         groups.append((fleet, simulator))
-    started, cpu_started = time.perf_counter(), time.process_time()
-    for fleet, simulator in groups:
-        simulator.Initialize()
-        fleet.sampled.publish(simulator.get_context())
-    n_samples = int(round(duration / sample_period)) + 1
+    last = int(round(duration / sample_period))  # the trace's samples are j = 0..last
     chunk = max(1, int(round(1.0 / sample_period)))  # check for divergence every ~1 s
-    for j in range(1, n_samples):
-        # Sample j at the dense log's instant j * stride (the same number as Drake's event
-        # time of the dense log and the flight computer, not j * sample_period): after
-        # AdvanceTo, both logs hold the values from before the loops' update at t.
-        t = (j * stride) * period
-        for fleet, simulator in groups:  # in lockstep: a divergence is found at the same chunk
-            simulator.AdvanceTo(t)
-            fleet.sampled.publish(simulator.get_context())
-        if j % chunk and j != n_samples - 1:
-            continue
-        if any(_diverged_now(fleet, simulator.get_context()) for fleet, simulator in groups):
-            for fleet, simulator in groups:  # the first UAV in mission order, as one Diagram
-                _check_divergence(fleet, simulator.get_context())
-        if progress is not None:
-            progress(t, duration)
-    for fleet, simulator in groups:
-        _check_divergence(fleet, simulator.get_context())  # every dense sample, once
+    # Up to sample j at the log's instant j * stride, the same number as Drake's event time of
+    # the log and the flight computer (not j * sample_period, which differs by a rounding step
+    # at some j): no extra step, and the log, published at the end of the step to each
+    # instant, holds the values from before the loops' update there.
+    instants = [(min(j, last) * stride) * period for j in range(chunk, last + chunk, chunk)]
+    started, cpu_started = time.perf_counter(), time.process_time()
+    flown, stopped_at, children_cpu = fly(
+        groups, instants, MAX_TILT, workers,
+        None if progress is None else lambda t: progress(t, duration),
+    )  # fmt: skip
+    until = None if math.isnan(stopped_at) else stopped_at
+    for group in flown:  # the first UAV in mission order with a bad sample, as in one Diagram
+        _check_divergence(group, until)
     wall_time = time.perf_counter() - started
-    cpu_time = time.process_time() - cpu_started
+    cpu_time = time.process_time() - cpu_started + children_cpu
     log.debug("simulated %d UAVs for %.1f s in %.2f s", len(names), duration, wall_time)
     result = _result(
-        [(fleet, simulator.get_context()) for fleet, simulator in groups], certificate,
-        n_samples, period, stride, model, wall_time, wind_settings,
+        flown, stack, winds, last + 1, period, stride, wall_time, wind_settings,
         error_acceleration_bound(trajectories, duration, model, parameters, certificate, wind),
     )  # fmt: skip
     return replace(result, cpu_time_s=cpu_time)
@@ -467,24 +508,16 @@ def _set_initial_states(fleet: Fleet, mission, context) -> None:
             plant.GetMyMutableContextFromRoot(context).SetContinuousState(state[:])
 
 
-def _diverged_now(fleet: Fleet, context) -> bool:
-    """Whether some UAV's state8 is non-finite or flipped now: the check after every chunk
-    (reading the whole dense log after every chunk cost time quadratic in the duration; the
-    dense log is checked, from its first sample, when this finds something and at the end)."""
-    for uav in fleet.uavs.values():
-        state = uav.GetOutputPort("state8").Eval(uav.GetMyContextFromRoot(context))
-        if not (np.all(np.isfinite(state)) and np.all(np.abs(state[6:8]) < MAX_TILT)):
-            return True
-    return False
-
-
-def _check_divergence(fleet: Fleet, context) -> None:
-    """Raises SimulationDiverged at the first dense sample with a non-finite or flipped state."""
-    times, logs = fleet.dense.read(context)
-    for name, logged in logs.items():
-        states = logged["state8"]
+def _check_divergence(group: FlownGroup, until: float | None) -> None:
+    """Raises SimulationDiverged at the group's first logged sample (up to ``until`` s; None:
+    all) with a non-finite or flipped state."""
+    keep = slice(None) if until is None else group.times <= until + _TIME_TOLERANCE
+    times = group.times[keep]
+    for name, logged in group.logs.items():
+        states = (logged["state"] if "state" in logged else logged["state8"])[:, keep]
         finite = np.all(np.isfinite(states), axis=0)
-        upright = np.all(np.abs(np.nan_to_num(states[6:8], nan=np.inf)) < MAX_TILT, axis=0)
+        tilt = logged["state8"][6:8, keep]
+        upright = np.all(np.abs(np.nan_to_num(tilt, nan=np.inf)) < MAX_TILT, axis=0)
         bad = np.flatnonzero(~(finite & upright))
         if bad.size:
             k = bad[0]
@@ -497,41 +530,41 @@ def _check_divergence(fleet: Fleet, context) -> None:
 
 
 def _result(
-    flown: list[tuple[Fleet, object]], certificate: Certificate, n_samples: int,
-    dense_period: float, stride: int, model: str, wall_time: float, wind: WindSettings,
-    acceleration_bound: np.ndarray,
+    flown: list[FlownGroup], stack: FlightStack,
+    winds: Mapping[str, PiecewisePolynomial] | None, n_samples: int, period: float,
+    stride: int, wall_time: float, wind: WindSettings, acceleration_bound: np.ndarray,
 ) -> SimulationResult:  # fmt: skip
-    """Turns the logs of the ``flown`` (fleet, root context) pairs into a SimulationResult: the
-    sampled logs' first ``n_samples`` samples as the trace, the dense logs' (``stride`` per
-    sample period, every ``dense_period`` s) up to the same time as the dense trace; UAVs in
-    the pairs' order. Both on one grid: the trace's t is the dense trace's every
-    ``stride``-th, the same numbers k * dense_period."""
-    dense_t = dense_period * np.arange((n_samples - 1) * stride + 1)
-    sampled, errors, commands, _, _, _ = _log_trace(
-        _read_logs([(fleet.sampled, context) for fleet, context in flown]), certificate,
-        dense_t[::stride],
+    """Turns the ``flown`` groups into a SimulationResult: the logs' samples (every ``period``
+    s) up to the trace's ``n_samples``-th as the dense trace, every ``stride``-th of them as
+    the trace, with the plant's accelerations there
+    (:func:`~drake_codesign.systems.diagram.logged_acceleration`, in the ``winds`` flown);
+    UAVs in the groups' order. Both on one grid: the trace's t is the dense trace's every
+    ``stride``-th, the same numbers k * period."""
+    certificate = stack.certificate
+    dense_t = period * np.arange((n_samples - 1) * stride + 1)
+    times, logged = _merged_logs(flown)
+    dense, dense_errors, commands, dense_lyapunov, dense_yaw_rate, dense_ratio = _log_trace(
+        (times, logged), certificate, dense_t
+    )
+    states = dense.states[:, ::stride].copy()
+    sample_times = times[: dense_t.shape[0] : stride]
+    for i, name in enumerate(dense.drone_names):
+        at_samples = {port: values[:, : dense_t.shape[0] : stride]
+                      for port, values in logged[name].items()}  # fmt: skip
+        wind_values = None if winds is None else winds[name].vector_values(sample_times)
+        states[i, :, 6:9] = logged_acceleration(stack, at_samples, wind_values).T
+    sampled = Trace(
+        t=dense_t[::stride], drone_names=dense.drone_names, states=states,
+        extra={column: values[::stride] for column, values in dense.extra.items()},
     )  # fmt: skip
-    dense, dense_errors, _, dense_lyapunov, dense_yaw_rate, dense_ratio = _log_trace(
-        _read_logs([(fleet.dense, context) for fleet, context in flown]), certificate, dense_t,
-    )  # fmt: skip
-    saturations, clamps = {}, {}
-    for fleet, context in flown:
-        for name, uav in fleet.uavs.items():
-            uav_context = uav.GetMyContextFromRoot(context)
-            saturations[name] = int(uav.GetOutputPort("saturation_events").Eval(uav_context)[0])
-            clamps[name] = (
-                int(uav.GetOutputPort("clamp_events").Eval(uav_context)[0])
-                if uav.HasOutputPort("clamp_events")
-                else 0
-            )
     return SimulationResult(
         trace=sampled,
-        tracking_error=errors,
-        commands=commands,
-        saturation_events=saturations,
-        mixer_clamps=clamps,
+        tracking_error={name: error[::stride] for name, error in dense_errors.items()},
+        commands={name: command[::stride] for name, command in commands.items()},
+        saturation_events={n: c for group in flown for n, c in group.saturation_events.items()},
+        mixer_clamps={n: c for group in flown for n, c in group.mixer_clamps.items()},
         wall_time_s=wall_time,
-        model=model,
+        model=stack.model,
         dense_trace=dense,
         dense_tracking_error=dense_errors,
         error_acceleration_bound=acceleration_bound,
@@ -542,17 +575,16 @@ def _result(
     )
 
 
-def _read_logs(logs: list[tuple[FleetLog, object]]) -> tuple[np.ndarray, dict]:
-    """:meth:`FleetLog.read` of every (log, root context) pair, merged in order: sample times
-    (n,) s and UAV name -> port -> values (port size, n). Raises RuntimeError unless every
-    log sampled at the same times (the groups of one flight do)."""
+def _merged_logs(flown: list[FlownGroup]) -> tuple[np.ndarray, dict]:
+    """The groups' logs merged in order: sample times (n,) s and UAV name -> port -> values
+    (port size, n). Raises RuntimeError unless every group logged at the same times (the
+    groups of one flight do)."""
     times, merged = None, {}
-    for fleet_log, context in logs:
-        group_times, values = fleet_log.read(context)
-        if times is not None and not np.array_equal(group_times, times):
+    for group in flown:
+        if times is not None and not np.array_equal(group.times, times):
             raise RuntimeError("the fleet's logs sampled at different times")
-        times = group_times
-        merged.update(values)
+        times = group.times
+        merged.update(group.logs)
     return times, merged
 
 
@@ -560,10 +592,10 @@ def _log_trace(
     read: tuple[np.ndarray, dict], certificate: Certificate, t: np.ndarray
 ) -> tuple[Trace, dict[str, np.ndarray], dict[str, np.ndarray], dict[str, np.ndarray],
            dict[str, np.ndarray], dict[str, np.ndarray]]:  # fmt: skip
-    """The first n samples, at the times ``t`` (n,) s, of a fleet log ``read`` (:func:`_read_logs`)
-    as a Trace (accelerations NaN, i.e. absent, when the log has none), tracking errors (n, 8),
-    when logged, commands (n, 3), the certificate's V at the controller's variables (n,) and,
-    when the full plant state is logged, the body yaw rate |w_z| (n,), rad/s, and, for a
+    """The first n samples, at the times ``t`` (n,) s, of the log ``read`` (:func:`_merged_logs`)
+    as a Trace (accelerations NaN: absent), tracking errors (n, 8), commands (n, 3), the
+    certificate's V at the controller's variables (n,) and, for a flat-rate certificate (whose
+    errors need the whole plant state), the body yaw rate |w_z| (n,), rad/s, and, for a
     sampled-data certificate, max_k c_k V_k (n,) (:func:`sample_time_ratio`)."""
     n = t.shape[0]
     times, logged = read
@@ -572,21 +604,21 @@ def _log_trace(
     names = tuple(logged)
     states = np.full((len(names), n, 9), np.nan)
     extra, errors, commands, lyapunov, yaw_rate, ratio = {}, {}, {}, {}, {}, {}
+    rigid_body = MODES[certificate.mode].rigid_body
     for i, name in enumerate(names):
         logs = {port: values[:, :n].T for port, values in logged[name].items()}
         state8, reference = logs["state8"], logs["reference"]
         states[i, :, 0:6] = state8[:, 0:6]
-        if "acceleration" in logs:
-            states[i, :, 6:9] = logs["acceleration"]
         extra[f"{name}.phi"], extra[f"{name}.theta"] = state8[:, 6], state8[:, 7]
         if "rotor_speeds" in logs:
             for r in range(4):
                 extra[f"{name}.w{r + 1}"] = logs["rotor_speeds"][:, r]
-        if MODES[certificate.mode].rigid_body:  # e1..e10 of the whole plant state
+        if rigid_body:  # e1..e10 of the whole plant state
             variables = flat_rate_error(
                 logs["state"], reference[:, 0:3], reference[:, 3:6], reference[:, 6:9],
                 reference[:, 9:12], certificate.assumptions.g,
             )  # fmt: skip
+            yaw_rate[name] = np.abs(body_rates(logs["state"])[:, 2])
         else:
             variables = controller_variables(
                 certificate, state8, reference[:, 0:3], reference[:, 3:6], reference[:, 6:9],
@@ -597,9 +629,6 @@ def _log_trace(
         at_samples = sample_time_ratio(certificate, variables)
         if at_samples is not None:
             ratio[name] = at_samples.reshape(n)
-        if "command" in logs:
-            commands[name] = logs["command"]
-        if "state" in logs and logs["state"].shape[-1] == 12:
-            yaw_rate[name] = np.abs(body_rates(logs["state"])[:, 2])
+        commands[name] = logs["command"]
     trace = Trace(t=t, drone_names=names, states=states, extra=extra)
     return trace, errors, commands, lyapunov, yaw_rate, ratio
