@@ -48,5 +48,7 @@ def test_a_flight_outside_a_group_fails_and_is_marked(script):
     assert row["chain"] == "FAIL (outside the set: attitude)"
     assert row["att"].startswith("**")  # above its bound
     assert row["proof"] == "checked, not proven (a)"
-    assert footnotes == {"proof for the 8-state model": "a"}
+    assert footnotes == {
+        "proof for the 8-state model; the rotor-level flight is checked, not proven": "a"
+    }
     assert row["sample V"] == "-" and row["yaw rate rad/s"] == "-"
