@@ -40,7 +40,7 @@ from pydrake.trajectories import PiecewisePolynomial
 from drake_codesign.control.certificate import Certificate
 from drake_codesign.control.modes import MODES
 from drake_codesign.systems.attitude_loop import AttitudeLoop
-from drake_codesign.systems.flight_computer import FlightComputer
+from drake_codesign.systems.flight_computer import HELD_ROWS, FlightComputer
 from drake_codesign.systems.mixer import Mixer
 from drake_codesign.systems.parameters import (
     AttitudeLoopGains,
@@ -144,7 +144,10 @@ def make_uav_closed_loop(
     :func:`~drake_codesign.systems.rigid_body.make_rigid_body_plant`).
     Exported outputs: ``state8`` (8,), ``acceleration`` (3,), ``reference`` (12,), ``command``
     (3,), ``saturation_events`` (1,), and for the full model ``state`` (12,), ``rotor_speeds``
-    (4,), ``clamp_events`` (1,).
+    (4,), ``clamp_events`` (1,); for the fused layout also ``held``
+    (:data:`~drake_codesign.systems.flight_computer.HELD_SIZE`,), the flight computer's command,
+    rotor speeds and counters stacked (:data:`~drake_codesign.systems.flight_computer.HELD_ROWS`),
+    which the fleet's log reads.
 
     ``monitors=False`` (a simulation's fleet, :func:`make_fleet_diagram`): the full model
     without the systems that only feed outputs nothing in the loop reads, the ``state8``
@@ -213,6 +216,8 @@ def make_uav_closed_loop(
         builder.Connect(rotors.GetOutputPort(drive), plant.GetInputPort(drive))
         builder.ExportOutput(rotors.GetOutputPort("rotor_speeds"), "rotor_speeds")
         builder.ExportOutput(rotors.GetOutputPort("clamp_events"), "clamp_events")
+        if rotors.HasOutputPort("held"):  # the fused flight computer's held values, stacked
+            builder.ExportOutput(rotors.GetOutputPort("held"), "held")
     if plant.HasInputPort("wind"):
         builder.ExportInput(plant.GetInputPort("wind"), "wind")
     if plant.HasOutputPort("acceleration"):
@@ -298,7 +303,15 @@ def _add_log(
     rows, logged = {}, []
     for uav_name, uav in uavs.items():
         rows[uav_name] = {}
+        if uav.HasOutputPort("held"):  # command and rotor speeds: rows of the held values
+            start = sum(output.size() for output in logged)
+            logged.append(uav.GetOutputPort("held"))
+            for port in ("command", "rotor_speeds"):
+                held = HELD_ROWS[port]
+                rows[uav_name][port] = slice(start + held.start, start + held.stop)
         for port in LOGGED_PORTS:
+            if port in rows[uav_name]:
+                continue
             if port == "state8" and "state" in rows[uav_name]:
                 rows[uav_name][port] = rows[uav_name]["state"].start + np.array(FULL_TO_IDEAL)
                 continue

@@ -47,13 +47,26 @@ _SUCCEEDED = EventStatus.Succeeded()
 """Every sample's status (one object: building it costs a pybind call per sample)."""
 
 
-def _count(discrete_state, index: int) -> None:
-    """Adds one to the (1,) counter in discrete-state group ``index`` (inside an update).
+HELD_ROWS = {
+    "command": slice(0, 3),
+    "rotor_speeds": slice(3, 7),
+    "saturation_events": slice(7, 8),
+    "clamp_events": slice(8, 9),
+}
+"""Rows of the flight computer's ``held`` output (:data:`HELD_SIZE`,) that each of its output
+ports of that name copies."""
+HELD_SIZE = 9
+_COMMAND_AND_SPEEDS = slice(0, 7)
+_SATURATIONS, _CLAMPS = HELD_ROWS["saturation_events"].start, HELD_ROWS["clamp_events"].start
 
-    Through the group's mutable numpy view: one pybind crossing instead of the three of
-    :func:`~drake_codesign.systems.counters.count_event` (this runs in every clipped sample).
-    """
-    discrete_state.get_mutable_value(index)[0] += 1.0
+
+def _count(held: np.ndarray, clipped: bool, clamped: bool) -> None:
+    """Adds one to the held group's (``held``, its mutable view inside an update) saturation
+    counter if ``clipped`` and to its clamp counter if ``clamped``."""
+    if clipped:
+        held[_SATURATIONS] += 1.0
+    if clamped:
+        held[_CLAMPS] += 1.0
 
 
 class FlightComputer(LeafSystem):
@@ -82,6 +95,11 @@ class FlightComputer(LeafSystem):
             QuadrotorPlant (:func:`~drake_codesign.systems.rigid_body.drake_rotor_inputs`):
             its input, held with them (a separate system squaring them cost a Python
             callback per step, about a tenth of a step).
+        held: (:data:`HELD_SIZE`,) the four above it, stacked (:data:`HELD_ROWS`): one
+            discrete-state group, which the fleet's log reads (those four ports copy their
+            rows of it in a Python callback, for a reader other than the log). One group
+            written in one update instead of four, each of them updated and invalidated by
+            Drake at every step, cost less (measured, analysis/bench_sim.py).
     """
 
     def __init__(
@@ -92,17 +110,22 @@ class FlightComputer(LeafSystem):
         timing: ControlTiming,
     ):
         super().__init__()
-        if MODES[certificate.mode].rigid_body:  # the certified law from the plant state
-            self._declare_rate_law(certificate, parameters, timing)
-            return
-        self._law = ClippedController(certificate)
         self._parameters = parameters
-        self._gains = gains
         self._state_port = self.DeclareVectorInputPort("plant_state", 12)
         self._reference_port = self.DeclareVectorInputPort("reference", 12)
-        self._command = self.DeclareDiscreteState(np.array(self._law.hover_command))
-        self._saturations = self.DeclareDiscreteState(1)
-        self._declare_rotor_outputs(parameters)
+        if MODES[certificate.mode].rigid_body:  # the certified law from the plant state
+            if timing.tracking_period != timing.attitude_period:
+                raise ValueError("a flat-rate certificate's law runs at one period (both equal)")
+            self._rate_law = RateLaw(certificate, parameters)
+            self._snap_port = self.DeclareVectorInputPort("snap", 3)
+            self._declare_held(np.zeros(3), parameters)
+            self.DeclarePeriodicDiscreteUpdateEvent(
+                timing.attitude_period, 0.0, self._sample_rate_law
+            )
+            return
+        self._law = ClippedController(certificate)
+        self._gains = gains
+        self._declare_held(np.array(self._law.hover_command), parameters)
         if timing.tracking_period == timing.attitude_period:
             self.DeclarePeriodicDiscreteUpdateEvent(timing.attitude_period, 0.0, self._sample)
         else:
@@ -112,30 +135,27 @@ class FlightComputer(LeafSystem):
             self.DeclarePeriodicDiscreteUpdateEvent(timing.attitude_period, 0.0, self._sample_mixer)
         self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
 
-    def _declare_rotor_outputs(self, parameters: QuadrotorParameters) -> None:
-        """The held rotor speeds and clamp counter, and the outputs of every held group."""
+    def _declare_held(self, command: np.ndarray, parameters: QuadrotorParameters) -> None:
+        """The held group (:data:`HELD_SIZE`: ``command`` (3,) and hover speeds to start),
+        the held rotor inputs, and the output ports."""
         hover = np.full(4, parameters.hover_rotor_speed)
-        self._rotor_speeds = self.DeclareDiscreteState(hover)
-        self._clamps = self.DeclareDiscreteState(1)
+        self._held = self.DeclareDiscreteState(np.concatenate([command, hover, [0.0, 0.0]]))
         self._rotor_inputs = self.DeclareDiscreteState(drake_rotor_inputs(hover.tolist()))
-        self.DeclareStateOutputPort("command", self._command)
-        self.DeclareStateOutputPort("saturation_events", self._saturations)
-        self.DeclareStateOutputPort("rotor_speeds", self._rotor_speeds)
-        self.DeclareStateOutputPort("clamp_events", self._clamps)
+        self.DeclareStateOutputPort("held", self._held)
         self.DeclareStateOutputPort("rotor_inputs", self._rotor_inputs)
+        held_ticket = {self.discrete_state_ticket(self._held)}
+        for name, rows in HELD_ROWS.items():
+            self.DeclareVectorOutputPort(
+                name, rows.stop - rows.start, self._held_rows_calc(rows), held_ticket
+            )
 
-    def _declare_rate_law(self, certificate, parameters, timing: ControlTiming) -> None:
-        if timing.tracking_period != timing.attitude_period:
-            raise ValueError("a flat-rate certificate's law runs at one period (both equal)")
-        self._rate_law = RateLaw(certificate, parameters)
-        self._parameters = parameters
-        self._state_port = self.DeclareVectorInputPort("plant_state", 12)
-        self._reference_port = self.DeclareVectorInputPort("reference", 12)
-        self._snap_port = self.DeclareVectorInputPort("snap", 3)
-        self._command = self.DeclareDiscreteState(3)
-        self._saturations = self.DeclareDiscreteState(1)
-        self._declare_rotor_outputs(parameters)
-        self.DeclarePeriodicDiscreteUpdateEvent(timing.attitude_period, 0.0, self._sample_rate_law)
+    def _held_rows_calc(self, rows: slice):
+        """The calc of an output port that copies ``rows`` of the held group."""
+
+        def calc(context, output) -> None:
+            output.SetFromVector(context.get_discrete_state(self._held).value()[rows])
+
+        return calc
 
     def _sample_rate_law(self, context, discrete_state) -> EventStatus:
         """Flat-rate sample: feedback, wrench and rotor speeds from the state at the sample."""
@@ -144,67 +164,64 @@ class FlightComputer(LeafSystem):
             self._reference_port.Eval(context).tolist(),
             self._snap_port.Eval(context).tolist(),
         )
-        discrete_state.set_value(self._command, np.array(feedback))
         speeds, clamped = mix(wrench, self._parameters)
-        self._hold(speeds, discrete_state)
-        if clipped:
-            _count(discrete_state, self._saturations)
-        if clamped:
-            _count(discrete_state, self._clamps)
+        held = discrete_state.get_mutable_value(self._held)
+        held[_COMMAND_AND_SPEEDS] = feedback + speeds
+        _count(held, clipped, clamped)
+        self._hold_rotor_inputs(speeds, discrete_state)
         return _SUCCEEDED
 
-    def _hold_command(self, state: list[float], context, discrete_state) -> bool:
-        """Outer sample for plant ``state`` (12,): holds the clipped command; True if clipped."""
-        command, clipped = self._law(
-            _select_state8(state), self._reference_port.Eval(context).tolist()
-        )
-        discrete_state.set_value(self._command, np.array(command))
-        return clipped
+    def _command(self, state: list[float], context) -> tuple[list[float], bool]:
+        """Outer sample for plant ``state`` (12,): the clipped command (3,), whether clipped."""
+        return self._law(_select_state8(state), self._reference_port.Eval(context).tolist())
 
-    def _hold_rotor_speeds(self, state: list[float], command: list[float], discrete_state) -> bool:
-        """Inner sample: holds the mixed rotor speeds; True if clamped.
+    def _rotor_speeds(self, state: list[float], command: list[float]) -> tuple[list[float], bool]:
+        """Inner sample: the mixed rotor speeds (4,) rad/s, whether clamped.
 
         For plant ``state`` (12,) and the ``command`` (3,) held before the sample.
         """
-        wrench = attitude_wrench(state, command, self._parameters, self._gains)
-        speeds, clamped = mix(wrench, self._parameters)
-        self._hold(speeds, discrete_state)
-        return clamped
+        return mix(attitude_wrench(state, command, self._parameters, self._gains), self._parameters)
 
-    def _hold(self, speeds: list[float], discrete_state) -> None:
-        """Holds the rotor speeds (4,) rad/s and the plant's input made of them.
+    def _hold_rotor_inputs(self, speeds: list[float], discrete_state) -> None:
+        """Holds the plant's input made of the rotor speeds (4,) rad/s.
 
-        Every held value goes to ``set_value`` as a numpy array: a list costs pybind's
-        list-to-Eigen conversion, 2.5 us per call against 1.3 us for building the array and
-        passing it (measured; three calls per UAV and step, the same floats).
+        As a numpy array: a list costs pybind's list-to-Eigen conversion, 2.5 us per call
+        against 1.3 us for building the array and passing it (measured; the same floats).
         """
-        discrete_state.set_value(self._rotor_speeds, np.array(speeds))
         discrete_state.set_value(self._rotor_inputs, np.array(drake_rotor_inputs(speeds)))
 
     def _initialize(self, context, discrete_state) -> EventStatus:
-        self._hold_command(self._state_port.Eval(context).tolist(), context, discrete_state)
+        command, _ = self._command(self._state_port.Eval(context).tolist(), context)
+        discrete_state.get_mutable_value(self._held)[HELD_ROWS["command"]] = command
         return _SUCCEEDED
 
     def _sample(self, context, discrete_state) -> EventStatus:
         """Inner and outer sample at once; ``discrete_state`` starts as a copy of the state."""
         state = self._state_port.Eval(context).tolist()
-        held_command = discrete_state.value(self._command).tolist()  # read before it is replaced
-        if self._hold_rotor_speeds(state, held_command, discrete_state):
-            _count(discrete_state, self._clamps)
-        if self._hold_command(state, context, discrete_state):
-            _count(discrete_state, self._saturations)
+        held = discrete_state.get_mutable_value(self._held)
+        held_command = held[HELD_ROWS["command"]].tolist()  # read before it is replaced
+        speeds, clamped = self._rotor_speeds(state, held_command)
+        command, clipped = self._command(state, context)
+        held[_COMMAND_AND_SPEEDS] = command + speeds
+        _count(held, clipped, clamped)
+        self._hold_rotor_inputs(speeds, discrete_state)
         return _SUCCEEDED
 
     def _sample_controller(self, context, discrete_state) -> EventStatus:
-        if self._hold_command(self._state_port.Eval(context).tolist(), context, discrete_state):
-            _count(discrete_state, self._saturations)
+        command, clipped = self._command(self._state_port.Eval(context).tolist(), context)
+        held = discrete_state.get_mutable_value(self._held)
+        held[HELD_ROWS["command"]] = command
+        _count(held, clipped, False)
         return _SUCCEEDED
 
     def _sample_mixer(self, context, discrete_state) -> EventStatus:
         # From the context: an outer sample at the same time may already have replaced the
         # command in discrete_state.
-        held_command = context.get_discrete_state(self._command).value().tolist()
+        held_command = context.get_discrete_state(self._held).value()[HELD_ROWS["command"]]
         state = self._state_port.Eval(context).tolist()
-        if self._hold_rotor_speeds(state, held_command, discrete_state):
-            _count(discrete_state, self._clamps)
+        speeds, clamped = self._rotor_speeds(state, held_command.tolist())
+        held = discrete_state.get_mutable_value(self._held)
+        held[HELD_ROWS["rotor_speeds"]] = speeds
+        _count(held, False, clamped)
+        self._hold_rotor_inputs(speeds, discrete_state)
         return _SUCCEEDED
