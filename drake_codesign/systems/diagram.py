@@ -55,11 +55,7 @@ from drake_codesign.systems.quadrotor import (
     rigid_body_derivatives,
     rotor_wrench,
 )
-from drake_codesign.systems.reference import (
-    make_reference_source,
-    on_sample_grid,
-    reference_values,
-)
+from drake_codesign.systems.reference import make_reference_source, on_sample_grid
 from drake_codesign.systems.rigid_body import linear_acceleration, make_rigid_body_plant
 from drake_codesign.systems.tracking_controller import TrackingController
 
@@ -70,12 +66,9 @@ RIGID_BODIES = ("drake", "python")
 """Full model's plant: Drake's C++ QuadrotorPlant with our wind and rotors
 (:func:`~drake_codesign.systems.rigid_body.make_rigid_body_plant`, the default) or the
 Python :class:`~drake_codesign.systems.quadrotor.QuadrotorPlant` (same ODE, slower)."""
-LOGGED_PORTS = ("state", "state8", "command", "rotor_speeds")
+LOGGED_PORTS = ("state", "state8", "reference", "command", "rotor_speeds")
 """Output ports of a UAV subdiagram that :func:`make_fleet_diagram` logs every log period (those
-the UAV has): with the reference, what the traces and the tracking errors need. The reference
-is not logged: :meth:`FleetLog.read` computes it at the logged times from the trajectory its
-source flew (:func:`~drake_codesign.systems.reference.reference_values`, the same floats);
-logging it cost the simulation at every step. A full-state UAV's ``state8`` is
+the UAV has): what the traces and the tracking errors need. A full-state UAV's ``state8`` is
 read out of the state's rows (:class:`FleetLog`), not logged twice (nor selected by a system:
 :func:`make_uav_closed_loop` with ``monitors=False``). Not the acceleration: the plant
 computes it in Python from its dynamics, and logging it every 0.01 s made a 4-UAV flight
@@ -107,16 +100,6 @@ class FlightStack:
     timing: ControlTiming = ControlTiming()
     layout: str = "fused"
     rigid_body: str = "drake"
-
-
-def flown_reference(trajectory: PiecewisePolynomial, stack: FlightStack) -> PiecewisePolynomial:
-    """The position trajectory (3x1) a UAV's ``reference`` source outputs [p, v, a, j] of.
-
-    ``trajectory`` with its breaks on the flight computer's sample instants exactly
-    (:func:`~drake_codesign.systems.reference.on_sample_grid`): a sample at a break reads the
-    new segment (the sampled-data certificates assume snap jumps only at samples).
-    """
-    return on_sample_grid(trajectory, stack.timing.attitude_period)
 
 
 def _selection_matrix() -> np.ndarray:
@@ -164,7 +147,9 @@ def make_uav_closed_loop(
     rigid_body = MODES[stack.certificate.mode].rigid_body
     if rigid_body and (stack.model, stack.layout) != ("full", "fused"):
         raise ValueError("a flat-rate certificate flies the full model in the fused layout")
-    trajectory = flown_reference(trajectory, stack)
+    # Breaks on the flight computer's sample instants exactly: a sample at a break reads the
+    # new segment (the sampled-data certificates assume snap jumps only at samples).
+    trajectory = on_sample_grid(trajectory, stack.timing.attitude_period)
     builder = DiagramBuilder()
     reference = builder.AddNamedSystem("reference", make_reference_source(trajectory))
     if stack.model == "ideal":
@@ -249,28 +234,24 @@ class FleetLog:
         logger: the VectorLogSink.
         rows: UAV name -> logged port name -> the logger's rows holding that port (a slice,
             or for ``state8`` of a full-state UAV the state's rows it selects).
-        references: UAV name -> the trajectory its reference source flew
-            (:func:`flown_reference`), for the ``reference`` read computes.
     """
 
     logger: VectorLogSink
     rows: dict[str, dict[str, slice | np.ndarray]]
-    references: dict[str, PiecewisePolynomial]
 
     def read(self, context) -> tuple[np.ndarray, dict[str, dict[str, np.ndarray]]]:
-        """The samples logged so far in the root ``context``, with each UAV's ``reference``
-        (12, n) at the logged times (the reference source's output there, the same floats).
+        """The samples logged so far in the root ``context``.
 
         Returns:
             sample times (n,) s, and UAV name -> port name -> values (port size, n).
         """
         record = self.logger.FindLog(context)
-        data, times = record.data(), record.sample_times()
-        values = {}
-        for name, ports in self.rows.items():
-            values[name] = {port: data[rows] for port, rows in ports.items()}
-            values[name]["reference"] = reference_values(self.references[name], times)
-        return times, values
+        data = record.data()
+        values = {
+            name: {port: data[rows] for port, rows in ports.items()}
+            for name, ports in self.rows.items()
+        }
+        return record.sample_times(), values
 
 
 @dataclass(frozen=True)
@@ -292,14 +273,9 @@ class Fleet:
         return self.log.read(context)
 
 
-def _add_log(
-    builder: DiagramBuilder,
-    uavs: Mapping[str, Diagram],
-    period: float,
-    references: Mapping[str, PiecewisePolynomial],
-) -> FleetLog:
+def _add_log(builder: DiagramBuilder, uavs: Mapping[str, Diagram], period: float) -> FleetLog:
     """A :class:`FleetLog` named ``log`` of the :data:`LOGGED_PORTS` each UAV has, every
-    ``period`` s, and the UAVs' flown ``references`` (:func:`flown_reference`)."""
+    ``period`` s."""
     rows, logged = {}, []
     for uav_name, uav in uavs.items():
         rows[uav_name] = {}
@@ -327,7 +303,7 @@ def _add_log(
         "log", VectorLogSink(stack_ports.get_output_port().size(), period)
     )
     builder.Connect(stack_ports.get_output_port(), logger.get_input_port())
-    return FleetLog(logger=logger, rows=rows, references=dict(references))
+    return FleetLog(logger=logger, rows=rows)
 
 
 def make_fleet_diagram(
@@ -360,8 +336,7 @@ def make_fleet_diagram(
         if windy:
             wind = builder.AddNamedSystem(f"{name}_wind", TrajectorySource(winds[name]))
             builder.Connect(wind.get_output_port(), uav.GetInputPort("wind"))
-    references = {name: flown_reference(t, stack) for name, t in trajectories.items()}
-    log = _add_log(builder, uavs, period, references)
+    log = _add_log(builder, uavs, period)
     diagram = builder.Build()
     diagram.set_name("fleet")
     return Fleet(diagram=diagram, uavs=uavs, log=log)

@@ -84,27 +84,6 @@ def make_reference_source(trajectory: PiecewisePolynomial) -> TrajectorySource:
     return TrajectorySource(trajectory, output_derivative_order=3)
 
 
-def reference_values(trajectory: PiecewisePolynomial, times: np.ndarray) -> np.ndarray:
-    """(12, n) the output of :func:`make_reference_source` at the n ``times`` (s), the same floats.
-
-    As Drake's ``TrajectorySource``: the position's value and its derivatives made one from
-    the other (the derivative of the derivative), and beyond the trajectory's time span the
-    position held and its derivatives zero (checked bit for bit against the source,
-    tests/test_systems_reference.py). One vectorised evaluation after a flight instead of a
-    logged port: logging the reference every control period cost the simulation at every
-    step.
-    """
-    times = np.asarray(times, dtype=float)
-    rows, derivative = [trajectory.vector_values(times)], trajectory
-    outside = (times < trajectory.start_time()) | (times > trajectory.end_time())
-    for _ in range(3):
-        derivative = derivative.MakeDerivative()
-        values = derivative.vector_values(times)
-        values[:, outside] = 0.0
-        rows.append(values)
-    return np.vstack(rows).reshape(REFERENCE_SIZE, times.shape[0])
-
-
 def rest_to_rest_min_jerk(waypoints: np.ndarray, segment_duration: float) -> PiecewisePolynomial:
     """Minimum-jerk position through ``waypoints`` (K+1, 3), at rest at every waypoint.
 
