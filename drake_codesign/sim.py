@@ -62,6 +62,19 @@ main): 210-301x, 65-77x, 15.6-19.1x wall (main: 186-242x, 49-61x, 7.7-9.6x); 16 
 So the 20x target was reached only by two processes on free cores, not by one process
 (33 us per UAV and step then; 31 us would be needed). In wind 0.3 at load about 1, 4 and
 16 UAVs: 59x and 14.7x wall (main: 36x and 7.4x).
+Then (issue 14's last step, measured 2026-12-22 against main at 355cc08): the flight
+computer passes its held values to ``set_value`` as numpy arrays and holds command, rotor
+speeds and counters in one discrete-state group (``held``, which the log reads): callgrind,
+``AdvanceTo``, 4 UAVs x 2 s calm: 146.4M instructions against main's 174.1M (0.84x; the
+arrays alone 0.92x). bench_sim --sizes 16 --repeats 3 --models full, calm, alternating with
+main three times at load about 4 on the 2 cores: 7.4-10.1x wall (main 6.2-7.5x), 11.2-14.9x
+per CPU second (main 9.3-10.9x; CPU time 0.73-0.83x main's). Whether one process now
+reaches 20x on an idle core was not measured (no idle core during the work); 0.84x of the
+33 us per UAV and step measured before would be 28 us, under the 31 us needed. Measured
+and not kept: the reference not logged but recomputed after the flight from the trajectory
+(the same floats, as ``TrajectorySource``): 0.5 % fewer instructions in ``AdvanceTo``, less
+than the recomputation cost after it (2.6 ms per UAV and 20 s); the held group's four
+copying output ports left out: 0.25 %.
 What is left of a step is
 mostly the FlightComputer's Python update and, in wind, the wind: analysis/ablate_sim.py
 (the fleet in one Diagram, wind 0.3, 4 and 16 UAVs x 4 s, medians of 3) kept 0.36-0.47 of
