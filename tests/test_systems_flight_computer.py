@@ -12,7 +12,7 @@ from test_sim_support import lqr_certificate
 
 from drake_codesign.sim import simulate
 from drake_codesign.systems.attitude_loop import attitude_wrench
-from drake_codesign.systems.flight_computer import FlightComputer
+from drake_codesign.systems.flight_computer import HELD_ROWS, HELD_SIZE, FlightComputer
 from drake_codesign.systems.mixer import mix
 from drake_codesign.systems.parameters import (
     AttitudeLoopGains,
@@ -94,6 +94,22 @@ def test_separate_tracking_and_inner_periods_sample_on_their_own_clocks():
     got = outputs(computer, simulator.get_context())
     assert got["saturation_events"] == [5.0]  # 0, 0.02, ..., 0.08
     assert got["clamp_events"] == [10.0]
+
+
+@pytest.mark.parametrize("timing", [ControlTiming(), ControlTiming(0.02, 0.01)])
+def test_the_held_output_stacks_the_four_held_ports(timing):
+    """The log reads ``held``; the ports command, rotor_speeds and the counters are its rows."""
+    state = np.zeros(12)
+    state[0:3] = [10.0, -10.0, -10.0]  # clipped and clamped: the counters move
+    computer, simulator, _ = make_computer(state, np.zeros(12), timing)
+    simulator.AdvanceTo(0.095)
+    context = simulator.get_context()
+    held = computer.GetOutputPort("held").Eval(context)
+    assert held.shape == (HELD_SIZE,)
+    got = outputs(computer, context)
+    assert got["saturation_events"] == [5.0 if timing.tracking_period == 0.02 else 10.0]
+    for name, rows in HELD_ROWS.items():
+        assert held[rows].tolist() == got[name]
 
 
 @pytest.mark.parametrize("timing", [ControlTiming(), ControlTiming(0.02, 0.01)])
