@@ -67,8 +67,9 @@ computer passes its held values to ``set_value`` as numpy arrays and holds comma
 speeds and counters in one discrete-state group (``held``, which the log reads): callgrind,
 ``AdvanceTo``, 4 UAVs x 2 s calm: 146.4M instructions against main's 174.1M (0.84x; the
 arrays alone 0.92x). bench_sim --sizes 16 --repeats 3 --models full, calm, alternating with
-main three times at load about 4 on the 2 cores: 7.4-10.1x wall (main 6.2-7.5x), 11.2-14.9x
-per CPU second (main 9.3-10.9x; CPU time 0.73-0.83x main's). Whether one process now
+main five times at load about 4 on the 2 cores: 5.0-10.1x wall (main 5.4-8.7x), 10.1-14.9x
+per CPU second (main 9.0-12.9x; CPU time 0.73-0.93x main's, median 0.83x; the wall time was
+lower in four of the five pairs). Whether one process now
 reaches 20x on an idle core was not measured (no idle core during the work); 0.84x of the
 33 us per UAV and step measured before would be 28 us, under the 31 us needed. Measured
 and not kept: the reference not logged but recomputed after the flight from the trajectory
