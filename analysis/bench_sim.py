@@ -35,8 +35,8 @@ one process would need 31 us per UAV and step (33 us measured). After the flight
 held values went into one discrete-state group (:mod:`drake_codesign.sim` docstring), at load
 about 4, alternating five times with the code before: 16 UAVs 5.0-10.1x wall (before
 5.4-8.7x), 0.73-0.93x its CPU time, 0.84x its instructions; not measured on an idle core.
-Where the rest of a step goes: analysis/ablate_sim.py (the FlightComputer's Python update is half or more of it;
-the wind's source, drift and sum the next largest part).
+Where the rest of a step goes: analysis/ablate_sim.py (the FlightComputer's Python update is
+half or more of it; the wind's source, drift and sum the next largest part).
 On a machine shared with other jobs the timings swing by 2x from
 run to run; instruction counts do not: ``valgrind --tool=callgrind
 --collect-atstart=no --toggle-collect='drake::systems::Simulator<double>::AdvanceTo*'``
