@@ -30,6 +30,7 @@ class SparsePolynomial:
     exponents: np.ndarray
     coefficients: np.ndarray
     _max_degree: np.ndarray = field(init=False, repr=False, compare=False)
+    _derivatives: list = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         exponents = np.asarray(self.exponents, dtype=np.int64)
@@ -46,6 +47,7 @@ class SparsePolynomial:
         object.__setattr__(self, "coefficients", coefficients)
         max_degree = exponents.max(axis=0) if exponents.size else np.zeros(exponents.shape[1], int)
         object.__setattr__(self, "_max_degree", max_degree)
+        object.__setattr__(self, "_derivatives", [])  # filled by the first gradient call
 
     @property
     def n_vars(self) -> int:
@@ -80,15 +82,21 @@ class SparsePolynomial:
     def gradient(self, z: np.ndarray) -> np.ndarray:
         """The gradient dp/dz at ``z`` of shape (..., n_vars); returns shape (..., n_vars)."""
         z = np.asarray(z, dtype=float)
-        columns = []
-        for j in range(self.n_vars):
-            active = self.exponents[:, j] > 0
-            reduced = self.exponents[active].copy()
-            scale = reduced[:, j].astype(float)
-            reduced[:, j] -= 1
-            derivative = SparsePolynomial(reduced, self.coefficients[active] * scale)
-            columns.append(np.asarray(derivative(z)))
-        return np.stack(columns, axis=-1)
+        return np.stack([np.asarray(d(z)) for d in self.derivatives()], axis=-1)
+
+    def derivatives(self) -> list[SparsePolynomial]:
+        """dp/dz_j for j = 0..n_vars-1, built once per polynomial and then reused (the
+        verifier and the controller ask for the gradient thousands of times)."""
+        if not self._derivatives:
+            for j in range(self.n_vars):
+                active = self.exponents[:, j] > 0
+                reduced = self.exponents[active].copy()
+                scale = reduced[:, j].astype(float)
+                reduced[:, j] -= 1
+                self._derivatives.append(
+                    SparsePolynomial(reduced, self.coefficients[active] * scale)
+                )
+        return self._derivatives
 
     def to_json(self) -> list[list]:
         """The certificate-file form: ``[[exponents...], coefficient]`` per term."""
