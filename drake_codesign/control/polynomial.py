@@ -79,10 +79,11 @@ class SparsePolynomial:
         value = monomials @ self.coefficients
         return float(value) if np.ndim(value) == 0 else value
 
-    def gradient(self, z: np.ndarray) -> np.ndarray:
-        """The gradient dp/dz at ``z`` of shape (..., n_vars); returns shape (..., n_vars)."""
+    def gradient(self, z: np.ndarray, first: int | None = None) -> np.ndarray:
+        """The gradient dp/dz at ``z`` of shape (..., n_vars); returns shape (..., n_vars), or
+        (..., first) with only the derivatives in the ``first`` variables."""
         z = np.asarray(z, dtype=float)
-        return np.stack([np.asarray(d(z)) for d in self.derivatives()], axis=-1)
+        return np.stack([np.asarray(d(z)) for d in self.derivatives()[:first]], axis=-1)
 
     def derivatives(self) -> list[SparsePolynomial]:
         """dp/dz_j for j = 0..n_vars-1, built once per polynomial and then reused (the

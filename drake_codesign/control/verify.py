@@ -101,6 +101,10 @@ class VerificationReport:
         ]
 
 
+_BATCH_ROWS = 1 << 15
+"""Rows (points x reference vertices) evaluated together by the vectorized checks."""
+
+
 def _box_vertices(bound: float) -> np.ndarray:
     return np.array(list(itertools.product((-bound, bound), repeat=3)))
 
@@ -159,34 +163,52 @@ class _Problem:
         level = values.max(axis=0)
         # Where V is a max, the parts at the level are the active ones (all must decrease).
         active = values >= level - 1e-9 * np.maximum(np.abs(level), 1.0)
-        gradients = [part.gradient(padded)[..., :8] for part in self.parts]
+        gradients = [part.gradient(padded, first=8) for part in self.parts]
+        gusts = [(gradient[:, 3:6] @ self.winds.T).max(axis=1) for gradient in gradients]
         worst = np.full(error.shape[0], -np.inf)
-        candidates = [None] if accelerations is not None else self.accelerations
-        jerk_candidates = [None] if jerks is not None else self.jerks
-        for a, j in itertools.product(candidates, jerk_candidates):
-            a_n = accelerations if a is None else np.broadcast_to(a, (*error.shape[:-1], 3))
-            j_n = jerks if j is None else np.broadcast_to(j, (*error.shape[:-1], 3))
-            inputs = evaluate_controller(self.c, error_to_variables(self.c, error, a_n, j_n))
+        if accelerations is None:
+            references = self._reference_batches(error.shape[0])
+        else:  # one acceleration per point; one jerk per point or every jerk vertex
+            references = [
+                (accelerations[None], self.jerks[:, None] if jerks is None else jerks[None])
+            ]
+        for a_k, j_k in references:
+            k = max(len(a_k), len(j_k))
+            a_kn = np.broadcast_to(a_k, (k, *error.shape[:-1], 3))
+            j_kn = np.broadcast_to(j_k, (k, *error.shape[:-1], 3))
+            error_kn = np.broadcast_to(error, (k, *error.shape))
+            inputs = evaluate_controller(self.c, error_to_variables(self.c, error_kn, a_kn, j_kn))
             calm = error_derivative(
-                self.c.mode, error, inputs, a_n, j_n, np.zeros_like(a_n), self.a
-            )
-            for is_active, gradient in zip(active, gradients, strict=True):
-                base = np.einsum("ni,ni->n", gradient, calm)
-                gust = gradient[:, 3:6] @ self.winds.T  # (n, n_winds)
-                rate = base + gust.max(axis=1)
-                worst = np.maximum(worst, np.where(is_active, rate, -np.inf))
+                self.c.mode, error_kn, inputs, a_kn, j_kn, np.zeros_like(a_kn), self.a
+            )  # (k, n, 8)
+            for is_active, gradient, gust in zip(active, gradients, gusts, strict=True):
+                rate = np.einsum("ni,kni->kn", gradient, calm) + gust
+                worst = np.maximum(worst, np.where(is_active, rate, -np.inf).max(axis=0))
         return worst
+
+    def _reference_batches(self, n: int):
+        """The (acceleration, jerk) vertex pairs of the sampled set in batches of about
+        ``_BATCH_ROWS`` rows for ``n`` points: yields arrays (k, 1, 3), (k, 1, 3)."""
+        pairs = np.array(
+            list(itertools.product(range(len(self.accelerations)), range(len(self.jerks))))
+        )
+        step = max(1, _BATCH_ROWS // max(n, 1))
+        for start in range(0, len(pairs), step):
+            chosen = pairs[start : start + step]
+            yield self.accelerations[chosen[:, 0], None], self.jerks[chosen[:, 1], None]
 
     def input_margin(self, error: np.ndarray) -> np.ndarray:
         """min over references of the distance of the inputs to the bounds: shape (n,)."""
         margin = np.full(error.shape[0], np.inf)
-        for a, j in itertools.product(self.accelerations, self.jerks):
-            a_n = np.broadcast_to(a, (*error.shape[:-1], 3))
-            j_n = np.broadcast_to(j, (*error.shape[:-1], 3))
-            inputs = evaluate_controller(self.c, error_to_variables(self.c, error, a_n, j_n))
-            margin = np.minimum(
-                margin, np.minimum(inputs - self.lower, self.upper - inputs).min(axis=1)
+        for a_k, j_k in self._reference_batches(error.shape[0]):
+            shape = (len(a_k), *error.shape[:-1], 3)
+            error_kn = np.broadcast_to(error, (len(a_k), *error.shape))
+            variables = error_to_variables(
+                self.c, error_kn, np.broadcast_to(a_k, shape), np.broadcast_to(j_k, shape)
             )
+            inputs = evaluate_controller(self.c, variables)
+            distance = np.minimum(inputs - self.lower, self.upper - inputs).min(axis=-1)
+            margin = np.minimum(margin, distance.min(axis=0))
         return margin
 
     def boundary_points(self, directions: np.ndarray) -> np.ndarray:
@@ -410,11 +432,22 @@ def _optimize(problem: _Problem, boundary, derivative, options: VerifyOptions, s
         [(None, None)] * 8 + [(-a_max, a_max)] * 3 * improved + [(-j_max, j_max)] * 3 * improved
     )
 
-    def negative_rate(x):
-        point = problem.boundary_points(x[None, :8])
+    def negative_rates(x: np.ndarray) -> np.ndarray:
+        """-dV/dt at the rows of x (k, 8 + n_extra): shape (k,)."""
+        points = problem.boundary_points(x[:, :8])
         if improved:
-            return -float(problem.worst_derivative(point, x[None, 8:11], x[None, 11:14])[0])
-        return -float(problem.worst_derivative(point)[0])
+            return -problem.worst_derivative(points, x[:, 8:11], x[:, 11:14])
+        return -problem.worst_derivative(points)
+
+    def negative_rate(x: np.ndarray) -> float:
+        return float(negative_rates(x[None])[0])
+
+    def batch_map(fun, xs) -> list[np.ndarray]:
+        """scipy's ``workers``: the finite-difference points of one gradient, evaluated as
+        one batch of ``negative_rates`` (what ``fun``, the wrapped ``negative_rate``, would
+        give point by point; the points and their order are scipy's)."""
+        rows = np.array(list(xs), dtype=float)
+        return [np.atleast_1d(value) for value in negative_rates(rows)] if len(rows) else []
 
     found_points, found_values = [], []
     worst = np.argsort(derivative)[len(derivative) - options.n_optimized :]
@@ -427,7 +460,7 @@ def _optimize(problem: _Problem, boundary, derivative, options: VerifyOptions, s
             start,
             method="L-BFGS-B",
             bounds=bounds,
-            options={"maxiter": options.optimizer_iterations},
+            options={"maxiter": options.optimizer_iterations, "workers": batch_map},
         )
         found_points.append(problem.boundary_points(result.x[None, :8])[0])
         found_values.append(-result.fun)
