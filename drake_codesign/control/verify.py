@@ -157,6 +157,10 @@ class _Problem:
             accelerations: (n, 3) one planned acceleration per point instead of the sampled
                 set (the jerk and wind vertices are still all tried).
             jerks: (n, 3) with ``accelerations``: one planned jerk per point as well.
+
+        The vertex pairs are evaluated together, (k, n) rows at a time (k pairs per batch of
+        at most ``_BATCH_ROWS`` rows); the maximum over them is exact, so only the rounding
+        of the polynomial evaluation's BLAS reductions depends on the batch (~1e-14).
         """
         padded = self._pad(error)
         values = np.stack([np.asarray(part(padded)).reshape(-1) for part in self.parts])
