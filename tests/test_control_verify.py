@@ -175,3 +175,20 @@ def test_improved_inputs_follow_the_reference_feedforward():
     inputs = controller_inputs(c, state, state[:3], state[3:6], a, j)
     expected = [f_ref, c.assumptions.Ix * phi_rate, c.assumptions.Iy * theta_rate]
     np.testing.assert_allclose(inputs, expected, atol=1e-12)
+
+
+def test_a_v_that_is_not_quadratic_is_never_verified():
+    """V = V_paper - c e1^4 has the same first crossings along most rays, but {V <= eta} is
+    unbounded (the quartic wins far out): ray sampling cannot see that, so verify refuses
+    to vouch for any V that is not a homogeneous quadratic (or a max of them)."""
+    certificate = _load("paper")
+    (part,) = polynomial_parts(certificate.V)
+    quartic = np.zeros((1, part.exponents.shape[1]), dtype=int)
+    quartic[0, 0] = 4
+    V = SparsePolynomial(np.vstack([part.exponents, quartic]), np.append(part.coefficients, -1e-6))
+    report = verify_certificate(replace(certificate, V=V), SAMPLING_ONLY)
+    assert not report.passed
+    (shape,) = [c for c in report.checks if c.name.startswith("set shape")]
+    assert not shape.passed
+    assert all(c.passed for c in report.checks if c is not shape)  # only this check sees it
+    assert verify_certificate(certificate, SAMPLING_ONLY).passed  # the quadratic V passes

@@ -12,7 +12,12 @@ What is checked, with the true trigonometric error dynamics of
 * input bounds: the unclipped controller stays inside [input_lower, input_upper] on the
   boundary and on random interior points, for the same reference samples;
 * delta: every sampled point is inside the delta boxes; for a quadratic V the exact
-  extents sqrt(eta (P^-1)_ii) are compared too.
+  extents sqrt(eta (P^-1)_ii) are compared too;
+* set shape: V must be a homogeneous quadratic or a max of them (every shipped and
+  synthesizable certificate): then {V <= eta} is an ellipsoid or an intersection of
+  ellipsoids, bounded (checked exactly) and star-shaped, so the first crossing along a ray
+  is its boundary. Any other V fails this check: its set could be unbounded or in pieces
+  that ray sampling cannot see.
 
 Sampling can refute a certificate, not prove it; a proof is the synthesis' conditions
 (``notes.soundness``). Exit codes of ``drake-codesign verify``: 0 verified, 1 a
@@ -321,7 +326,18 @@ def verify_certificate(
             f"largest sampled |e| {np.round(extent, 4).tolist()}",
         ),
     ]
-    if quadratic:
+    if not quadratic:
+        checks.append(
+            CheckResult(
+                "set shape (V a homogeneous quadratic, or a max of them)",
+                len(problem.parts),
+                -1.0,
+                "V has terms of other degrees: sampling along rays finds only the first "
+                "crossing of V = eta, so it cannot see an unbounded or second piece of "
+                "{V <= eta}; verify vouches for no such set",
+            )
+        )
+    else:
         exact = np.full(8, np.inf)
         for support, block in blocks:
             extents = np.sqrt(certificate.eta * np.diag(np.linalg.inv(block)))
