@@ -70,8 +70,9 @@ arrays alone 0.92x). bench_sim --sizes 16 --repeats 3 --models full, calm, alter
 main five times at load about 4 on the 2 cores: 5.0-10.1x wall (main 5.4-8.7x), 10.1-14.9x
 per CPU second (main 9.0-12.9x; CPU time 0.73-0.93x main's, median 0.83x; the wall time was
 lower in four of the five pairs). Whether one process now
-reaches 20x on an idle core was not measured (no idle core during the work); 0.84x of the
-33 us per UAV and step measured before would be 28 us, under the 31 us needed. Measured
+reaches 20x was measured at the end of the day on an otherwise idle machine: no, 9.9-11.6x
+(1.7-2.0 s for 16 UAVs x 20 s), against 4.5-4.9x for bead9ca's code in the same run; the
+machine ran about 1.8x slower than when the figures above were taken (docs/RESEARCH.md). Measured
 and not kept: the reference not logged but recomputed after the flight from the trajectory
 (the same floats, as ``TrajectorySource``): 0.5 % fewer instructions in ``AdvanceTo``, less
 than the recomputation cost after it (2.6 ms per UAV and 20 s); the held group's four
