@@ -377,25 +377,16 @@ def _validated(key: str, value: Any, source: str) -> Any:
         if value not in MODES:
             raise InputError(source, key, f"expected one of {MODE_NAMES}, got {value!r}")
         return value
-    if key == "model":
-        if value not in MODELS:
-            raise InputError(source, key, f"expected one of {MODELS}, got {value!r}")
-        return value
-    if key == "objective":
-        if value not in OBJECTIVES:
-            raise InputError(source, key, f"expected one of {OBJECTIVES}, got {value!r}")
-        return value
-    if key == "thrust_leak":
-        if value not in THRUST_LEAKS:
-            raise InputError(source, key, f"expected one of {THRUST_LEAKS}, got {value!r}")
-        return value
-    if key == "in_between_bound":
-        if value not in IN_BETWEEN_BOUNDS:
-            raise InputError(source, key, f"expected one of {IN_BETWEEN_BOUNDS}, got {value!r}")
-        return value
-    if key == "solver":
-        if value not in SOLVERS:
-            raise InputError(source, key, f"expected one of {SOLVERS}, got {value!r}")
+    choices = {
+        "model": MODELS,
+        "objective": OBJECTIVES,
+        "thrust_leak": THRUST_LEAKS,
+        "in_between_bound": IN_BETWEEN_BOUNDS,
+        "solver": SOLVERS,
+    }.get(key)
+    if choices is not None:
+        if value not in choices:
+            raise InputError(source, key, f"expected one of {choices}, got {value!r}")
         return value
     if key in ("input_lower", "input_upper"):
         if not (isinstance(value, list) and len(value) == 3):
