@@ -66,7 +66,9 @@ def dask_client(
     if scheduler is not None:
         try:
             connected = Client(scheduler, timeout=timeout or CONNECT_TIMEOUT_S)
-        except (OSError, TimeoutError, ValueError, TypeError) as error:
+        except Exception as error:  # noqa: BLE001 - any failure to connect is the address's
+            # (OSError, TimeoutError, ValueError for a bad address; distributed's own
+            # AssertionError when its IO loop does not start within 10 s on a busy machine)
             raise InputError(
                 "--scheduler", "", f"cannot connect to {scheduler}: {one_reason(error)}"
             ) from None

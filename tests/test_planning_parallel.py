@@ -122,6 +122,23 @@ def test_bad_cluster_options_are_one_line_exit_2_before_any_work(
     assert not out.exists()
 
 
+def test_a_client_that_fails_in_distributed_itself_is_one_line_exit_2(
+    mission_file, tmp_path, capsys, monkeypatch
+):
+    """distributed's Client can fail with its own AssertionError (its IO loop did not start
+    within 10 s on a busy machine; seen once in CI): still one line, exit 2, no traceback."""
+
+    def failing_client(*args, **kwargs):
+        raise AssertionError
+
+    monkeypatch.setattr("distributed.Client", failing_client)
+    out = tmp_path / "out"
+    assert main(["run", str(mission_file), "--out", str(out), "--scheduler", "tcp://x:1"]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert lines == ["error: --scheduler: cannot connect to tcp://x:1: AssertionError"], lines
+    assert not out.exists()
+
+
 @pytest.mark.parametrize("flags", [["--workers", "2", "--scheduler", "x"], ["--workers", "two"]])
 def test_malformed_cluster_flags_are_usage_errors(flags, mission_file, capsys):
     assert main(["plan", str(mission_file), *flags]) == 2
