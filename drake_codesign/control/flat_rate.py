@@ -53,6 +53,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from drake_codesign.control.flat import ratio_rate_bound, tilt_ratio_bound
 from drake_codesign.errors import InputError
 from drake_codesign.vehicle import QuadrotorConstants
 
@@ -271,9 +272,9 @@ def thrust_leak(
       "split" no longer multiplies kappa by alpha, and costs a wider gain interval.
     """
     if model == "tilt":
-        return thrust_deviation * (acceleration / (g - acceleration) + angle_limit) / mass, 0.0
+        return thrust_deviation * tilt_ratio_bound(acceleration, g, angle_limit) / mass, 0.0
     if model == "split":
-        reference = acceleration / (g - acceleration)
+        reference = tilt_ratio_bound(acceleration, g, 0.0)  # |rho_i| <= a / (g - a)
         return thrust_deviation * reference / mass, thrust_deviation / mass
     raise ValueError(f"thrust leak model must be one of {THRUST_LEAKS}, got {model!r}")
 
@@ -356,8 +357,8 @@ def rotor_budget(
     """
     s = law
     low = s.g - acceleration
-    tilt = acceleration / low + angle_limit
-    rate = jerk / low + acceleration * jerk / low**2
+    tilt = tilt_ratio_bound(acceleration, s.g, angle_limit)
+    rate = ratio_rate_bound(acceleration, jerk, s.g)
     accel = ratio_acceleration_bound(acceleration, jerk, snap, s.g)
     W = math.sqrt(2.0) * (rate_limit + rate)
     omega = s.yaw_rate_limit
