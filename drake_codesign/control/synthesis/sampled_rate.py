@@ -267,9 +267,6 @@ def in_between_level(
     eigenvalues, vectors = np.linalg.eigh(P)
     P_half = vectors @ np.diag(np.sqrt(eigenvalues)) @ vectors.T
     P_half_inv = vectors @ np.diag(1.0 / np.sqrt(eigenvalues)) @ vectors.T
-    box = effect_box(block, drift, h)
-    w_norm = max(float(np.linalg.norm(P_half @ w)) for w in box_vertices(box))
-    worst = 0.0
     steps = np.linspace(0.0, h, grid + 1)
     if method == "s-lemma":
         half = h / (2.0 * grid)
@@ -277,26 +274,25 @@ def in_between_level(
             np.stack(box_vertices(effect_box(block, drift, min(s + half, h)))) @ P_half.T
             for s in steps
         ])  # fmt: skip
+    worst = 0.0
     for A, B in block.vertex_matrices():
         closed = A + B @ K[None, :]
         lipschitz = math.exp(h * _p_norm(P_half, P_half_inv, A)) * _p_norm(
             P_half, P_half_inv, closed
         )
+        maps = [  # the flow from the sample in V's unit-ball coordinates, per grid point
+            P_half @ (Ad + Bd @ K[None, :]) @ P_half_inv
+            for Ad, Bd in (hold_map(A, B, s) for s in steps)
+        ]
         if method == "s-lemma":
-            maps = np.stack([
-                P_half @ (Ad + Bd @ K[None, :]) @ P_half_inv
-                for Ad, Bd in (hold_map(A, B, s) for s in steps)
-            ])  # fmt: skip
-            peak = math.sqrt(float(_s_lemma_bounds(maps, corners).max()))
-            worst = max(worst, peak + lipschitz * h / (2.0 * grid))
-            continue
-        peak = 0.0
-        for s in steps:
-            Ad, Bd = hold_map(A, B, s)
-            peak = max(peak, _p_norm(P_half, P_half_inv, Ad + Bd @ K[None, :]))
+            peak = math.sqrt(float(_s_lemma_bounds(np.stack(maps), corners).max()))
+        else:
+            peak = max(float(np.linalg.norm(flow, 2)) for flow in maps)
         worst = max(worst, peak + lipschitz * h / (2.0 * grid))
     if method == "s-lemma":
         return (worst**2) * _ROUND_UP
+    box = effect_box(block, drift, h)
+    w_norm = max(float(np.linalg.norm(P_half @ w)) for w in box_vertices(box))
     return ((worst + w_norm) ** 2) * _ROUND_UP
 
 
