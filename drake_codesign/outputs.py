@@ -84,14 +84,19 @@ def check_output_file(path: str | os.PathLike[str], option: str) -> None:
             return
 
 
+def check_not_a_file(target: str | os.PathLike[str]) -> None:
+    """Raises InputError when the output folder ``target`` exists and is not a folder."""
+    if Path(target).exists() and not Path(target).is_dir():
+        raise InputError(str(target), "", "output path exists and is not a folder")
+
+
 def check_owned(target: Path, owned: Callable[[str], bool]) -> None:
     """Raises InputError when the folder ``target`` holds an entry ``owned`` does not accept,
     or ``target`` exists and is not a folder (so ``plan`` refuses it before planning). A
     missing target passes.
     """
     target = Path(target)
-    if target.exists() and not target.is_dir():
-        raise InputError(str(target), "", "output path exists and is not a folder")
+    check_not_a_file(target)
     if not target.is_dir():
         return
     foreign = sorted(entry.name for entry in target.iterdir() if not owned(entry.name))
@@ -138,8 +143,7 @@ def staged_output(target: Path, owned: Callable[[str], bool] | None = None) -> I
     target = Path(target)
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
-        if target.exists() and not target.is_dir():
-            raise InputError(str(target), "", "output path exists and is not a folder")
+        check_not_a_file(target)
         if owned is not None:
             check_owned(target, owned)
         staging = Path(tempfile.mkdtemp(prefix=f".{target.name}.partial-", dir=target.parent))

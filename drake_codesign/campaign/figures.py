@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from drake_codesign.campaign.folder import FIGURES
 from drake_codesign.campaign.results import ResultsTable
 from drake_codesign.campaign.summary import RATIOS, ratio, sweep_points
 from drake_codesign.viz.figures import save_figure
@@ -153,10 +154,11 @@ def codesign_figure(table: ResultsTable):
 def save_campaign_figures(folder: Path, table: ResultsTable, swept: bool) -> list[Path]:
     """Writes the figures into ``folder`` (atomically); ``codesign.png`` only for a sweep."""
     folder = Path(folder)
+    error_bounds, chain_rate, codesign = FIGURES
     written = [
-        save_figure(error_bound_figure(table), folder / "error_bounds.png"),
-        save_figure(chain_rate_figure(table), folder / "chain_hold_rate.png"),
+        save_figure(error_bound_figure(table), folder / error_bounds),
+        save_figure(chain_rate_figure(table), folder / chain_rate),
     ]
     if swept:
-        written.append(save_figure(codesign_figure(table), folder / "codesign.png"))
+        written.append(save_figure(codesign_figure(table), folder / codesign))
     return written

@@ -27,6 +27,7 @@ from drake_codesign.campaign.results import FlightRow, ResultsWriter, read_resul
 from drake_codesign.campaign.spec import CampaignSpec
 from drake_codesign.control.certificate import Certificate, write_json_atomically
 from drake_codesign.errors import InputError
+from drake_codesign.outputs import check_not_a_file
 
 log = logging.getLogger(__name__)
 
@@ -34,8 +35,9 @@ MANIFEST = "campaign.json"
 RESULTS = "results.csv"
 SUMMARY = "summary.json"
 CERTIFICATES = "certificates"
-WRITTEN = (MANIFEST, SUMMARY, CERTIFICATES, "error_bounds.png", "chain_hold_rate.png",
-           "codesign.png")  # fmt: skip
+FIGURES = ("error_bounds.png", "chain_hold_rate.png", "codesign.png")
+"""The figures' file names (:mod:`drake_codesign.campaign.figures`; codesign: sweeps only)."""
+WRITTEN = (MANIFEST, SUMMARY, CERTIFICATES, *FIGURES)
 """What a new campaign writes besides results.csv; a folder holding one is refused
 without ``--resume`` (its files would be replaced; other files are left alone)."""
 
@@ -63,8 +65,7 @@ class CampaignFolder:
         """
         path = Path(path)
         manifest, results = path / MANIFEST, path / RESULTS
-        if path.exists() and not path.is_dir():
-            raise InputError(str(path), "", "output path exists and is not a folder")
+        check_not_a_file(path)
         if resume:
             return CampaignFolder._reopen(path, spec)
         if results.exists():
