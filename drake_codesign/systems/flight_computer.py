@@ -55,8 +55,8 @@ HELD_ROWS = {
 }
 """Rows of the flight computer's ``held`` output (:data:`HELD_SIZE`,) that each of its output
 ports of that name copies."""
-HELD_SIZE = 9
-_COMMAND_AND_SPEEDS = slice(0, 7)
+HELD_SIZE = max(rows.stop for rows in HELD_ROWS.values())
+_COMMAND_AND_SPEEDS = slice(HELD_ROWS["command"].start, HELD_ROWS["rotor_speeds"].stop)
 _SATURATIONS, _CLAMPS = HELD_ROWS["saturation_events"].start, HELD_ROWS["clamp_events"].start
 
 
