@@ -48,45 +48,9 @@ A fleet's UAV is the design's units and nothing else: reference, flight computer
 holds Drake's rotor inputs with the rotor speeds, so no system squares them), Drake's
 plant (with the wind drift and its sum when windy) and the one log; no state8 selector or
 accelerometer (the log and :func:`~drake_codesign.systems.diagram.logged_acceleration`
-give both). Measured on 2026-12-22 on the shared 2-core
-machine (load 12-22), calm, the bench's tours, CPU time of ``simulate`` (medians of 3,
-alternating with main's code at bead9ca in the same run): 1, 4, 16 UAVs 0.148, 0.567,
-2.32 s (135x, 35x, 8.6x real time per CPU second; about 72 us per UAV and step at every
-fleet size) against main's 0.210, 0.962, 4.88 s (0.70x, 0.59x, 0.48x; main's per-UAV cost
-grew with the fleet: 105 to 152 us). At that load a process got a quarter to a half of a
-core: bench_sim's wall-time real-time factors were 10-13x, 2.6-3.5x, 0.7-1.0x (main:
-6.0-6.5x, 1.3-2.1x, 0.2-0.3x), and 0.9-1.4x for 16 UAVs in 2 processes. When the load
-fell to about 2 (one core mostly free), bench_sim (medians of 3 and 5, alternating with
-main): 210-301x, 65-77x, 15.6-19.1x wall (main: 186-242x, 49-61x, 7.7-9.6x); 16 UAVs in
-2 processes 15.2-22.7x (faster only when the second core was free, once in four runs).
-So the 20x target was reached only by two processes on free cores, not by one process
-(33 us per UAV and step then; 31 us would be needed). In wind 0.3 at load about 1, 4 and
-16 UAVs: 59x and 14.7x wall (main: 36x and 7.4x).
-Then (issue 14's last step, measured 2026-12-22 against main at 355cc08): the flight
-computer passes its held values to ``set_value`` as numpy arrays and holds command, rotor
-speeds and counters in one discrete-state group (``held``, which the log reads): callgrind,
-``AdvanceTo``, 4 UAVs x 2 s calm: 146.4M instructions against main's 174.1M (0.84x; the
-arrays alone 0.92x). bench_sim --sizes 16 --repeats 3 --models full, calm, alternating with
-main five times at load about 4 on the 2 cores: 5.0-10.1x wall (main 5.4-8.7x), 10.1-14.9x
-per CPU second (main 9.0-12.9x; CPU time 0.73-0.93x main's, median 0.83x; the wall time was
-lower in four of the five pairs). Whether one process now
-reaches 20x was measured at the end of the day on an otherwise idle machine: no, 9.9-11.6x
-(1.7-2.0 s for 16 UAVs x 20 s), against 4.5-4.9x for bead9ca's code in the same run; the
-machine ran about 1.8x slower than when the figures above were taken (docs/RESEARCH.md). Measured
-and not kept: the reference not logged but recomputed after the flight from the trajectory
-(the same floats, as ``TrajectorySource``): 0.5 % fewer instructions in ``AdvanceTo``, less
-than the recomputation cost after it (2.6 ms per UAV and 20 s); the held group's four
-copying output ports left out: 0.25 %.
-What is left of a step is
-mostly the FlightComputer's Python update and, in wind, the wind: analysis/ablate_sim.py
-(the fleet in one Diagram, wind 0.3, 4 and 16 UAVs x 4 s, medians of 3) kept 0.36-0.47 of
-the step's CPU time with the law made free, 0.38-0.66 calm (no wind source, drift or sum),
-0.89-0.94 without the log's ports. Instructions (callgrind, ``AdvanceTo`` and, for main,
-its ``ForcedPublish`` calls; 4 UAVs x 1 s calm) fell less than CPU time: 84.2M against
-main's 101.0M, 0.83x (a calm plant as Drake's plant itself, without the Diagram around
-it, saved 0.1 % of them, so it was not kept); the count leaves out main's Python loop
-around its 20 ``AdvanceTo`` calls per UAV and second, and the CPU times were taken with
-the caches shared with other jobs.
+give both).
+Its speed (analysis/bench_sim.py, analysis/ablate_sim.py: where a step goes) is measured
+in docs/RESEARCH.md, "Simulation speed".
 
 Plant: the full model's rigid body is integrated by Drake's C++ ``QuadrotorPlant``
 with our wind, g and rotor numbering around it
