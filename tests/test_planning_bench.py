@@ -97,5 +97,9 @@ def test_bench_planner_compares_serial_and_dask_screening():
     case, starts, screened, serial_s, rho, cont, dask_s, dask_rho, dask_cont, ratio, same = rows[0]
     assert int(starts) == 2 and int(screened) >= 4
     assert float(serial_s) > 0 and float(dask_s) > 0
-    assert float(ratio) == pytest.approx(float(dask_s) / float(serial_s), abs=0.01)
+    # the times are printed to 0.01 s and the ratio (to 0.01) from the unrounded times:
+    # it lies between the ratios of the printed times' rounding interval ends
+    serial, dask = float(serial_s), float(dask_s)
+    low, high = (dask - 0.005) / (serial + 0.005), (dask + 0.005) / max(serial - 0.005, 1e-9)
+    assert low - 0.005 <= float(ratio) <= high + 0.005
     assert (rho, cont, same) == (dask_rho, dask_cont, "yes") and float(rho) > 0
