@@ -6,9 +6,6 @@ tours for --duration seconds; the table gives the median wall time of --repeats
 runs, the real-time factor (simulated s per wall s, whole fleet) and the wall
 time relative to the 1-UAV full-model run measured in the same invocation
 (full model: the fused flight stack, :mod:`drake_codesign.systems.flight_computer`).
-With --separate, full-model rows also time the flight stack wired as three
-systems (controller, attitude loop, mixer; the same flight) instead of the
-fused FlightComputer, and give its wall time over the fused one.
 Full-model rows also fly the old plant (``rigid_body="python"``: the Python
 QuadrotorPlant instead of Drake's C++ one, :mod:`drake_codesign.systems.rigid_body`),
 interleaved with the new runs so both see the same load, and give its real-time
@@ -68,9 +65,6 @@ def main() -> None:
     )
     parser.add_argument("--models", nargs="+", default=["full", "ideal"], help="plant models")
     parser.add_argument(
-        "--separate", action="store_true", help="also time the separate-systems layout (full)"
-    )
-    parser.add_argument(
         "--one-diagram", action="store_true",
         help="also fly each fleet as one Diagram (group_size = its size) for the groups/one column",
     )  # fmt: skip
@@ -98,7 +92,6 @@ def main() -> None:
           f"m/s^2, median of {args.repeats}")  # fmt: skip
     print(f"{'model':<7}{'UAVs':>5}{'wall s':>9}{'x real time':>13}{'(cpu)':>7}{'vs 1 full':>11}"
           + (f"{'old x rt':>10}{'new/old':>9}{'(cpu)':>7}" if args.baseline else "")
-          + (f"{'separate/fused':>16}" if args.separate else "")
           + (f"{'groups/one':>12}{'(cpu)':>7}" if args.one_diagram else "")
           + (f"{f'{args.workers} proc x rt':>13}" if args.workers > 1 else ""))  # fmt: skip
     baseline = None
@@ -112,15 +105,13 @@ def main() -> None:
                 for drone in mission.drones
             }
 
-            variants = {"fused": {"layout": "fused"}}
-            if args.separate and model == "full":
-                variants["separate"] = {"layout": "separate"}
+            variants: dict[str, dict] = {"fused": {}}
             if args.baseline and model == "full":
-                variants["old"] = {"layout": "fused", "rigid_body": "python"}
+                variants["old"] = {"rigid_body": "python"}
             if args.one_diagram:
-                variants["one"] = {"layout": "fused", "group_size": size}
+                variants["one"] = {"group_size": size}
             if args.workers > 1:
-                variants["workers"] = {"layout": "fused", "workers": args.workers}
+                variants["workers"] = {"workers": args.workers}
             walls = {variant: [] for variant in variants}
             cpus = {variant: [] for variant in variants}
             for _ in range(args.repeats):  # interleaved: every variant sees the same load
@@ -143,9 +134,6 @@ def main() -> None:
                     row += f"{args.duration / old:>10.1f}{wall / old:>9.2f}{cpu:>7.2f}"
                 else:
                     row += f"{'-':>10}{'-':>9}{'-':>7}"
-            if args.separate:
-                ratio = statistics.median(walls["separate"]) / wall if "separate" in walls else None
-                row += f"{ratio:>16.2f}" if ratio else f"{'-':>16}"
             if args.one_diagram:
                 one = statistics.median(walls["one"])
                 cpu = statistics.median(cpus["fused"]) / statistics.median(cpus["one"])

@@ -363,7 +363,6 @@ def simulate(
     certificate_source: str = "certificate",
     integrator: str = "runge_kutta2",
     max_step: float | None = None,
-    layout: str = "fused",
     rigid_body: str = "drake",
     group_size: int = FLEET_GROUP_SIZE,
     workers: int = 1,
@@ -386,9 +385,6 @@ def simulate(
         certificate_source: the certificate's name in error messages.
         integrator: Drake integrator scheme (``ResetIntegratorFromFlags`` name).
         max_step: its (maximum) step, s (default: the inner-loop period).
-        layout: full model: ``"fused"`` (one FlightComputer system) or ``"separate"``
-            (controller, attitude loop and mixer as three systems); the same flight
-            (:mod:`drake_codesign.systems.diagram`).
         rigid_body: full model: ``"drake"`` (Drake's C++ QuadrotorPlant with our wind and
             rotors) or ``"python"`` (our QuadrotorPlant); the same ODE
             (:mod:`drake_codesign.systems.rigid_body`).
@@ -430,7 +426,7 @@ def simulate(
     wind_settings = WindSettings(bound=float(wind), seed=seed)
     winds = random_winds(names, wind_settings, duration) if wind > 0 else None
     stack = FlightStack(
-        certificate, model, parameters, gains or AttitudeLoopGains(), timing, layout, rigid_body
+        certificate, model, parameters, gains or AttitudeLoopGains(), timing, rigid_body
     )
     period = log_period(sample_period, timing)
     stride = int(round(sample_period / period))

@@ -3,7 +3,7 @@ recorded (from main's code before the flight stack was sped up), to 1e-9.
 
 Eight short flights of several UAVs on the rotor-level plant (and one on the 8-state model),
 calm and windy, with 8-state certificates of every mode (flat, improved, paper) and a
-flat-rate one, the fused and the separate layouts and a two-rate flight stack: every sampled
+flat-rate one and a two-rate flight stack: every sampled
 trace column (positions, velocities, accelerations, attitude, rotor speeds), the held commands
 and the clip and clamp counters. A change in the flight stack's arithmetic that changes a
 flight shows here.
@@ -49,7 +49,6 @@ class GoldenFlight:
     uavs: int = 3
     spline: str = "min-jerk"
     model: str = "full"
-    layout: str = "fused"
     tracking_period: float = 0.01
 
 
@@ -60,9 +59,9 @@ FLIGHTS = {
     "flat_wind_six": GoldenFlight("flat-map0", 0.3, uavs=6),
     "flat_rate_calm": GoldenFlight("flat-rate-map0-calm", 0.0, spline="min-snap"),
     "flat_rate_wind": GoldenFlight("flat-rate-map0-calm", 0.3, spline="min-snap"),
-    "paper_two_rate_separate_wind": GoldenFlight(
-        "paper", 0.5, uavs=2, layout="separate", tracking_period=0.02
-    ),
+    # Recorded with the flight stack wired as three systems (tests/separate_layout.py), which
+    # flies bit for bit as the flight computer (tests/test_systems_flight_computer.py).
+    "paper_two_rate_separate_wind": GoldenFlight("paper", 0.5, uavs=2, tracking_period=0.02),
     "flat_ideal_wind": GoldenFlight("flat-map0", 0.5, uavs=2, model="ideal"),
 }
 
@@ -81,7 +80,7 @@ def fly(flight: GoldenFlight) -> dict[str, np.ndarray]:
     timing = ControlTiming(tracking_period=flight.tracking_period)
     result = simulate(
         mission, plan, certificate, flight.wind, seed=7, model=flight.model,
-        duration=DURATION, timing=timing, layout=flight.layout,
+        duration=DURATION, timing=timing,
     )  # fmt: skip
     names = mission.drone_names
     arrays = {"states": result.trace.states}

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
+from separate_layout import make_separate_closed_loop
 from test_sim_support import lqr_certificate, square_reference
 
 from drake_codesign.systems.diagram import (
@@ -19,15 +20,15 @@ CERTIFICATE = lqr_certificate()
 
 
 @pytest.mark.parametrize(
-    "layout, subsystems",
+    "build, subsystems",
     [
-        ("separate", ("reference", "controller", "attitude_loop", "mixer", "plant", "state8")),
-        ("fused", ("reference", "flight_computer", "plant", "state8")),
+        (make_separate_closed_loop,
+         ("reference", "controller", "attitude_loop", "mixer", "plant", "state8")),
+        (make_uav_closed_loop, ("reference", "flight_computer", "plant", "state8")),
     ],
-)
-def test_uav_subdiagram_has_named_subsystems_and_ports(layout, subsystems):
-    stack = FlightStack(CERTIFICATE, layout=layout)
-    full = make_uav_closed_loop("uav7", square_reference(), stack)
+)  # fmt: skip
+def test_uav_subdiagram_has_named_subsystems_and_ports(build, subsystems):
+    full = build("uav7", square_reference(), FlightStack(CERTIFICATE))
     assert full.get_name() == "uav7"
     for name in subsystems:
         full.GetSubsystemByName(name)
@@ -40,9 +41,9 @@ def test_uav_subdiagram_has_named_subsystems_and_ports(layout, subsystems):
     assert not ideal.HasOutputPort("rotor_speeds") and ideal.HasOutputPort("state8")
 
 
-def test_unknown_layout_is_refused():
-    with pytest.raises(ValueError, match="layout must be one of"):
-        make_uav_closed_loop("uav7", square_reference(), FlightStack(CERTIFICATE, layout="x"))
+def test_unknown_model_is_refused():
+    with pytest.raises(ValueError, match="model must be one of"):
+        make_uav_closed_loop("uav7", square_reference(), FlightStack(CERTIFICATE, model="x"))
 
 
 def fly(trajectories, model="full", duration=8.0):

@@ -7,6 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
+from separate_layout import flying_separate
 from test_sim_simulate import MISSION
 from test_sim_support import lqr_certificate
 
@@ -114,17 +115,18 @@ def test_the_held_output_stacks_the_four_held_ports(timing):
 
 @pytest.mark.parametrize("timing", [ControlTiming(), ControlTiming(0.02, 0.01)])
 def test_fused_and_separate_layouts_fly_bit_for_bit_alike(timing):
-    """With wind, clipped inputs and clamped rotors: the same flight and the same counters."""
+    """With wind, clipped inputs and clamped rotors: the same flight and the same counters
+    as the three systems of tests/separate_layout.py."""
     assumptions = dataclasses.replace(
         CERTIFICATE.assumptions, input_lower=(4.5, -0.5, -0.5), input_upper=(5.3, 0.5, 0.5)
     )
     tight = dataclasses.replace(CERTIFICATE, assumptions=assumptions)
     legs = np.array([[0, 0, 0], [1.5, 0, 0], [1.5, 1.5, -0.75], [0, 0, 0]])
     plan = {d.name: rest_to_rest_min_jerk(d.start + legs, 2.0) for d in MISSION.drones}
-    fused, separate = (
-        simulate(MISSION, plan, tight, wind=0.5, seed=4, timing=timing, layout=layout)
-        for layout in ("fused", "separate")
-    )
+    fused = simulate(MISSION, plan, tight, wind=0.5, seed=4, timing=timing)
+    with flying_separate() as built:
+        separate = simulate(MISSION, plan, tight, wind=0.5, seed=4, timing=timing)
+    assert built == list(MISSION.drone_names)  # the three-system wiring flew
     assert min(fused.saturation_events.values()) > 0 and min(fused.mixer_clamps.values()) > 0
     assert fused.saturation_events == separate.saturation_events
     assert fused.mixer_clamps == separate.mixer_clamps

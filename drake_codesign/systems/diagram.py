@@ -1,20 +1,16 @@
 """Diagram builders: one closed-loop UAV as a named subdiagram, and a fleet of them with loggers.
 
-One UAV (``model="full"``, ``layout="separate"``)::
-
-    reference -> controller -> attitude_loop -> mixer -> plant
-                     ^              ^                      |
-                     |           plant_state <-------------+
-                     +---- state8 (selector) <-------------+
-
-``layout="fused"`` (the default) replaces controller, attitude_loop and mixer
-by one :class:`~drake_codesign.systems.flight_computer.FlightComputer` that
-samples the same three laws in one update per sample (the same flight, bit for
-bit, with one Python callback per sample instead of three)::
+One UAV (``model="full"``)::
 
     reference -> flight_computer -> plant
                        ^              |
                        +--------------+   (state8 selector: exported output only)
+
+The :class:`~drake_codesign.systems.flight_computer.FlightComputer` samples the tracking
+controller, the attitude loop and the mixer in one update per sample. Wired as three
+systems instead (``controller -> attitude_loop -> mixer``, tests/separate_layout.py, built
+from this module's parts) the flight is the same bit for bit, with three Python callbacks
+per sample instead of one; that wiring is kept as the test's reference only.
 
 ``model="ideal"`` closes the certificate's controller directly around the
 paper's 8-state model (the model the certificate is a proof for), so the two
@@ -39,9 +35,7 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from drake_codesign.control.certificate import Certificate
 from drake_codesign.control.modes import MODES
-from drake_codesign.systems.attitude_loop import AttitudeLoop
 from drake_codesign.systems.flight_computer import HELD_ROWS, FlightComputer
-from drake_codesign.systems.mixer import Mixer
 from drake_codesign.systems.parameters import (
     AttitudeLoopGains,
     ControlTiming,
@@ -61,7 +55,6 @@ from drake_codesign.systems.tracking_controller import TrackingController
 
 MODELS = ("full", "ideal")
 _CALM = (0.0, 0.0, 0.0)
-LAYOUTS = ("fused", "separate")
 RIGID_BODIES = ("drake", "python")
 """Full model's plant: Drake's C++ QuadrotorPlant with our wind and rotors
 (:func:`~drake_codesign.systems.rigid_body.make_rigid_body_plant`, the default) or the
@@ -87,9 +80,6 @@ class FlightStack:
         parameters: vehicle constants of the plant.
         gains: attitude-loop gains (full model only).
         timing: sample periods of the controller and the attitude loop.
-        layout: full model only: ``"fused"`` (one FlightComputer system) or ``"separate"``
-            (TrackingController, AttitudeLoop and Mixer wired as three systems); both fly
-            the same.
         rigid_body: full model only: the plant's implementation, one of :data:`RIGID_BODIES`.
     """
 
@@ -98,7 +88,6 @@ class FlightStack:
     parameters: QuadrotorParameters = QuadrotorParameters()
     gains: AttitudeLoopGains = AttitudeLoopGains()
     timing: ControlTiming = ControlTiming()
-    layout: str = "fused"
     rigid_body: str = "drake"
 
 
@@ -118,91 +107,125 @@ def make_uav_closed_loop(
 ) -> Diagram:
     """The closed loop of one UAV tracking the position ``trajectory`` (3x1), named ``name``.
 
-    Subsystems: ``reference``, ``plant``, and ``controller`` (ideal model),
-    ``state8`` + ``flight_computer`` (full, fused) or ``state8`` + ``controller``,
-    ``attitude_loop``, ``mixer`` (full, separate).
+    Subsystems: ``reference``, ``plant``, and ``controller`` (ideal model) or
+    ``state8`` + ``flight_computer`` (full).
     Exported input: ``wind`` (3,) m/s^2, optional; except for the full model's default
     ``rigid_body="drake"`` plant, whose wind must be connected, and which has no wind input
     when ``wind`` is False (a calm flight: the plant then integrates no wind drift, see
     :func:`~drake_codesign.systems.rigid_body.make_rigid_body_plant`).
     Exported outputs: ``state8`` (8,), ``acceleration`` (3,), ``reference`` (12,), ``command``
     (3,), ``saturation_events`` (1,), and for the full model ``state`` (12,), ``rotor_speeds``
-    (4,), ``clamp_events`` (1,); for the fused layout also ``held``
+    (4,), ``clamp_events`` (1,) and ``held``
     (:data:`~drake_codesign.systems.flight_computer.HELD_SIZE`,), the flight computer's command,
     rotor speeds and counters stacked (:data:`~drake_codesign.systems.flight_computer.HELD_ROWS`),
     which the fleet's log reads.
 
     ``monitors=False`` (a simulation's fleet, :func:`make_fleet_diagram`): the full model
     without the systems that only feed outputs nothing in the loop reads, the ``state8``
-    selector of the fused layout and Drake's plant's accelerometer, hence without the
-    ``state8`` and ``acceleration`` outputs; the log reads state8 out of the state's rows
-    and the trace's accelerations are computed from the log (:func:`logged_acceleration`).
+    selector and Drake's plant's accelerometer, hence without the ``state8`` and
+    ``acceleration`` outputs; the log reads state8 out of the state's rows and the trace's
+    accelerations are computed from the log (:func:`logged_acceleration`).
     Each leaf system costs Drake's simulator bookkeeping at every step even when nothing
     evaluates it: the two cost about a tenth of a step (measured, 4 UAVs calm).
     """
     if stack.model not in MODELS:
         raise ValueError(f"model must be one of {MODELS}, got {stack.model!r}")
-    if stack.layout not in LAYOUTS:
-        raise ValueError(f"layout must be one of {LAYOUTS}, got {stack.layout!r}")
-    rigid_body = MODES[stack.certificate.mode].rigid_body
-    if rigid_body and (stack.model, stack.layout) != ("full", "fused"):
-        raise ValueError("a flat-rate certificate flies the full model in the fused layout")
+    if MODES[stack.certificate.mode].rigid_body and stack.model != "full":
+        raise ValueError("a flat-rate certificate flies the full model")
+    builder, trajectory, reference = start_closed_loop(trajectory, stack)
+    if stack.model == "ideal":
+        plant = builder.AddNamedSystem("plant", IdealQuadrotor8(stack.parameters))
+        controller = add_tracking_controller(builder, stack, reference)
+        builder.Connect(plant.GetOutputPort("state"), controller.GetInputPort("state8"))
+        builder.Connect(controller.GetOutputPort("command"), plant.GetInputPort("u"))
+        builder.ExportOutput(plant.GetOutputPort("state"), "state8")
+        return finish_closed_loop(builder, name, plant, reference, controller)
+    # The flight computer holds Drake's rotor inputs (its plant squares nothing).
+    rotor_inputs = stack.rigid_body == "drake"
+    plant = add_full_plant(builder, stack, wind, rotor_inputs, monitors)
+    if monitors:
+        add_state8_selector(builder, plant)
+    controller = builder.AddNamedSystem(
+        "flight_computer",
+        FlightComputer(stack.certificate, stack.parameters, stack.gains, stack.timing),
+    )
+    builder.Connect(reference.get_output_port(), controller.GetInputPort("reference"))
+    builder.Connect(plant.GetOutputPort("state"), controller.GetInputPort("plant_state"))
+    if MODES[stack.certificate.mode].needs_snap:  # its law needs the planned snap
+        snap = builder.AddNamedSystem("snap", TrajectorySource(trajectory.derivative(4)))
+        builder.Connect(snap.get_output_port(), controller.GetInputPort("snap"))
+    connect_rotors(builder, controller, plant, "rotor_inputs" if rotor_inputs else "rotor_speeds")
+    builder.ExportOutput(controller.GetOutputPort("held"), "held")
+    return finish_closed_loop(builder, name, plant, reference, controller)
+
+
+def start_closed_loop(
+    trajectory: PiecewisePolynomial, stack: FlightStack
+) -> tuple[DiagramBuilder, PiecewisePolynomial, TrajectorySource]:
+    """A builder with the ``reference`` source of ``trajectory`` (3x1) put on the flight
+    computer's sample grid, and that trajectory: the first part of every UAV closed loop."""
     # Breaks on the flight computer's sample instants exactly: a sample at a break reads the
     # new segment (the sampled-data certificates assume snap jumps only at samples).
     trajectory = on_sample_grid(trajectory, stack.timing.attitude_period)
     builder = DiagramBuilder()
     reference = builder.AddNamedSystem("reference", make_reference_source(trajectory))
-    if stack.model == "ideal":
-        plant = builder.AddNamedSystem("plant", IdealQuadrotor8(stack.parameters))
-        controller = _add_controller(builder, stack, reference)
-        builder.Connect(plant.GetOutputPort("state"), controller.GetInputPort("state8"))
-        builder.Connect(controller.GetOutputPort("command"), plant.GetInputPort("u"))
-        builder.ExportOutput(plant.GetOutputPort("state"), "state8")
-    else:
-        # The fused flight computer holds Drake's rotor inputs (its plant squares nothing).
-        fused_drake = (stack.layout, stack.rigid_body) == ("fused", "drake")
-        plant = builder.AddNamedSystem(
-            "plant",
-            make_rigid_body_plant(
-                stack.parameters, wind, rotor_inputs=fused_drake, accelerometer=monitors
-            )
-            if stack.rigid_body == "drake"
-            else QuadrotorPlant(stack.parameters),
+    return builder, trajectory, reference
+
+
+def add_full_plant(
+    builder: DiagramBuilder, stack: FlightStack, wind: bool, rotor_inputs: bool, monitors: bool
+):
+    """The full model's ``plant`` (:data:`RIGID_BODIES`), its ``state`` output exported.
+
+    Args:
+        wind: the plant has a wind input (Drake's plant; the Python one always has one).
+        rotor_inputs: Drake's plant takes the squared rotor speeds (``rotor_inputs``) instead
+            of the speeds.
+        monitors: Drake's plant has its accelerometer (the ``acceleration`` output).
+    """
+    plant = builder.AddNamedSystem(
+        "plant",
+        make_rigid_body_plant(
+            stack.parameters, wind, rotor_inputs=rotor_inputs, accelerometer=monitors
         )
-        builder.ExportOutput(plant.GetOutputPort("state"), "state")
-        if monitors or stack.layout == "separate":  # the separate controller reads state8
-            selector = builder.AddNamedSystem("state8", MatrixGain(_selection_matrix()))
-            builder.Connect(plant.GetOutputPort("state"), selector.get_input_port())
-            builder.ExportOutput(selector.get_output_port(), "state8")
-        if stack.layout == "fused":
-            controller = builder.AddNamedSystem(
-                "flight_computer",
-                FlightComputer(stack.certificate, stack.parameters, stack.gains, stack.timing),
-            )
-            builder.Connect(reference.get_output_port(), controller.GetInputPort("reference"))
-            builder.Connect(plant.GetOutputPort("state"), controller.GetInputPort("plant_state"))
-            if MODES[stack.certificate.mode].needs_snap:  # its law needs the planned snap
-                snap = builder.AddNamedSystem("snap", TrajectorySource(trajectory.derivative(4)))
-                builder.Connect(snap.get_output_port(), controller.GetInputPort("snap"))
-            rotors = controller
-        else:
-            controller = _add_controller(builder, stack, reference)
-            attitude = builder.AddNamedSystem(
-                "attitude_loop", AttitudeLoop(stack.parameters, stack.gains)
-            )
-            rotors = builder.AddNamedSystem(
-                "mixer", Mixer(stack.parameters, stack.timing.attitude_period)
-            )
-            builder.Connect(selector.get_output_port(), controller.GetInputPort("state8"))
-            builder.Connect(plant.GetOutputPort("state"), attitude.GetInputPort("plant_state"))
-            builder.Connect(controller.GetOutputPort("command"), attitude.GetInputPort("command"))
-            builder.Connect(attitude.GetOutputPort("wrench"), rotors.GetInputPort("wrench"))
-        drive = "rotor_inputs" if fused_drake else "rotor_speeds"
-        builder.Connect(rotors.GetOutputPort(drive), plant.GetInputPort(drive))
-        builder.ExportOutput(rotors.GetOutputPort("rotor_speeds"), "rotor_speeds")
-        builder.ExportOutput(rotors.GetOutputPort("clamp_events"), "clamp_events")
-        if rotors.HasOutputPort("held"):  # the fused flight computer's held values, stacked
-            builder.ExportOutput(rotors.GetOutputPort("held"), "held")
+        if stack.rigid_body == "drake"
+        else QuadrotorPlant(stack.parameters),
+    )
+    builder.ExportOutput(plant.GetOutputPort("state"), "state")
+    return plant
+
+
+def add_state8_selector(builder: DiagramBuilder, plant) -> MatrixGain:
+    """The ``state8`` selector of the full plant's state, its output exported as ``state8``."""
+    selector = builder.AddNamedSystem("state8", MatrixGain(_selection_matrix()))
+    builder.Connect(plant.GetOutputPort("state"), selector.get_input_port())
+    builder.ExportOutput(selector.get_output_port(), "state8")
+    return selector
+
+
+def connect_rotors(builder: DiagramBuilder, rotors, plant, drive: str) -> None:
+    """``rotors``' ``drive`` output (rotor speeds or their squares) into the plant; its
+    ``rotor_speeds`` and ``clamp_events`` exported."""
+    builder.Connect(rotors.GetOutputPort(drive), plant.GetInputPort(drive))
+    builder.ExportOutput(rotors.GetOutputPort("rotor_speeds"), "rotor_speeds")
+    builder.ExportOutput(rotors.GetOutputPort("clamp_events"), "clamp_events")
+
+
+def add_tracking_controller(
+    builder: DiagramBuilder, stack: FlightStack, reference
+) -> TrackingController:
+    """Adds the ``controller`` (TrackingController) fed by ``reference``; state8 left open."""
+    controller = builder.AddNamedSystem(
+        "controller", TrackingController(stack.certificate, stack.timing.tracking_period)
+    )
+    builder.Connect(reference.get_output_port(), controller.GetInputPort("reference"))
+    return controller
+
+
+def finish_closed_loop(builder: DiagramBuilder, name: str, plant, reference, controller) -> Diagram:
+    """Exports the outputs every UAV closed loop has (wind input where the plant has one,
+    ``acceleration`` where it has it, ``reference``, the controller's ``command`` and
+    ``saturation_events``) and builds the Diagram named ``name``."""
     if plant.HasInputPort("wind"):
         builder.ExportInput(plant.GetInputPort("wind"), "wind")
     if plant.HasOutputPort("acceleration"):
@@ -213,15 +236,6 @@ def make_uav_closed_loop(
     diagram = builder.Build()
     diagram.set_name(name)
     return diagram
-
-
-def _add_controller(builder: DiagramBuilder, stack: FlightStack, reference) -> TrackingController:
-    """Adds the ``controller`` (TrackingController) fed by ``reference``; state8 left open."""
-    controller = builder.AddNamedSystem(
-        "controller", TrackingController(stack.certificate, stack.timing.tracking_period)
-    )
-    builder.Connect(reference.get_output_port(), controller.GetInputPort("reference"))
-    return controller
 
 
 @dataclass(frozen=True)

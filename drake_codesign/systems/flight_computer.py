@@ -4,13 +4,14 @@ Wired as separate systems (:class:`~.tracking_controller.TrackingController`
 -> :class:`~.attitude_loop.AttitudeLoop` -> :class:`~.mixer.Mixer`), the flight
 stack costs three Python callbacks per UAV and sample, plus the port reads and
 writes between them; in a simulation, where a Python callback costs about as
-much as the arithmetic it runs, that is about a fifth of a full-model step
-(analysis/bench_sim.py --separate). :class:`FlightComputer` samples the same
-three laws (:class:`~.tracking_controller.ClippedController`,
+much as the arithmetic it runs, that was about a fifth of a full-model step
+(measured when the simulator could still fly them). :class:`FlightComputer` samples
+the same three laws (:class:`~.tracking_controller.ClippedController`,
 :func:`~.attitude_loop.attitude_wrench`, :func:`~.mixer.mix`) in one periodic
 update per sample, with the same sample-and-hold semantics, so a Diagram with
-it flies bit for bit the same as one with the separate systems
-(tests/test_systems_flight_computer.py).
+it flies bit for bit the same as one with the separate systems (the simulator
+flies only the flight computer; tests/separate_layout.py keeps the three-system
+wiring as the reference of tests/test_systems_flight_computer.py).
 
 Semantics (those of Drake discrete updates that share a sample time): every law
 sees the values from before the sample. An inner (attitude-loop) sample mixes
