@@ -66,7 +66,10 @@ from pydrake.symbolic import Polynomial, Variables
 from drake_codesign.control import flat
 from drake_codesign.control.synthesis import engine
 from drake_codesign.control.synthesis.engine import StepReport, SynthesisError, describe_status
-from drake_codesign.control.synthesis.lmi import golden_section_argmax, refined_multipliers
+from drake_codesign.control.synthesis.multiplier_search import (
+    golden_section_argmax,
+    refined_multipliers,
+)
 from drake_codesign.control.synthesis.settings import SynthesisSettings
 from drake_codesign.control.synthesis.uncertain_model import (
     InconsistentLimitsError,
@@ -427,7 +430,7 @@ def _shrunk_to_pass(block: AxisBlock, P: np.ndarray, K: np.ndarray) -> tuple[np.
 
 def search_multipliers(block, grid, solve, shrink, max_pole_radius, progress) -> dict | None:
     """The best candidate of one block over the multiplier ``grid``, then refined around the
-    best (:func:`~drake_codesign.control.synthesis.lmi.refined_multipliers`).
+    best (:func:`~drake_codesign.control.synthesis.multiplier_search.refined_multipliers`).
 
     Args:
         block: the block (an :class:`AxisBlock` or a rate block: what ``shrink`` and

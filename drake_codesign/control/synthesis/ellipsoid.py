@@ -1,26 +1,35 @@
 """SOS synthesis of the tracking controller and its invariant set (paper Sec. V).
 
+One ellipsoid V = e' P e <= 1 and a linear feedback u_fb = K e for the polytopic models of
+:mod:`drake_codesign.control.synthesis.uncertain_model` (``sector``: a proof for the true
+dynamics; ``hover``: numerically checked only). It is also the convex start of the paper
+program (:func:`drake_codesign.control.synthesis.paper_program.initial_candidate`).
+
 The bilinear problem (V and the controller/multipliers multiply each other) is solved as
 in the paper by the alternating direction algorithm (Smith, Yin, Arcak, CDC 2019):
 
-1. :func:`initial_step` -- a convex start: with Q = P^-1 and Y = K Q the conditions of
-   :mod:`drake_codesign.control.synthesis.lmi` become jointly linear in (Q, Y) for one common
-   multiplier lam, which is found by a 1-D search.
+1. :func:`initial_step` -- a convex start: with e = Q z, Q = P^-1 and Y = K Q the
+   invariance condition is a polynomial in z with coefficients affine in (Q, Y) for one
+   common multiplier lam, which is found by a 1-D search.
 2. :func:`controller_step` -- V fixed: the controller K and one multiplier per vertex,
    maximizing the worst slack t of the vertex conditions.
 3. :func:`lyapunov_step` -- K and the multipliers fixed: V, minimizing the objective
    (log-volume, the largest position bound or the largest bound of all errors) while
    every condition keeps a small margin.
 
+Every invariance condition, ``-dV/dt - lam (V - 1)`` SOS at each vertex (one constant
+multiplier per vertex; for quadratics the S-procedure is lossless), is a polynomial in
+Drake indeterminates stated through :func:`drake_codesign.control.synthesis.engine.add_sos`
+(``NewSosPolynomial``: 9x9 Gram matrices in the basis [1, e], 8 indeterminates, one per
+vertex). The vertex split replaces multipliers in the disturbance and sector variables,
+so the programs stay small. What is not a polynomial condition in e stays a matrix
+inequality (``AddPositiveSemidefiniteConstraint``): the ellipsoid in the slabs of the
+input and attitude bounds (Schur complements) and the pole disk of A + B K.
+
 Steps 2 and 3 alternate until the objective stops improving. Every candidate is
 re-checked with :func:`drake_codesign.control.synthesis.lmi.check_conditions` (numpy, own
 multipliers) before it replaces the last valid one, so a solver failure or an
 inaccurate solution never reaches a certificate.
-
-The degree-2 SOS conditions are passed to the solver as their Gram-matrix LMIs
-(``AddLinearMatrixInequalityConstraint``); the vertex split replaces multipliers in the
-disturbance and sector variables (:mod:`drake_codesign.control.synthesis.uncertain_model`), so the
-programs stay small: 8 indeterminates, 9x9 Gram matrices, one per vertex.
 """
 
 from __future__ import annotations
@@ -33,6 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.solvers import MathematicalProgram, MathematicalProgramResult
+from pydrake.symbolic import Polynomial, Variables
 
 from drake_codesign.control.synthesis import engine
 from drake_codesign.control.synthesis.engine import (
@@ -41,12 +51,8 @@ from drake_codesign.control.synthesis.engine import (
     choose_solvers,
     peak_memory_mib,
 )
-from drake_codesign.control.synthesis.lmi import (
-    ConditionCheck,
-    check_conditions,
-    refined_multipliers,
-    vertex_matrices,
-)
+from drake_codesign.control.synthesis.lmi import ConditionCheck, check_conditions
+from drake_codesign.control.synthesis.multiplier_search import refined_multipliers
 from drake_codesign.control.synthesis.settings import SynthesisSettings
 from drake_codesign.control.synthesis.uncertain_model import UncertainLinearModel, build_model
 
@@ -91,45 +97,63 @@ def objective_value(P: np.ndarray, objective: str) -> float:
     return float(bounds[list(_POSITION)].max() if objective == "position" else bounds.max())
 
 
-def _symmetric_basis(n: int) -> list[np.ndarray]:
-    basis = []
-    for i in range(n):
-        for j in range(i, n):
-            E = np.zeros((n, n))
-            E[i, j] = E[j, i] = 1.0
-            basis.append(E)
-    return basis
-
-
-def _add_affine_lmis(prog: MathematicalProgram, matrices_of, x, n_x: int) -> None:
-    """Adds matrices_of(x) >= 0 for an affine map x -> (n, s, s) of decision variables x."""
-    base = matrices_of(np.zeros(n_x))
-    slopes = []
-    for k in range(n_x):
-        unit = np.zeros(n_x)
-        unit[k] = 1.0
-        slopes.append(matrices_of(unit) - base)
-    slopes = np.array(slopes)  # (n_x, n, s, s)
-    used = np.abs(slopes).reshape(n_x, base.shape[0], -1).max(axis=2) > 0  # (n_x, n)
-    for i in range(base.shape[0]):
-        active = np.flatnonzero(used[:, i])
-        prog.AddLinearMatrixInequalityConstraint(
-            [base[i]] + [slopes[k, i] for k in active], [x[k] for k in active]
-        )
-
-
 def _solve(prog: MathematicalProgram, solvers: list) -> tuple[MathematicalProgramResult, str]:
     """The engine's solve (:func:`drake_codesign.control.synthesis.engine.solve`) at Clarabel's
     default gap tolerance, which this path has always used."""
     return engine.solve(prog, solvers, gap_tolerance=_GAP_TOLERANCE)
 
 
-def _bound_lmi(n: int, index: int, bound_sq: float) -> np.ndarray:
-    """[[P, e_i], [e_i', bound_sq]] with P = 0: the constant part of a Schur bound."""
-    M = np.zeros((n + 1, n + 1))
-    M[index, n] = M[n, index] = 1.0
+def _flows(closed: np.ndarray, x: np.ndarray, model: UncertainLinearModel) -> list[np.ndarray]:
+    """de/dt = closed_i x + d_j at every vertex (i, j), model-major: (8,) symbolic each.
+
+    Args:
+        closed: (n_models, 8, 8) A_i + B_i K (x = e) or A_i Q + B_i Y (x = z, e = Q z).
+        x: (8,) the indeterminates.
+    """
+    linear = [closed_i @ x for closed_i in closed]
+    return [flow + d for flow in linear for d in model.disturbances]
+
+
+def invariance_polynomials(
+    x: np.ndarray, gradient: np.ndarray, V, flows: list[np.ndarray], multipliers
+) -> list[Polynomial]:
+    """Per vertex v: ``-gradient . f_v - lam_v (V - 1)``, a polynomial in x (degree 2).
+
+    Args:
+        x: (8,) indeterminates; gradient: (8,) dV/de at e(x) (2 P e, or 2 z for e = Q z);
+        V: V(e(x)) (symbolic); flows: de/dt per vertex (:func:`_flows`);
+        multipliers: lam_v per vertex (numbers or decision variables, >= 0).
+    """
+    indeterminates = Variables(x)
+    return [
+        Polynomial(-(gradient @ flow) - lam * (V - 1.0), indeterminates)
+        for flow, lam in zip(flows, multipliers, strict=True)
+    ]
+
+
+def _add_invariance(prog: MathematicalProgram, x, gradient, V, flows, multipliers, margin):
+    """Each of :func:`invariance_polynomials` SOS in x (basis [1, x]), through
+    :func:`~drake_codesign.control.synthesis.engine.add_sos` with Gram margin ``margin``."""
+    for v, p in enumerate(invariance_polynomials(x, gradient, V, flows, multipliers)):
+        engine.add_sos(prog, p, list(x), 1, margin=margin, name=f"invariance{v}")
+
+
+def _slab(W: np.ndarray, row: np.ndarray, bound_sq) -> np.ndarray:
+    """[[W, row'], [row, bound_sq]] (n+1, n+1): >= 0 puts {e' W e <= 1} in the slab
+    |row . e| <= sqrt(bound_sq) (Schur complement; W = P), or, with W = Q and row = Y_k
+    (e = Q z), the same for K_k = Y_k Q^-1."""
+    n = W.shape[0]
+    M = np.empty((n + 1, n + 1), dtype=object)
+    M[:n, :n] = W
+    M[:n, n] = M[n, :n] = row
     M[n, n] = bound_sq
     return M
+
+
+def _add_matrix_inequality(prog: MathematicalProgram, M: np.ndarray) -> None:
+    """M >= 0 for a symmetric M affine in the decision variables: a genuine matrix
+    inequality (an ellipsoid in a slab, a pole region), not a polynomial condition."""
+    prog.AddPositiveSemidefiniteConstraint(M.astype(object))
 
 
 def initial_step(
@@ -137,67 +161,49 @@ def initial_step(
 ) -> tuple[np.ndarray, np.ndarray, float, str, str]:
     """Convex (Q, Y) program for one common multiplier lam.
 
+    With e = Q z, Q = P^-1 and Y = K Q, V = e' P e = z' Q z and dV/dt = 2 z' de/dt with
+    de/dt = (A Q + B Y) z + d: the invariance condition is a polynomial in the
+    indeterminates z whose coefficients are affine in (Q, Y), stated SOS in z
+    (:func:`_add_invariance`). The input and attitude bounds on {V <= 1} are the
+    ellipsoid-in-slab inequalities [[c_k^2, Y_k], [Y_k', Q]] >= 0 and Q_ii <= alpha^2, the
+    pole disk [[r Q, -(AQ + BY)'], [-(AQ + BY), r Q]] >= 0: matrix inequalities in (Q, Y)
+    (they bound the set and the closed-loop matrix, not a polynomial in e), stated as PSD
+    constraints.
+
     Returns (P, K, tau, status, solver); P, K are NaN when the solver failed. tau is the
     largest Q_ii over the objective's components (position, or all for delta/volume).
     """
     prog = MathematicalProgram()
-    basis = _symmetric_basis(8)
-    q = prog.NewContinuousVariables(len(basis), "q")
-    y = prog.NewContinuousVariables(24, "y")
-    tau = prog.NewContinuousVariables(1, "tau")[0]
-    n_q = len(basis)
-
-    def unpack(x):
-        Q = np.tensordot(x[:n_q], basis, axes=1)
-        return Q, x[n_q:].reshape(3, 8)
-
-    def vertex_lmis(x):
-        Q, Y = unpack(x)
-        closed = model.A @ Q + model.B @ Y  # (n_models, 8, 8)
-        top = -(closed + np.swapaxes(closed, 1, 2)) - lam * Q
-        n_models, n_dist = top.shape[0], model.disturbances.shape[0]
-        M = np.zeros((n_models, n_dist, 9, 9))
-        M[:, :, :8, :8] = top[:, None]
-        M[:, :, :8, 8] = -model.disturbances[None]
-        M[:, :, 8, :8] = -model.disturbances[None]
-        M[:, :, 8, 8] = lam
-        M[:, :, range(9), range(9)] -= settings.lmi_margin
-        return M.reshape(-1, 9, 9)
-
-    def input_lmis(x):
-        Q, Y = unpack(x)
+    # Symbolic numpy arithmetic re-reads floating-point flags a solver may leave set.
+    with np.errstate(invalid="ignore"):
+        z = prog.NewIndeterminates(8, "z")
+        Q = prog.NewSymmetricContinuousVariables(8, "Q")
+        Y = prog.NewContinuousVariables(3, 8, "Y")
+        tau = prog.NewContinuousVariables(1, "tau")[0]
+        closed = model.A @ Q + model.B @ Y  # (n_models, 8, 8) of expressions
+        flows = _flows(closed, z, model)
+        _add_invariance(prog, z, 2.0 * z, z @ Q @ z, flows, [lam] * len(flows), settings.lmi_margin)
         c = model.feedback_limits * (1.0 - _TIGHTEN)
-        M = np.zeros((3, 9, 9))
         for k in range(3):
-            M[k, 0, 0] = c[k] ** 2
-            M[k, 0, 1:] = M[k, 1:, 0] = Y[k]
-            M[k, 1:, 1:] = Q
-        return M
-
-    def pole_lmis(x):
-        Q, Y = unpack(x)
-        return _disk_matrices(Q, model.A @ Q + model.B @ Y, settings.max_pole_radius)
-
-    x = np.concatenate([q, y])
-    _add_affine_lmis(prog, vertex_lmis, x, len(x))
-    _add_affine_lmis(prog, input_lmis, x, len(x))
-    if settings.max_pole_radius is not None:
-        _add_affine_lmis(prog, pole_lmis, x, len(x))
-    index = {(i, j): k for k, (i, j) in enumerate((i, j) for i in range(8) for j in range(i, 8))}
-    alpha_sq = (model.angle_limit * (1.0 - _TIGHTEN)) ** 2
-    for i in (6, 7):
-        prog.AddLinearConstraint(q[index[(i, i)]] <= alpha_sq)
-    components = _POSITION if settings.objective == "position" else range(8)
-    for i in components:
-        prog.AddLinearConstraint(q[index[(i, i)]] <= tau)
-    prog.AddLinearCost(tau)
+            _add_matrix_inequality(prog, _slab(Q, Y[k], c[k] ** 2))
+        if settings.max_pole_radius is not None:
+            for M in _disk_matrices(Q, closed, settings.max_pole_radius):
+                _add_matrix_inequality(prog, M)
+        alpha_sq = (model.angle_limit * (1.0 - _TIGHTEN)) ** 2
+        for i in (6, 7):
+            prog.AddLinearConstraint(Q[i, i] <= alpha_sq)
+        components = _POSITION if settings.objective == "position" else range(8)
+        for i in components:
+            prog.AddLinearConstraint(Q[i, i] <= tau)
+        prog.AddLinearCost(tau)
     result, solver_name = _solve(prog, solvers)
     status = result.get_solution_result().name
     if not result.is_success():
         return np.full((8, 8), np.nan), np.full((3, 8), np.nan), math.nan, status, solver_name
-    Q, Y = unpack(result.GetSolution(x))
-    P = np.linalg.inv(Q)
-    return (P + P.T) / 2.0, Y @ P, float(result.GetSolution(tau)), status, solver_name
+    Q_value = result.GetSolution(Q)
+    P = np.linalg.inv((Q_value + Q_value.T) / 2.0)
+    K = result.GetSolution(Y) @ P
+    return (P + P.T) / 2.0, K, float(result.GetSolution(tau)), status, solver_name
 
 
 def controller_step(
@@ -205,48 +211,38 @@ def controller_step(
 ) -> tuple[np.ndarray, np.ndarray, float, str, str]:
     """V fixed: K and one multiplier per vertex maximizing the worst slack t.
 
+    The invariance conditions are SOS in e with the Gram margin t (:func:`_add_invariance`);
+    the input bounds [[P, K_k'], [K_k, c_k^2]] >= 0 and the pole disk are matrix
+    inequalities (ellipsoid in a slab, a region for the eigenvalues of A + B K).
+
     Returns (K, multipliers (n_vertices,), t, status, solver); NaN on solver failure.
     """
     prog = MathematicalProgram()
-    n_v = model.n_vertices
-    k = prog.NewContinuousVariables(24, "k")
-    lam = prog.NewContinuousVariables(n_v, "lam")
-    t = prog.NewContinuousVariables(1, "t")[0]
-    x = np.concatenate([k, lam, [t]])
-
-    def vertex_lmis(values):
-        M = vertex_matrices(P, values[:24].reshape(3, 8), values[24 : 24 + n_v], model)
-        M[:, range(9), range(9)] -= values[-1]
-        return M
-
-    c = model.feedback_limits * (1.0 - _TIGHTEN)
-
-    def input_lmis(values):
-        K = values[:24].reshape(3, 8)
-        M = np.zeros((3, 9, 9))
-        for i in range(3):
-            M[i, :8, :8] = P
-            M[i, 8, :8] = M[i, :8, 8] = K[i]
-            M[i, 8, 8] = c[i] ** 2
-        return M
-
-    def pole_lmis(values):
-        closed = model.A + model.B @ values[:24].reshape(3, 8)
-        return _disk_matrices(P, P @ closed, settings.max_pole_radius)
-
-    _add_affine_lmis(prog, vertex_lmis, x, len(x))
-    _add_affine_lmis(prog, input_lmis, x[:24], 24)
-    if settings.max_pole_radius is not None:
-        _add_affine_lmis(prog, pole_lmis, x[:24], 24)
-    prog.AddBoundingBoxConstraint(0.0, np.inf, lam)
-    prog.AddBoundingBoxConstraint(-np.inf, 1e3, t)
-    prog.AddLinearCost(-t)
+    # Symbolic numpy arithmetic re-reads floating-point flags a solver may leave set.
+    with np.errstate(invalid="ignore"):
+        e = prog.NewIndeterminates(8, "e")
+        K = prog.NewContinuousVariables(3, 8, "k")
+        lam = prog.NewContinuousVariables(model.n_vertices, "lam")
+        t = prog.NewContinuousVariables(1, "t")[0]
+        closed = model.A + model.B @ K
+        flows = _flows(closed, e, model)
+        _add_invariance(prog, e, 2.0 * (P @ e), e @ P @ e, flows, lam, t)
+        c = model.feedback_limits * (1.0 - _TIGHTEN)
+        for k in range(3):
+            _add_matrix_inequality(prog, _slab(P, K[k], c[k] ** 2))
+        if settings.max_pole_radius is not None:
+            for M in _disk_matrices(P, P @ closed, settings.max_pole_radius):
+                _add_matrix_inequality(prog, M)
+        prog.AddBoundingBoxConstraint(0.0, np.inf, lam)
+        prog.AddBoundingBoxConstraint(-np.inf, 1e3, t)
+        prog.AddLinearCost(-t)
     result, solver_name = _solve(prog, solvers)
     status = result.get_solution_result().name
     if not result.is_success():
-        return np.full((3, 8), np.nan), np.full(n_v, np.nan), math.nan, status, solver_name
+        nan_K, nan_lam = np.full((3, 8), np.nan), np.full(model.n_vertices, np.nan)
+        return nan_K, nan_lam, math.nan, status, solver_name
     return (
-        result.GetSolution(k).reshape(3, 8),
+        result.GetSolution(K),
         result.GetSolution(lam),
         float(result.GetSolution(t)),
         status,
@@ -263,64 +259,44 @@ def lyapunov_step(
 ) -> tuple[np.ndarray, str, str]:
     """K and the multipliers fixed: the V minimizing the objective.
 
+    The invariance conditions are SOS in e with the Gram margin ``settings.lmi_margin``;
+    the input and attitude bounds, the objective's bounds |e_i| <= sqrt(tau)
+    ([[P, u_i], [u_i', tau]] >= 0) and the pole disk are matrix inequalities in P.
+
     Returns (P, status, solver); P is NaN when the solver failed.
     """
     prog = MathematicalProgram()
-    P_var = prog.NewSymmetricContinuousVariables(8, "P")
-    basis = _symmetric_basis(8)
-    p = np.array([P_var[i, j] for i in range(8) for j in range(i, 8)])
-
-    def unpack(values):
-        return np.tensordot(values, basis, axes=1)
-
-    def vertex_lmis(values):
-        M = vertex_matrices(unpack(values), K, multipliers, model)
-        M[:, range(9), range(9)] -= settings.lmi_margin
-        return M
-
-    c = model.feedback_limits * (1.0 - _TIGHTEN)
-    alpha_sq = (model.angle_limit * (1.0 - _TIGHTEN)) ** 2
-
-    def bound_lmis(values):
-        P = unpack(values)
-        rows = []
-        for i in range(3):
-            M = np.zeros((9, 9))
-            M[:8, :8] = P
-            M[8, :8] = M[:8, 8] = K[i]
-            M[8, 8] = c[i] ** 2
-            rows.append(M)
+    # Symbolic numpy arithmetic re-reads floating-point flags a solver may leave set.
+    with np.errstate(invalid="ignore"):
+        e = prog.NewIndeterminates(8, "e")
+        P = prog.NewSymmetricContinuousVariables(8, "P")
+        closed = model.A + model.B @ K
+        flows = _flows(closed, e, model)
+        _add_invariance(prog, e, 2.0 * (P @ e), e @ P @ e, flows, multipliers, settings.lmi_margin)
+        c = model.feedback_limits * (1.0 - _TIGHTEN)
+        alpha_sq = (model.angle_limit * (1.0 - _TIGHTEN)) ** 2
+        unit = np.eye(8)
+        for k in range(3):
+            _add_matrix_inequality(prog, _slab(P, K[k], c[k] ** 2))
         for i in (6, 7):
-            M = _bound_lmi(8, i, alpha_sq)
-            M[:8, :8] = P
-            rows.append(M)
-        return np.array(rows)
-
-    def pole_lmis(values):
-        P = unpack(values)
-        return _disk_matrices(P, P @ (model.A + model.B @ K), settings.max_pole_radius)
-
-    _add_affine_lmis(prog, vertex_lmis, p, len(p))
-    _add_affine_lmis(prog, bound_lmis, p, len(p))
-    if settings.max_pole_radius is not None:
-        _add_affine_lmis(prog, pole_lmis, p, len(p))
-    if settings.objective == "volume":
-        prog.AddMaximizeLogDeterminantCost(P_var)
-    else:
-        tau = prog.NewContinuousVariables(1, "tau")[0]
-        components = _POSITION if settings.objective == "position" else range(8)
-        for i in components:
-            constant = _bound_lmi(8, i, 0.0)
-            prog.AddLinearMatrixInequalityConstraint(
-                [constant] + [_embed(E) for E in basis] + [_corner(8)], list(p) + [tau]
-            )
-        prog.AddLinearCost(tau)
+            _add_matrix_inequality(prog, _slab(P, unit[i], alpha_sq))
+        if settings.max_pole_radius is not None:
+            for M in _disk_matrices(P, P @ closed, settings.max_pole_radius):
+                _add_matrix_inequality(prog, M)
+        if settings.objective == "volume":
+            prog.AddMaximizeLogDeterminantCost(P)
+        else:
+            tau = prog.NewContinuousVariables(1, "tau")[0]
+            components = _POSITION if settings.objective == "position" else range(8)
+            for i in components:
+                _add_matrix_inequality(prog, _slab(P, unit[i], tau))
+            prog.AddLinearCost(tau)
     result, solver_name = _solve(prog, solvers)
     status = result.get_solution_result().name
     if not result.is_success():
         return np.full((8, 8), np.nan), status, solver_name
-    P = result.GetSolution(P_var)
-    return (P + P.T) / 2.0, status, solver_name
+    P_value = result.GetSolution(P)
+    return (P_value + P_value.T) / 2.0, status, solver_name
 
 
 def _disk_matrices(W: np.ndarray, WA: np.ndarray, radius: float) -> np.ndarray:
@@ -329,24 +305,12 @@ def _disk_matrices(W: np.ndarray, WA: np.ndarray, radius: float) -> np.ndarray:
 
     The two forms are congruent (diag(Q, Q)); the block order keeps both affine.
     """
-    blocks = np.zeros((WA.shape[0], 16, 16))
+    blocks = np.empty((WA.shape[0], 16, 16), dtype=object)
     blocks[:, :8, :8] = radius * W
     blocks[:, 8:, 8:] = radius * W
     blocks[:, :8, 8:] = -np.swapaxes(WA, 1, 2)
     blocks[:, 8:, :8] = -WA
     return blocks
-
-
-def _embed(E: np.ndarray) -> np.ndarray:
-    M = np.zeros((9, 9))
-    M[:8, :8] = E
-    return M
-
-
-def _corner(n: int) -> np.ndarray:
-    M = np.zeros((n + 1, n + 1))
-    M[n, n] = 1.0
-    return M
 
 
 ProgressCallback = Callable[[StepReport], None]
@@ -356,6 +320,7 @@ def synthesize(
     settings: SynthesisSettings,
     progress: ProgressCallback | None = None,
     lambda_grid: tuple[float, ...] = (0.1, 0.3, 1.0, 3.0, 6.0, 12.0, 25.0),
+    refine: bool = True,
 ) -> SynthesisResult:
     """Initial step (a search over the common multiplier), then the alternation.
 
@@ -364,6 +329,7 @@ def synthesize(
         progress: called with each :class:`StepReport` as it completes.
         lambda_grid: the common multipliers tried by the initial step; the best is refined
             by two golden-section steps on log(lam).
+        refine: try the two refined multipliers (False: the grid's best only).
     Raises:
         SynthesisError: no candidate passed the re-check (message: each step's status).
     """
@@ -414,7 +380,7 @@ def synthesize(
         return value if math.isfinite(value) else math.inf
 
     values = [initial(lam) for lam in lambda_grid]
-    for lam in refined_multipliers(lambda_grid, values):
+    for lam in refined_multipliers(lambda_grid, values) if refine else ():
         initial(lam)
     if not best:
         raise SynthesisError(

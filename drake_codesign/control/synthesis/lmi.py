@@ -1,9 +1,9 @@
-"""The degree-2 SOS conditions of the certificate as matrices, and their numeric check.
+"""The numpy re-check of a one-ellipsoid certificate: the Gram matrices of its SOS conditions.
 
 For V = e' P e, level 1, feedback u_fb = K e and one vertex (A, B, d) of the
 :class:`~drake_codesign.control.synthesis.uncertain_model.UncertainLinearModel`, the SOS condition
 ``-dV/dt + s (V - 1)`` in Sigma[e] with a constant multiplier s = -lam is, in the monomial
-basis [e; 1] (its Gram matrix; for quadratics the S-procedure is lossless)::
+basis [e; 1] (its Gram matrix, unique for a quadratic; the S-procedure is lossless)::
 
     M(lam) = [[-(Acl' P + P Acl) - lam P, -P d],
               [-d' P,                      lam]]  >= 0,     Acl = A + B K, lam >= 0.
@@ -11,6 +11,9 @@ basis [e; 1] (its Gram matrix; for quadratics the S-procedure is lossless)::
 The input bounds |K_k e| <= c_k on {V <= 1} are ``K_k P^-1 K_k' <= c_k^2`` and the
 attitude bound |e_i| <= alpha is ``(P^-1)_ii <= alpha^2``.
 
+The solver never sees these matrices: :mod:`drake_codesign.control.synthesis.ellipsoid`
+states the conditions as polynomials through the SOS engine
+(tests/test_control_ellipsoid_engine.py checks that their Gram matrices are these).
 :func:`check_conditions` re-checks a candidate (P, K) with numpy alone: for every vertex it
 finds the best multiplier by a 1-D search (min-eigenvalue is concave in lam), so a solver's
 multipliers are never trusted.
@@ -18,14 +21,12 @@ multipliers are never trusted.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from drake_codesign.control.synthesis.multiplier_search import golden_section_argmax
 from drake_codesign.control.synthesis.uncertain_model import UncertainLinearModel
-
-_GOLDEN = (np.sqrt(5.0) - 1.0) / 2.0
 
 
 def vertex_matrices(
@@ -93,41 +94,6 @@ def best_multipliers(
 
     lam = golden_section_argmax(min_eig, lower, upper, iterations)
     return lam, min_eig(lam)
-
-
-def refined_multipliers(grid, values) -> tuple[float, ...]:
-    """Two more multipliers to try around the best of a grid search over the multiplier.
-
-    Args:
-        grid: the multipliers tried, increasing.  values: their objective values (smaller
-            is better; inf or NaN where a multiplier gave nothing).
-    Returns:
-        The golden-section points of log(lam) between the best point's grid neighbours;
-        () when no grid point gave a finite value.
-    """
-    best = int(np.argmin(values))
-    if not np.isfinite(values[best]):
-        return ()
-    low = math.log(grid[max(best - 1, 0)])
-    high = math.log(grid[min(best + 1, len(grid) - 1)])
-    return tuple(
-        math.exp(low + fraction * (high - low))
-        for fraction in (0.5 - 0.5 * _GOLDEN, 0.5 + 0.5 * _GOLDEN)
-    )
-
-
-def golden_section_argmax(f, lower, upper, iterations: int):
-    """The maximizer of a concave f on [lower, upper], by golden-section search.
-
-    Elementwise: ``lower``, ``upper`` (arrays or floats) bracket independent problems and
-    ``f`` maps an array of points to their values. Returns the final brackets' midpoints.
-    """
-    a, b = lower, upper
-    for _ in range(iterations):
-        c, d = b - _GOLDEN * (b - a), a + _GOLDEN * (b - a)
-        keep_left = f(c) >= f(d)
-        a, b = np.where(keep_left, a, c), np.where(keep_left, d, b)
-    return (a + b) / 2.0
 
 
 def check_conditions(P: np.ndarray, K: np.ndarray, model: UncertainLinearModel) -> ConditionCheck:

@@ -500,7 +500,16 @@ class PaperSynthesisResult:
 
 
 def initial_candidate(problem: PaperProblem) -> tuple[Polynomial, dict[str, Polynomial]]:
-    """A start: the linear controller and ellipsoid of the hover-model LMI synthesis.
+    """A start: the linear controller and ellipsoid of the hover-model synthesis
+    (:mod:`drake_codesign.control.synthesis.ellipsoid`: its conditions SOS through the engine).
+
+    The start takes the best multiplier of that synthesis' grid without the golden-section
+    refinement: the refined multiplier (lam 9.21 at the paper preset) gives a hover set of
+    twice the volume from which the program ends at delta 0.2856 (delta_position 0.041 m)
+    instead of 0.2819 (0.063 m), worse for the preset's delta objective (measured
+    2026-12-22). The hand-written Gram LMIs this start had before rejected that point only
+    because Clarabel solved it inaccurately (re-check margin -6.7e-4), which is how the
+    shipped certificate came from lam 6.
 
     Its parity-breaking entries (numerical noise) are dropped so that V is symmetric and k
     equivariant; the controller step then re-derives k for the true-dynamics conditions.
@@ -509,7 +518,7 @@ def initial_candidate(problem: PaperProblem) -> tuple[Polynomial, dict[str, Poly
 
     st = problem.settings
     hover = replace(st, model="hover", allowance=0.25, objective="volume", iterations=2)
-    start = synthesize(hover)
+    start = synthesize(hover, refine=False)
     # 0: even, 1: odd in S_x, 2: odd in S_y (by error index)
     classes = [0 if i in (2, 5) else 1 if i in (0, 3, 7) else 2 for i in range(8)]
     P = np.array(
@@ -564,7 +573,7 @@ def synthesize_paper(
 
     began = time.perf_counter()
     V, k = initial_candidate(problem)
-    record("initial", 0, objective_value(problem, V), "hover LMI start", "Clarabel", False, began)
+    record("initial", 0, objective_value(problem, V), "hover-model start", "Clarabel", False, began)
     best: Candidate | None = None
     best_value = math.inf
     for iteration in range(1, settings.iterations + 1):
