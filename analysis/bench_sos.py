@@ -108,16 +108,19 @@ def _one_run(name: str) -> dict:
 
 
 WIND_SWEEP = (0.0, 0.1, 0.2, 0.25, 0.3, 0.35, 0.4, 0.5)
-SWEEP_ANGLES = (0.03, 0.05, 0.08, 0.12, 0.16, 0.2)
 SWEEP_THRUST = (0.15, 0.25, 0.4, 0.6, 0.8, 1.0)
-FLAT_SWEEP_ANGLES = (0.03, 0.05, 0.08, 0.12, 0.16, 0.2, 0.25, 0.3)
+#: angle limits swept per mode (flat mode's ratio errors reach further)
+SWEEP_ANGLES = {
+    "improved": (0.03, 0.05, 0.08, 0.12, 0.16, 0.2),
+    "flat": (0.03, 0.05, 0.08, 0.12, 0.16, 0.2, 0.25, 0.3),
+}
 
 
 def wind_sweep() -> None:
     """The table of ``--wind-sweep`` (see the module docstring)."""
     columns = {
         f"{mode} {name}": (mode, acceleration, jerk)
-        for mode in ("improved", "flat")
+        for mode in SWEEP_ANGLES
         for name, acceleration, jerk in (("map0", 1.0, 5.0), ("map1", 2.0, 10.0))
     }
     print(f"{'wind':>5s} " + " ".join(f"{name + ' d_pos (alpha, kappa)':>32s}" for name in columns))
@@ -132,8 +135,7 @@ def wind_sweep() -> None:
                 wind=wind,
                 max_pole_radius=20.0,
             )
-            angles = SWEEP_ANGLES if mode == "improved" else FLAT_SWEEP_ANGLES
-            found = search_axes(settings, angles, SWEEP_THRUST)
+            found = search_axes(settings, SWEEP_ANGLES[mode], SWEEP_THRUST)
             if found is None:
                 cells.append(f"{'infeasible':>32s}")
                 continue

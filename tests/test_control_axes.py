@@ -24,7 +24,7 @@ from drake_codesign.control.synthesis.axes import (
     synthesize_axes,
     tilt_loss_bound,
 )
-from drake_codesign.control.synthesis.ellipsoid import SynthesisError
+from drake_codesign.control.synthesis.engine import SynthesisError
 from drake_codesign.control.synthesis.lqr_baseline import lqr_axes_baseline
 from drake_codesign.control.synthesis.settings import PRESETS
 from drake_codesign.errors import InputError

@@ -156,7 +156,7 @@ def _synthesize(mission: Mission, wind: float) -> tuple[str, Certificate, float]
     limits (and the wind, when one does; else the one assuming the most wind, with the
     wind raised to the flight's)."""
     from drake_codesign.control.synthesis.assemble import synthesize_verified
-    from drake_codesign.control.synthesis.ellipsoid import SynthesisError
+    from drake_codesign.control.synthesis.engine import SynthesisError
     from drake_codesign.control.synthesis.settings import PRESETS
 
     try:

@@ -16,8 +16,7 @@ import time
 
 from drake_codesign.control.modes import MODES
 from drake_codesign.control.synthesis.assemble import is_proof, synthesize_verified
-from drake_codesign.control.synthesis.ellipsoid import SynthesisError
-from drake_codesign.control.synthesis.engine import describe_status
+from drake_codesign.control.synthesis.engine import SynthesisError, describe_status
 from drake_codesign.control.synthesis.settings import load_settings
 from drake_codesign.control.synthesis.uncertain_model import InconsistentLimitsError
 from drake_codesign.errors import InputError, NoSolutionError
