@@ -122,3 +122,13 @@ def test_every_invariance_condition_goes_through_the_engine(monkeypatch):
     assert len(calls) == 2 * model.n_vertices
     P_new, status, _ = ellipsoid.lyapunov_step(K_new, lam, model, HOVER, solvers)
     assert len(calls) == 3 * model.n_vertices and status == "kSolutionFound"
+
+
+def test_the_pole_disk_bounds_the_closed_loop_poles():
+    """max_pole_radius 3 (without it this synthesis puts a pole at 20.5 rad/s): every pole of
+    the result lies in the disk, and the candidate passes the numpy re-check."""
+    settings = replace(HOVER, objective="position", iterations=2, max_pole_radius=3.0)
+    result = ellipsoid.synthesize(settings, lambda_grid=(1.0, 3.0))
+    closed = result.model.A[0] + result.model.B[0] @ result.K
+    assert np.abs(np.linalg.eigvals(closed)).max() <= 3.0 * (1.0 + 1e-6)
+    assert result.check.holds
