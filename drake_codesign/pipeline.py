@@ -44,6 +44,7 @@ from drake_codesign.control.sample_set import sample_levels
 from drake_codesign.errors import InputError
 from drake_codesign.mission import Mission
 from drake_codesign.stl import required_margin, robustness
+from drake_codesign.wind_extremes import WindExtremes
 
 log = logging.getLogger(__name__)
 
@@ -221,7 +222,11 @@ class CodesignResult:
         simulated_robustness_sampled: the same on the trace at the mission's sample period
             (sim.csv), m.
         drones: per-UAV outcome.
-        wind_within_assumption: the flight's wind bound is inside the certificate's.
+        wind: the flight's declared wind bound (``--wind``), m/s^2.
+        wind_within_assumption: the flight's wind is inside the certificate's assumption
+            (:func:`wind_within`: the declared bound and the flown winds' exact max, and
+            with ``assumptions.wind_rate`` their exact max rate).
+        wind_extremes: the flown winds' exact max |w| (m/s^2) and max |dw/dt| (m/s^3).
         times_s: wall time per stage, s.
     """
 
@@ -237,6 +242,7 @@ class CodesignResult:
     wind: float
     wind_within_assumption: bool
     times_s: dict[str, float] = field(default_factory=dict)
+    wind_extremes: WindExtremes = field(default_factory=lambda: WindExtremes(0.0, 0.0))
 
     @property
     def planned_margin_met(self) -> bool:
@@ -507,6 +513,20 @@ def fly_and_check(
         simulated_robustness_sampled=float(sampled),
         drones=drones,
         wind=options.wind,
-        wind_within_assumption=options.wind <= certificate.assumptions.wind + 1e-12,
+        wind_within_assumption=wind_within(
+            certificate.assumptions, options.wind, flown.wind_extremes
+        ),
         times_s={**(times_s or {}), "simulation": simulation_s},
+        wind_extremes=flown.wind_extremes,
     )
+
+
+def wind_within(assumptions, declared: float, flown: WindExtremes) -> bool:
+    """The chain's wind link: the declared bound ``declared`` (m/s^2) and the flown winds'
+    exact max |w| are within ``assumptions.wind``, and, for a certificate that assumes a
+    wind rate (``assumptions.wind_rate``, m/s^3), so is the flown winds' exact max
+    |dw/dt| (relative tolerance 1e-9). A certificate without it assumes a bound only."""
+    tolerance = 1e-12
+    within = declared <= assumptions.wind + tolerance and flown.max <= assumptions.wind + tolerance
+    rate = assumptions.wind_rate
+    return within and (rate is None or flown.max_rate <= rate * (1.0 + 1e-9))

@@ -101,8 +101,11 @@ def build_report(result: CodesignResult) -> dict[str, Any]:
         "tracking_checks": result.tracking_checks,
         "checked_at_samples_only": list(sampled_only(certificate)),
         "wind": {
-            "max": result.wind,
+            "bound": result.wind,
+            "max": result.wind_extremes.max,
             "assumed": certificate.assumptions.wind,
+            "max_rate": result.wind_extremes.max_rate,
+            "assumed_rate": certificate.assumptions.wind_rate,
             "within_assumption": result.wind_within_assumption,
         },
         "saturation_events": {n: o.saturation_events for n, o in result.drones.items()},

@@ -98,6 +98,7 @@ from drake_codesign.systems.quadrotor import IdealState, QuadrotorState
 from drake_codesign.systems.reference import check_position_trajectory
 from drake_codesign.systems.rigid_body import set_rigid_body_state
 from drake_codesign.trace import Trace
+from drake_codesign.wind_extremes import KNOT_PERIOD, WindExtremes, wind_extremes
 
 log = logging.getLogger(__name__)
 
@@ -149,7 +150,7 @@ class WindSettings:
 
     bound: float = 0.0
     seed: int = 0
-    knot_period: float = 1.0
+    knot_period: float = KNOT_PERIOD
 
 
 def random_winds(
@@ -203,6 +204,8 @@ class SimulationResult:
             sample_set`; <= 1: inside it); the dense log's instants are the flight
             computer's samples and its states the ones the law sampled. Empty for a
             certificate without ``notes.sampled``.
+        wind_extremes: the flown winds' exact max |w| and max |dw/dt| over the UAVs and
+            axes (:func:`drake_codesign.wind_extremes.wind_extremes`; zeros in calm air).
     """
 
     trace: Trace
@@ -220,6 +223,7 @@ class SimulationResult:
     cpu_time_s: float = math.nan
     dense_yaw_rate: dict[str, np.ndarray] = field(default_factory=dict)
     dense_sample_ratio: dict[str, np.ndarray] = field(default_factory=dict)
+    wind_extremes: WindExtremes = field(default_factory=lambda: WindExtremes(0.0, 0.0))
 
     def max_tracking_error(self) -> dict[str, dict[str, float]]:
         """drone -> max inf-norm of the position, velocity and attitude errors (m, m/s, rad).
@@ -551,6 +555,7 @@ def _result(
         dense_lyapunov=dense_lyapunov,
         dense_yaw_rate=dense_yaw_rate,
         dense_sample_ratio=dense_ratio,
+        wind_extremes=WindExtremes.combined(wind_extremes(w) for w in (winds or {}).values()),
     )
 
 

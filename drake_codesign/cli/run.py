@@ -226,14 +226,28 @@ def write_outputs(folder: Path, result: CodesignResult, html: bool) -> None:
     (folder / "report.json").write_text(json.dumps(report, indent=1, allow_nan=False) + "\n")
 
 
+def wind_line(result: CodesignResult) -> str:
+    """The flight's wind against the certificate's assumption, for the text report: the
+    declared bound, the flown exact max |w| and max |dw/dt|, and the assumed ones."""
+    a, flown = result.certificate.assumptions, result.wind_extremes
+    rate = "not assumed" if a.wind_rate is None else f"assumed <= {a.wind_rate:g}"
+    return (
+        f"wind {result.wind:g} m/s^2 (flown max {flown.max:.3g}, assumed <= {a.wind:g}; "
+        f"flown max rate {flown.max_rate:.3g} m/s^3, {rate})"
+    )
+
+
 def failed_links(result: CodesignResult) -> list[str]:
     """The chain's links that failed, each with what failed (empty when the chain holds)."""
     failed = []
     if not result.wind_within_assumption:
-        failed.append(
-            f"wind {result.wind:g} m/s^2 beyond the certificate's "
-            f"{result.certificate.assumptions.wind:g}"
-        )
+        a, flown = result.certificate.assumptions, result.wind_extremes
+        if a.wind_rate is not None and flown.max_rate > a.wind_rate * (1.0 + 1e-9):
+            failed.append(
+                f"wind rate {flown.max_rate:.3g} m/s^3 beyond the certificate's {a.wind_rate:g}"
+            )
+        if max(result.wind, flown.max) > a.wind + 1e-12:
+            failed.append(f"wind {result.wind:g} m/s^2 beyond the certificate's {a.wind:g}")
     if not result.planned_margin_met:
         failed.append("planned robustness below the margin")
     outside = [
@@ -266,7 +280,7 @@ def summary_table(result: CodesignResult) -> str:
     attitude_unit = MODES[c.mode].attitude_unit
     lines = [
         f"mission {result.mission.name}: certificate {result.certificate_name} "
-        f"({c.mode}, {claim}), wind {result.wind:g} m/s^2 (assumed <= {c.assumptions.wind:g})",
+        f"({c.mode}, {claim}), {wind_line(result)}",
         f"  required margin {result.margin:.3f} m   planned robustness "
         f"{result.plan.robustness:.3f} (continuous >= {result.plan.robustness_continuous:.3f})"
         f"   simulated robustness {result.simulated_robustness:.3f}",

@@ -29,6 +29,7 @@ from drake_codesign.control.polynomial import (
 from drake_codesign.errors import InputError
 from drake_codesign.outputs import write_text_atomically
 from drake_codesign.vehicle import DEFAULT_VEHICLE
+from drake_codesign.wind_extremes import family_rate_bound
 
 FORMAT = "drake-codesign/certificate@1"
 CONTROLLER_OUTPUTS = ("thrust", "u_x", "u_y")
@@ -86,6 +87,9 @@ class Assumptions:
             only, the hold is not covered (not written to the file).
         crackle: with hold_period: per-axis bound of |d snap / dt| between samples, m/s^5;
             the snap may jump only at sample instants (not written when None).
+        wind_rate: per-axis bound of the wind's rate |dw/dt|, m/s^3 (a certificate whose set
+            moves with the wind, :mod:`drake_codesign.control.synthesis.wind_rate`); None:
+            the wind is a bound only, it may change sign instantly (not written when None).
     """
 
     velocity: float | None
@@ -101,6 +105,7 @@ class Assumptions:
     snap: float | None = None
     hold_period: float | None = None
     crackle: float | None = None
+    wind_rate: float | None = None
 
 
 @dataclass(frozen=True)
@@ -152,7 +157,7 @@ class Certificate:
         assumptions = asdict(self.assumptions)
         assumptions["input_lower"] = list(self.assumptions.input_lower)
         assumptions["input_upper"] = list(self.assumptions.input_upper)
-        for key in ("snap", "hold_period", "crackle"):
+        for key in ("snap", "hold_period", "crackle", "wind_rate"):
             if assumptions[key] is None:
                 del assumptions[key]
         return {
@@ -202,6 +207,7 @@ class Certificate:
         plan: PlanFacts,
         source: str = "certificate",
         wind: float | None = None,
+        wind_rate: float | None = None,
     ) -> None:
         """Raises InputError unless the certificate's assumptions cover the mission's limits.
 
@@ -218,6 +224,8 @@ class Certificate:
                 ``assumptions.crackle``. Without hold_period they are not checked.
             source: the certificate's name for the message.
             wind: the wind bound the flight will see, m/s^2; None: not checked.
+            wind_rate: the bound of the flight's wind rate, m/s^3, checked against
+                ``assumptions.wind_rate`` when the certificate has one; None: not checked.
         """
         assumed = self.assumptions
         if assumed.hold_period is not None:
@@ -253,11 +261,21 @@ class Certificate:
                 "assumptions.wind",
                 f"certificate assumes wind <= {assumed.wind:g} m/s^2, asked for {wind:g}",
             )
+        rate = assumed.wind_rate
+        if rate is not None and wind_rate is not None and wind_rate > rate * (1 + 1e-9):
+            raise InputError(
+                source,
+                "assumptions.wind_rate",
+                f"certificate assumes |dw/dt| <= {rate:g} m/s^3, the flight's wind moves up "
+                f"to {wind_rate:g}",
+            )
 
-    def covers(self, limits, plan: PlanFacts, wind: float | None = None) -> bool:
+    def covers(
+        self, limits, plan: PlanFacts, wind: float | None = None, wind_rate: float | None = None
+    ) -> bool:
         """True when :meth:`check_covers` would not raise."""
         try:
-            self.check_covers(limits, plan, wind=wind)
+            self.check_covers(limits, plan, wind=wind, wind_rate=wind_rate)
         except InputError:
             return False
         return True
@@ -454,6 +472,7 @@ def _assumptions_from_json(data: Any, source: str, number) -> Assumptions:
         snap=optional("snap"),
         hold_period=optional("hold_period"),
         crackle=optional("crackle"),
+        wind_rate=optional("wind_rate"),
     )
 
 
@@ -488,7 +507,9 @@ def select_certificate(
         limits: the mission's :class:`~drake_codesign.mission.Limits`.
         plan: the plan's spline family, segment duration and the flight's control period
             (see :meth:`Certificate.check_covers`).
-        wind: the wind bound it must also cover, m/s^2.
+        wind: the wind bound it must also cover, m/s^2 (and the rate of the simulator's
+            wind of that bound, :func:`~drake_codesign.wind_extremes.family_rate_bound`, for
+            a certificate that assumes one).
         mode: only certificates of this mode (a name of
             :data:`~drake_codesign.control.modes.MODES`); None: any.
 
@@ -499,7 +520,7 @@ def select_certificate(
         certificate = Certificate.load(path)
         if mode not in (None, certificate.mode):
             continue
-        if certificate.covers(limits, plan, wind=wind):
+        if certificate.covers(limits, plan, wind=wind, wind_rate=family_rate_bound(wind)):
             unproven_hold = certificate.assumptions.hold_period is None
             candidates.append((unproven_hold, certificate.delta_position, name, certificate))
     if not candidates:
