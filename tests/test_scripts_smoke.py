@@ -77,3 +77,16 @@ def test_wind_flat_rate_script_runs(tmp_path):
         tmp_path,
     )  # fmt: skip
     assert "R 133 1/s^3" in output and "x extents: position 0.0099 m" in output
+
+
+@pytest.mark.slow
+def test_wind_rate_flat_rate_script_runs(tmp_path):
+    """A constant, gain-exact wind 0.5 at map0 (the one relaxation that is feasible): the
+    slack program finds an ellipsoid, and the offset G1 W is printed."""
+    output = _run(
+        [str(ROOT / "analysis" / "wind_rate_flat_rate.py"), "--wind", "0.5",
+         "--set", "thrust_deviation=0.36", "--only", "R = 0, exact gain"],
+        tmp_path,
+    )  # fmt: skip
+    assert "R 1.5 m/s^3" in output and "offset G1 W = 0.0321 m" in output
+    assert "R = 0, exact gain  sigma 0.000" in output

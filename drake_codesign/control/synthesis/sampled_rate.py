@@ -184,12 +184,19 @@ def hold_map(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, np.nda
 def effect_box(block: RateBlock, drift: SampledDrift, h: float) -> np.ndarray:
     """(n,) W: componentwise bound of the disturbance's effect at the end of a hold of h s
     (and at every s <= h: the bound grows with s)."""
-    d0, d1 = drift.rows(block)
     A_abs = np.abs(block.vertex_matrices()[0][0])
     if block.size == 4:
         A_abs[1, 2] = drift.max_gain
-    box, power = np.zeros(block.size), np.eye(block.size)
-    for k in range(block.size):
+    return taylor_box(A_abs, *drift.rows(block), h)
+
+
+def taylor_box(A_abs: np.ndarray, d0: np.ndarray, d1: np.ndarray, h: float) -> np.ndarray:
+    """(n,) sum_k |A|^k (d0 h^{k+1}/(k+1)! + d1 h^{k+2}/(k+2)!), rounded up: the bound at
+    s = h of the effect of a disturbance |d(s)| <= d0 + d1 s (per row) on a nilpotent chain
+    whose |A| (n, n) bounds every vertex's entries."""
+    n = A_abs.shape[0]
+    box, power = np.zeros(n), np.eye(n)
+    for k in range(n):
         box += power @ (d0 * h ** (k + 1) / math.factorial(k + 1)
                         + d1 * h ** (k + 2) / math.factorial(k + 2))  # fmt: skip
         power = power @ A_abs
@@ -249,7 +256,13 @@ LEVEL_METHODS = IN_BETWEEN_BOUNDS
 
 
 def in_between_level(
-    block: RateBlock, P, K, drift: SampledDrift, grid: int = _GRID, method: str = "triangle"
+    block: RateBlock,
+    P,
+    K,
+    drift: SampledDrift,
+    grid: int = _GRID,
+    method: str = "triangle",
+    vertices=None,
 ) -> float:
     """c >= sup over s in [0, h], both gain vertices, of V(e(t_k + s)) from {V <= 1}.
 
@@ -260,7 +273,16 @@ def in_between_level(
     * ``"s-lemma"``: sqrt of max over the vertices w of the box W(s_j + h / (2 grid))
       (the effect box grows with s, so it covers every s' within half a grid step) of
       the S-lemma bound of max {V(M e + w): V(e) <= 1} (:func:`_s_lemma_bounds`).
+
+    ``vertices(s)`` (m, n): the vertices of a symmetric set (up to sign) holding the
+    disturbance's effect at every s' <= s (None: the box of :func:`effect_box`; the
+    wind-rate blocks of :mod:`.wind_rate` give theirs).
     """
+    if vertices is None:
+
+        def vertices(s):
+            return np.stack(box_vertices(effect_box(block, drift, s)))
+
     if method not in LEVEL_METHODS:
         raise ValueError(f"level method must be one of {LEVEL_METHODS}, got {method!r}")
     h = drift.hold_period
@@ -271,7 +293,7 @@ def in_between_level(
     if method == "s-lemma":
         half = h / (2.0 * grid)
         corners = np.stack([
-            np.stack(box_vertices(effect_box(block, drift, min(s + half, h)))) @ P_half.T
+            vertices(min(s + half, h)) @ P_half.T
             for s in steps
         ])  # fmt: skip
     worst = 0.0
@@ -291,8 +313,7 @@ def in_between_level(
         worst = max(worst, peak + lipschitz * h / (2.0 * grid))
     if method == "s-lemma":
         return (worst**2) * _ROUND_UP
-    box = effect_box(block, drift, h)
-    w_norm = max(float(np.linalg.norm(P_half @ w)) for w in box_vertices(box))
+    w_norm = max(float(np.linalg.norm(P_half @ w)) for w in vertices(h))
     return ((worst + w_norm) ** 2) * _ROUND_UP
 
 
