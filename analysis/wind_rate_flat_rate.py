@@ -85,11 +85,11 @@ def _one(args, relaxation: str, poles) -> dict:
     from drake_codesign.control.synthesis.wind_rate import solve_gains, solve_shape
 
     settings, wb = _setup(args, relaxation, poles)
-    solvers = engine.choose_solvers("auto")
+    solvers = engine.choose_solvers(args.solver)
     best = None
     for one_minus in GRID:
         P, _, sigma = solve_shape(wb, 1.01, 1.0 - one_minus, settings, solvers, slack=True)
-        if P is None:
+        if P is None or not np.all(np.isfinite(P)) or np.linalg.eigvalsh(P)[0] <= 0:
             continue
         extent = math.sqrt(1.01 * float(np.linalg.inv(P)[0, 0])) + abs(float(wb.G[0])) * wb.wind
         if best is None or (sigma, extent) < (best["sigma"], best["extent"]):
@@ -123,7 +123,7 @@ def _sizes(args) -> str:
 
 def _run(args, relaxation: str, poles) -> dict:
     command = [sys.executable, __file__, "--preset", args.preset, "--set", *args.set,
-               "--wind", str(args.wind), "--rate", str(args.rate),
+               "--wind", str(args.wind), "--rate", str(args.rate), "--solver", args.solver,
                "--one", json.dumps([relaxation, poles])]  # fmt: skip
     if args.validate:
         command.append("--validate")
@@ -159,6 +159,7 @@ def main() -> None:
     parser.add_argument("--only", nargs="*", help="relaxations to run (names as printed)")
     parser.add_argument("--search", type=int, default=0, metavar="N")
     parser.add_argument("--validate", action="store_true")
+    parser.add_argument("--solver", default="auto", help="auto, Clarabel, SCS (as synthesize)")
     parser.add_argument("--one", help=argparse.SUPPRESS)  # internal: one configuration
     args = parser.parse_args()
     if args.rate is None:

@@ -522,11 +522,20 @@ def fly_and_check(
 
 
 def wind_within(assumptions, declared: float, flown: WindExtremes) -> bool:
-    """The chain's wind link: the declared bound ``declared`` (m/s^2) and the flown winds'
-    exact max |w| are within ``assumptions.wind``, and, for a certificate that assumes a
-    wind rate (``assumptions.wind_rate``, m/s^3), so is the flown winds' exact max
-    |dw/dt| (relative tolerance 1e-9). A certificate without it assumes a bound only."""
-    tolerance = 1e-12
-    within = declared <= assumptions.wind + tolerance and flown.max <= assumptions.wind + tolerance
+    """The chain's wind link: no :func:`wind_failures`."""
+    return not wind_failures(assumptions, declared, flown)
+
+
+def wind_failures(assumptions, declared: float, flown: WindExtremes) -> list[str]:
+    """What breaks the wind link, one line each (empty: it holds): the declared bound
+    ``declared`` (m/s^2) or the flown winds' exact max |w| beyond ``assumptions.wind``, and,
+    for a certificate that assumes a wind rate (``assumptions.wind_rate``, m/s^3), the flown
+    winds' exact max |dw/dt| beyond it (relative tolerance 1e-9). A certificate without it
+    assumes a bound only."""
+    failures = []
     rate = assumptions.wind_rate
-    return within and (rate is None or flown.max_rate <= rate * (1.0 + 1e-9))
+    if rate is not None and flown.max_rate > rate * (1.0 + 1e-9):
+        failures.append(f"wind rate {flown.max_rate:.3g} m/s^3 beyond the certificate's {rate:g}")
+    if max(declared, flown.max) > assumptions.wind + 1e-12:
+        failures.append(f"wind {declared:g} m/s^2 beyond the certificate's {assumptions.wind:g}")
+    return failures

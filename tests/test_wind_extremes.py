@@ -12,7 +12,7 @@ from pydrake.trajectories import PiecewisePolynomial
 from drake_codesign.cli.main import main
 from drake_codesign.control.certificate import Certificate, PlanFacts, shipped_certificates
 from drake_codesign.mission import load_mission
-from drake_codesign.pipeline import wind_within
+from drake_codesign.pipeline import wind_failures, wind_within
 from drake_codesign.sim import WindSettings, random_winds
 from drake_codesign.wind_extremes import WindExtremes, family_rate_bound, wind_extremes
 
@@ -65,6 +65,9 @@ def test_wind_link_checks_the_rate_only_when_assumed():
     assert wind_within(bound_only, 0.1, fast)  # a bound-only certificate: as before
     assert wind_within(with_rate, 0.1, slow)
     assert not wind_within(with_rate, 0.1, fast)
+    assert wind_failures(with_rate, 0.1, fast) == [
+        f"wind rate {fast.max_rate:.3g} m/s^3 beyond the certificate's {family_rate_bound(0.1):g}"
+    ]
     assert not wind_within(bound_only, 0.11, slow)  # the declared bound still counts
     assert not wind_within(bound_only, 0.1, WindExtremes(0.1 + 1e-6, 0.0))
 

@@ -38,6 +38,7 @@ from drake_codesign.pipeline import (
     mission_certificate,
     run_codesign,
     sampled_only,
+    wind_failures,
     yaw_rate_limit,
 )
 from drake_codesign.report import build_report
@@ -241,13 +242,7 @@ def failed_links(result: CodesignResult) -> list[str]:
     """The chain's links that failed, each with what failed (empty when the chain holds)."""
     failed = []
     if not result.wind_within_assumption:
-        a, flown = result.certificate.assumptions, result.wind_extremes
-        if a.wind_rate is not None and flown.max_rate > a.wind_rate * (1.0 + 1e-9):
-            failed.append(
-                f"wind rate {flown.max_rate:.3g} m/s^3 beyond the certificate's {a.wind_rate:g}"
-            )
-        if max(result.wind, flown.max) > a.wind + 1e-12:
-            failed.append(f"wind {result.wind:g} m/s^2 beyond the certificate's {a.wind:g}")
+        failed += wind_failures(result.certificate.assumptions, result.wind, result.wind_extremes)
     if not result.planned_margin_met:
         failed.append("planned robustness below the margin")
     outside = [
