@@ -82,11 +82,13 @@ def test_wind_flat_rate_script_runs(tmp_path):
 @pytest.mark.slow
 def test_wind_rate_flat_rate_script_runs(tmp_path):
     """A constant, gain-exact wind 0.5 at map0 (the one relaxation that is feasible): the
-    slack program finds an ellipsoid, and the offset G1 W is printed."""
+    slack program finds an ellipsoid, the validated set bounds the position by 45.8 mm,
+    32.1 mm of it the equilibrium offset G1 W (docs/DESIGN.md)."""
     output = _run(
         [str(ROOT / "analysis" / "wind_rate_flat_rate.py"), "--wind", "0.5",
-         "--set", "thrust_deviation=0.36", "--only", "R = 0, exact gain"],
+         "--set", "thrust_deviation=0.36", "--only", "R = 0, exact gain", "--validate"],
         tmp_path,
     )  # fmt: skip
     assert "R 1.5 m/s^3" in output and "offset G1 W = 0.0321 m" in output
     assert "R = 0, exact gain  sigma 0.000" in output
+    assert "validated: position 0.0458 m" in output

@@ -1,4 +1,4 @@
-"""Sampled-data blocks under a bounded-RATE wind (settings.wind_rate): a moving set.
+"""Sampled-data blocks under a bounded-RATE wind: a set that moves with the wind.
 
 A wind BOUND |w| <= W lets the wind flip sign instantly, so the sampled blocks of
 :mod:`~drake_codesign.control.synthesis.sampled_rate` must survive the tilt equilibrium
@@ -29,8 +29,11 @@ W by the assumption), G om(h) a segment, v a box; the sample-time condition "xi_
 the ellipsoid for every xi_k in it" is convex in the disturbance, so the vertices of
 box + segments (:func:`hold_vertices`) suffice, and by the S-lemma it is the LMI of
 sampled_rate in Q = P^-1 with K FIXED (so G and r are numbers):
-[[lam Q, 0, (M Q)'], [0, 1 - lam, w'], [M Q, w, Q]] >= 0, M = Ad + Bd K. The synthesis
-solves it for gains K of a pole family (:func:`pole_gains`) and searches the poles.
+[[lam Q, 0, (M Q)'], [0, 1 - lam, w'], [M Q, w, Q]] >= 0, M = Ad + Bd K.
+``analysis/wind_rate_flat_rate.py`` solves it for gains K of a pole family
+(:func:`pole_gains`) and searches the poles; at wind 0.5 and the simulator's wind rate
+it finds no set, so no certificate, preset or synthesis setting uses this module
+(docs/DESIGN.md, "A wind-RATE assumption").
 
 **Bounds.** The feedback at the sample K e_k = K xi_k + (K G) w_k: |K xi| <= V - |K G| W on
 the ellipsoid; the in-between set is {(e, w): |w| <= W, xi' P xi <= c} with c from
@@ -263,13 +266,8 @@ class WindRateSolution:
         ellipsoid = np.sqrt(self.level * np.diag(np.linalg.inv(self.P)))
         return ellipsoid + np.abs(self.wb.G) * self.wb.wind
 
-    @property
-    def sample_extents(self) -> np.ndarray:
-        """(n,) max |e_i| on the sample-time set."""
-        return np.sqrt(np.diag(np.linalg.inv(self.P))) + np.abs(self.wb.G) * self.wb.wind
 
-
-def solve_gains(wb: WindRateBlock, settings, solvers, log=None) -> WindRateSolution | None:
+def solve_gains(wb: WindRateBlock, settings, solvers) -> WindRateSolution | None:
     """The smallest position extent of ``wb`` (its K fixed) over the multiplier grid, each
     candidate kept only when :func:`recheck` passes at its own level."""
     best = None
@@ -283,8 +281,6 @@ def solve_gains(wb: WindRateBlock, settings, solvers, log=None) -> WindRateSolut
             margin = recheck(wb, P, lam, level)
         except np.linalg.LinAlgError:
             continue
-        if log:
-            log(f"  {wb.block.name} lam=1-{one_minus:.2g}: level {level:.4f} margin {margin:.2g}")
         if margin < 0:
             continue
         solution = WindRateSolution(wb, P, lam, margin, level)
