@@ -38,6 +38,7 @@ from drake_codesign.pipeline import (
     mission_certificate,
     run_codesign,
     sampled_only,
+    wind_failures,
     yaw_rate_limit,
 )
 from drake_codesign.report import build_report
@@ -226,14 +227,22 @@ def write_outputs(folder: Path, result: CodesignResult, html: bool) -> None:
     (folder / "report.json").write_text(json.dumps(report, indent=1, allow_nan=False) + "\n")
 
 
+def wind_line(result: CodesignResult) -> str:
+    """The flight's wind against the certificate's assumption, for the text report: the
+    declared bound, the flown exact max |w| and max |dw/dt|, and the assumed ones."""
+    a, flown = result.certificate.assumptions, result.wind_extremes
+    rate = "not assumed" if a.wind_rate is None else f"assumed <= {a.wind_rate:g}"
+    return (
+        f"wind {result.wind:g} m/s^2 (flown max {flown.max:.3g}, assumed <= {a.wind:g}; "
+        f"flown max rate {flown.max_rate:.3g} m/s^3, {rate})"
+    )
+
+
 def failed_links(result: CodesignResult) -> list[str]:
     """The chain's links that failed, each with what failed (empty when the chain holds)."""
     failed = []
     if not result.wind_within_assumption:
-        failed.append(
-            f"wind {result.wind:g} m/s^2 beyond the certificate's "
-            f"{result.certificate.assumptions.wind:g}"
-        )
+        failed += wind_failures(result.certificate.assumptions, result.wind, result.wind_extremes)
     if not result.planned_margin_met:
         failed.append("planned robustness below the margin")
     outside = [
@@ -266,7 +275,7 @@ def summary_table(result: CodesignResult) -> str:
     attitude_unit = MODES[c.mode].attitude_unit
     lines = [
         f"mission {result.mission.name}: certificate {result.certificate_name} "
-        f"({c.mode}, {claim}), wind {result.wind:g} m/s^2 (assumed <= {c.assumptions.wind:g})",
+        f"({c.mode}, {claim}), {wind_line(result)}",
         f"  required margin {result.margin:.3f} m   planned robustness "
         f"{result.plan.robustness:.3f} (continuous >= {result.plan.robustness_continuous:.3f})"
         f"   simulated robustness {result.simulated_robustness:.3f}",
