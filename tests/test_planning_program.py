@@ -62,3 +62,25 @@ def test_a_stage_that_misses_the_margin_is_solved_again_with_the_constraint(monk
     assert constrained, calls
     first = constrained[0]
     assert calls[first - 1][0] is None and calls[first - 1][1] < calls[first][0]
+
+
+def test_a_stage_whose_exact_figures_exceed_the_margin_is_not_solved_again(monkeypatch):
+    # map0 with 2 UAVs at a margin of 0.05 m: the last stage's smooth robustness is
+    # below epsilon_over + margin, but its sampled robustness and its continuous bound
+    # (0.07 m) both exceed the margin: the constrained second solve is skipped
+    mission, margin = fbl_reach_avoid(2), 0.05
+    calls = []
+    original = planner.solve_stage
+
+    def recording(problem, function, x0, required, *args, **kwargs):
+        stage = original(problem, function, x0, required, *args, **kwargs)
+        calls.append((function.epsilon_over, required, stage))
+        return stage
+
+    monkeypatch.setattr(planner, "solve_stage", recording)
+    result = plan(mission, margin, PlannerOptions(margin_on_demand=True))
+    assert result.margin_met
+    finals = [stage for _, required, stage in calls if required is None and stage is not None]
+    missed = [s for s in finals if s.smooth < s.epsilon + margin and s.score > margin]
+    assert missed, "no stage exercised the skip"
+    assert all(required is None for _, required, _ in calls)

@@ -115,7 +115,8 @@ class PlannerOptions:
             (see the module docstring).
         margin_on_demand: the last stage is first solved without the margin
             constraint, and again with it (from there) only when its smooth
-            robustness misses the bound; False: always with it (Fly-by-Logic's
+            robustness misses the bound and its exact figures miss the margin
+            (see :func:`_margin_solves`); False: always with it (Fly-by-Logic's
             formulation; the same plans on map0, at twice the last stage's time).
         workers: screen the starts on a new local Dask cluster of this many
             single-threaded worker processes (created for the screening, closed
@@ -366,7 +367,9 @@ def solve_from_start(
     for i, function in enumerate(functions):
         last = i == len(functions) - 1
         required = function.epsilon_over + margin if last and constrain_last else None
-        for stage in _margin_solves(problem, function, x, required, options, iterations, program):
+        for stage in _margin_solves(
+            problem, function, x, required, margin, options, iterations, program
+        ):
             evaluations += stage.evaluations
             x, status = stage.x, stage.status
             if _better(stage, best, options, margin):
@@ -380,6 +383,7 @@ def _margin_solves(
     function: RobustnessFunction,
     x0: np.ndarray,
     required: float | None,
+    margin: float,
     options: PlannerOptions,
     iterations: int | None,
     program: WaypointProgram,
@@ -388,13 +392,20 @@ def _margin_solves(
 
     With ``options.margin_on_demand`` and a ``required`` smooth robustness, the stage
     is solved without the constraint first; only a solution whose smooth robustness
-    is below ``required`` is solved again with it, from that solution.
+    is below ``required`` and whose exact figures miss ``margin`` (m: its sampled
+    robustness or their continuous-time bound is at most it) is solved again with
+    it, from that solution. The constraint is a sufficient condition for the exact
+    sampled robustness to exceed the margin: a solution whose exact figures both
+    exceed it already has what the constraint would buy (map0 with 16 UAVs: the
+    second solve took a third of the plan's time, for the same plan).
     """
     first = required if required is not None and not options.margin_on_demand else None
     stage = solve_stage(problem, function, x0, first, options, iterations, program)
     if stage is not None:
         yield stage
-    if required is not None and first is None and (stage is None or stage.smooth < required):
+    if required is None or first is not None:
+        return
+    if stage is None or (stage.smooth < required and stage.score <= margin):
         x = x0 if stage is None else stage.x
         again = solve_stage(problem, function, x, required, options, iterations, program)
         if again is not None:
