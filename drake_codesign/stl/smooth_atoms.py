@@ -61,6 +61,34 @@ def soft_error(n_terms: int, smoothing: float) -> float:
 AtomBackward = Callable[[np.ndarray, np.ndarray], None]
 
 
+def _signed_sum(select: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
+    """``values -> einsum("dk,skn->sdn", select, values)`` for a ``select`` (n_drones, k)
+    of 0 and +-1 entries, bit for bit, without the dense contraction.
+
+    ``einsum`` adds the k terms of each output in order of k; the zero terms leave the
+    sum as it is, so the nonzero ones, added in the same order, give the same floats.
+    Drone d's nonzero columns are gathered slot by slot (slot l: its l-th column),
+    padded with weight 0 where a drone has fewer; values (3, k, n) -> (3, n_drones, n).
+    """
+    n_drones = select.shape[0]
+    columns = [np.flatnonzero(select[d]) for d in range(n_drones)]
+    slots = max([len(c) for c in columns] + [1])
+    index = np.zeros((n_drones, slots), dtype=int)
+    weight = np.zeros((n_drones, slots))
+    for d, c in enumerate(columns):
+        index[d, : len(c)] = c
+        weight[d, : len(c)] = select[d, c]
+    weight = weight.T[:, None, :, None]  # (slots, 1, n_drones, 1)
+
+    def summed(values: np.ndarray) -> np.ndarray:
+        total = weight[0] * values[:, index[:, 0]]
+        for slot in range(1, slots):
+            total += weight[slot] * values[:, index[:, slot]]
+        return total
+
+    return summed
+
+
 class AtomTable:
     """The distinct atoms of a formula, evaluated as one table V (n_atoms, n).
 
@@ -129,16 +157,21 @@ class AtomTable:
         upper = (
             np.array([self._regions[a.region].upper for a, _ in boxes]).reshape(-1, 3).T[:, :, None]
         )
-        box_select = self._selection(box_drones, list(box_rows), [1.0] * len(boxes))
+        box_sum = _signed_sum(self._selection(box_drones, list(box_rows), [1.0] * len(boxes)))
 
         gap_rows = np.array([r for _, r in gaps], dtype=int)
         gap_a = [self._index[a.a] for a, _ in gaps]
         gap_b = [self._index[a.b] for a, _ in gaps]
         gap_sign = np.array([1.0 if a.op in (">=", ">") else -1.0 for a, _ in gaps])[:, None]
         gap_c = np.array([a.c for a, _ in gaps])[:, None]
-        gap_select = self._selection(gap_a, list(gap_rows), list(gap_sign[:, 0])) - (
-            self._selection(gap_b, list(gap_rows), list(gap_sign[:, 0]))
+        gap_sum = _signed_sum(
+            self._selection(gap_a, list(gap_rows), list(gap_sign[:, 0]))
+            - self._selection(gap_b, list(gap_rows), list(gap_sign[:, 0]))
         )
+        gap_incidence = (
+            self._selection(gap_a, list(gap_rows), [1.0] * len(gaps))
+            - self._selection(gap_b, list(gap_rows), [1.0] * len(gaps))
+        ).T
 
         compare_rows = np.array([r for _, r in compares], dtype=int)
         compare_drones = np.array([self._index[a.drone] for a, _ in compares], dtype=int)[:, None]
@@ -164,9 +197,11 @@ class AtomTable:
                 table[box_rows, :m], box_weights = soft_extreme(box_terms, c, -1.0, axis=0)
             if gaps:
                 gap_terms = np.empty((6, len(gaps), m))
-                gap = np.moveaxis(states[gap_a, :m, :3] - states[gap_b, :m, :3], 2, 0)
-                gap_terms[:3] = gap
-                np.negative(gap, out=gap_terms[3:])
+                # p_a - p_b of every pair as one product with the (k, n_drones) matrix of
+                # +1 at a, -1 at b: two nonzero terms, so the same floats as the difference
+                positions = np.ascontiguousarray(states[:, :m, :3].transpose(2, 0, 1))
+                np.matmul(gap_incidence, positions, out=gap_terms[:3])
+                np.negative(gap_terms[:3], out=gap_terms[3:])
                 norm, gap_weights = soft_extreme(gap_terms, c, +1.0, axis=0)
                 table[gap_rows, :m] = gap_sign * (norm - gap_c)
             if compares:
@@ -175,14 +210,14 @@ class AtomTable:
 
             def backward(adjoint: np.ndarray, gradient: np.ndarray) -> None:
                 # runs at most once per forward: it overwrites the weights
-                for present, rows, weights, select in (
-                    (boxes, box_rows, box_weights if boxes else None, box_select),
-                    (gaps, gap_rows, gap_weights if gaps else None, gap_select),
+                for present, rows, weights, summed in (
+                    (boxes, box_rows, box_weights if boxes else None, box_sum),
+                    (gaps, gap_rows, gap_weights if gaps else None, gap_sum),
                 ):
                     if present:
                         np.multiply(weights, adjoint[rows, :m], out=weights)
                         d_positions = np.subtract(weights[:3], weights[3:], out=weights[:3])
-                        gradient[:, :m, :3] += np.einsum("dk,skn->dns", select, d_positions)
+                        gradient[:, :m, :3] += summed(d_positions).transpose(1, 2, 0)
                 if compares:
                     np.add.at(
                         gradient,
