@@ -258,6 +258,9 @@ def _solver(
         solver_options.SetOption(sid, "Major optimality tolerance", options.tolerance)
         solver_options.SetOption(sid, "Major feasibility tolerance", 1e-8)
         solver_options.SetOption(sid, "Minor feasibility tolerance", 1e-9)
+        # no finite-difference check of our analytic gradient at the start of every
+        # solve (SNOPT's default "cheap test": evaluations that do not move the iterates)
+        solver_options.SetOption(sid, "Verify level", -1)
     else:
         solver = IpoptSolver()
         sid = solver.solver_id()
