@@ -108,7 +108,13 @@ class PlannerOptions:
             (enough to rank the starts).
         finalist_iterations: a finalist that the screen left unconverged continues
             its last screening stage from there for up to this many iterations more,
-            before the last stage.
+            before the last stage. 70 (100 in all with the screen's 30; was 170):
+            measured on map0 with 2-16 UAVs and the stlpy set at 1 s and 0.05 s, the
+            same sampled robustness and bound (to 1e-4 m) with 17-24% fewer
+            evaluations on map0 (stlpy: the same or fewer, but stepping stones at
+            0.05 s, 16% more), but for 8 UAVs (bound 0.0581 instead of 0.0580 m) and
+            16 (sampled 0.0188 instead of 0.0192, bound 0.0029 instead of 0.0018):
+            where the last stage reaches its limit, the plan depends on the budget.
         tolerance: optimality tolerance of the solver.
         continuous_density: dense samples per sample period for the continuous bound.
         selection: how stages and starts are ranked, ``"certified"`` or ``"sampled"``
@@ -136,7 +142,7 @@ class PlannerOptions:
     routes_per_tour: int = 2
     max_iterations: int = 200
     screening_iterations: int = 30
-    finalist_iterations: int = 170
+    finalist_iterations: int = 70
     tolerance: float = 1e-6
     continuous_density: int = 10
     selection: str = "certified"
