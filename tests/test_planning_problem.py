@@ -1,9 +1,12 @@
 """The planning problem and its objective (planning.problem): gradients, AutoDiff, checks."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
 
+from drake_codesign import stl
 from drake_codesign.mission import fbl_reach_avoid
 from drake_codesign.planning.problem import RobustnessFunction, build_problem
 
@@ -82,3 +85,35 @@ def test_feasibility_check(problem):
     outside[2] = 2.5  # z above the workspace
     assert not problem.is_feasible(outside)
     assert not problem.is_feasible(np.full_like(hover, np.nan))
+
+
+def _full_path(function, problem, x):
+    """The objective through all nine sampled signals (what the positions-only path skips)."""
+    smooth = problem.smooth_robustness(function.smoothing)
+    value, state_gradient = smooth.value_and_gradient(problem.states(x))
+    return value, problem.trajectory_map.waypoint_gradient(state_gradient).ravel()
+
+
+def test_a_spec_of_positions_only_gives_the_full_paths_floats(problem):
+    # map0 reads positions alone: velocities and accelerations are not sampled
+    function = RobustnessFunction(problem, 50.0)
+    assert function._positions_only
+    for seed in range(3):
+        x = random_point(problem, seed)
+        value, gradient = function.value_and_gradient(x)
+        expected_value, expected_gradient = _full_path(function, problem, x)
+        assert value == expected_value
+        np.testing.assert_array_equal(gradient, expected_gradient)
+
+
+def test_a_spec_with_a_velocity_atom_samples_every_signal():
+    mission = fbl_reach_avoid(2)
+    spec = mission.spec & stl.Compare("uav1", "vx", "<=", 0.5).always(0, 6)
+    problem = build_problem(dataclasses.replace(mission, spec=spec))
+    function = RobustnessFunction(problem, 50.0)
+    assert not function._positions_only
+    x = random_point(problem, 4)
+    value, gradient = function.value_and_gradient(x)
+    expected_value, expected_gradient = _full_path(function, problem, x)
+    assert value == expected_value
+    np.testing.assert_array_equal(gradient, expected_gradient)

@@ -118,9 +118,18 @@ class TrajectoryMap:
         Returns:
             (n_drones, n, 9) positions, velocities, accelerations per sample.
         """
+        return self._sampled(
+            waypoints, start_velocity, (self.position, self.velocity, self.acceleration)
+        )
+
+    def sample_positions(self, waypoints: np.ndarray, start_velocity: np.ndarray) -> np.ndarray:
+        """The positions (n_drones, n, 3) of :meth:`sample_states` alone (the same floats), m."""
+        return self._sampled(waypoints, start_velocity, (self.position,))
+
+    def _sampled(self, waypoints, start_velocity, matrices) -> np.ndarray:
         z = self._stack_columns(waypoints, start_velocity)
         n_drones = waypoints.shape[0]
-        blocks = [m @ z for m in (self.position, self.velocity, self.acceleration)]
+        blocks = [m @ z for m in matrices]
         # each block: (n, n_drones * 3) -> (n_drones, n, 3)
         per_drone = [b.reshape(self.n_samples, n_drones, 3).transpose(1, 0, 2) for b in blocks]
         return np.concatenate(per_drone, axis=2)
@@ -130,14 +139,17 @@ class TrajectoryMap:
 
         Args:
             state_gradient: (n_drones, n, 9) gradient of a scalar with respect to
-                the sampled ``[p, v, a]`` returned by :meth:`sample_states`.
+                the sampled ``[p, v, a]`` returned by :meth:`sample_states`, or
+                (n_drones, n, 3) with respect to the positions alone (a scalar that
+                depends on no velocity or acceleration).
 
         Returns:
             (n_drones, K, 3) gradient of the same scalar with respect to ``p_1 .. p_K``.
         """
         n_drones = state_gradient.shape[0]
         grad_z = np.zeros((self.n_segments + 2, n_drones * 3))
-        for k, matrix in enumerate((self.position, self.velocity, self.acceleration)):
+        matrices = (self.position, self.velocity, self.acceleration)
+        for k, matrix in enumerate(matrices[: state_gradient.shape[2] // 3]):
             g = state_gradient[:, :, 3 * k : 3 * k + 3].transpose(1, 0, 2)
             grad_z += matrix.T @ g.reshape(self.n_samples, n_drones * 3)
         free = grad_z[1 : self.n_segments + 1]  # rows of p_1 .. p_K

@@ -185,15 +185,26 @@ class RobustnessFunction:
         self.smoothing = float(smoothing)
         self.epsilon_over = self._smooth.epsilon_over
         self.evaluations = 0
+        # a spec of positions only (no velocity or acceleration atoms): the other
+        # sampled signals and their (zero) gradient are not computed
+        self._positions_only = self._smooth.columns_read <= {0, 1, 2}
         self._last_x: np.ndarray | None = None
         self._last: tuple[float, np.ndarray] = (math.nan, np.zeros(0))
 
     def value_and_gradient(self, x: np.ndarray) -> tuple[float, np.ndarray]:
         """Smooth robustness (m) and its gradient (flat, like ``x``) at the free waypoints."""
         if self._last_x is None or not np.array_equal(x, self._last_x):
-            problem = self._problem
-            value, state_gradient = self._smooth.value_and_gradient(problem.states(x))
-            gradient = problem.trajectory_map.waypoint_gradient(state_gradient).ravel()
+            problem, tm = self._problem, self._problem.trajectory_map
+            if self._positions_only:
+                states = np.zeros((*problem.variable_shape[:1], tm.n_samples, 9))
+                states[:, :, :3] = tm.sample_positions(
+                    problem.waypoints(x), problem.start_velocities
+                )
+                value, state_gradient = self._smooth.value_and_gradient(states)
+                gradient = tm.waypoint_gradient(state_gradient[:, :, :3]).ravel()
+            else:
+                value, state_gradient = self._smooth.value_and_gradient(problem.states(x))
+                gradient = tm.waypoint_gradient(state_gradient).ravel()
             self._last_x, self._last = np.array(x, dtype=float), (value, gradient)
             self.evaluations += 1
         return self._last

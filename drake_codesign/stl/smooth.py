@@ -79,6 +79,8 @@ class SmoothRobustness:
         epsilon_under: exact - smooth <= epsilon_under.
         epsilon: max of the two, a bound on |smooth - exact|. A planner that needs
             the exact robustness >= r must ask smooth >= r + epsilon_over.
+        columns_read: the columns of ``states`` (indices of ``SIGNALS``) the value
+            depends on; the gradient is zero in the others.
 
     Raises:
         InputError: unknown names, or n samples shorter than the spec's horizon.
@@ -107,6 +109,7 @@ class SmoothRobustness:
         self._root = compiler.block(phi, count=1)
         self._atoms = compiler.atoms.compile()
         self._n_atoms = compiler.atoms.n_atoms
+        self.columns_read = compiler.atoms.columns_read
         self.epsilon_over = self._root.over
         self.epsilon_under = self._root.under
         self.epsilon = max(self.epsilon_over, self.epsilon_under)

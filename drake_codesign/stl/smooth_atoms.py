@@ -120,6 +120,14 @@ class AtomTable:
     def n_atoms(self) -> int:
         return len(self._rows)
 
+    @property
+    def columns_read(self) -> frozenset[int]:
+        """The state columns (indices of ``SIGNALS``) the atoms so far read."""
+        columns: set[int] = set()
+        for atom in self._rows:
+            columns |= {SIGNALS.index(atom.signal)} if isinstance(atom, Compare) else {0, 1, 2}
+        return frozenset(columns)
+
     def row(self, atom: Atom, samples: int) -> int:
         """The row of ``atom`` in V (added on first use), read at samples 0..samples-1."""
         self._samples_read = max(self._samples_read, min(samples, self._n))
