@@ -14,7 +14,10 @@ margin constraint only when a last stage misses it; the baseline always has it
 (Fly-by-Logic's formulation). All are measured in the same run, the runs of a
 case interleaved; the baseline's time includes building its NLPs but not
 computing the starts (which it gets from our planner), so the ratios are
-conservative. ``speedup`` is base / ours; ``ours/1`` is ours / 1-start.
+conservative. ``speedup`` is base / ours; ``ours/1`` is ours / 1-start; ``ours cpu`` is
+the CPU time of our planner (this process; median) and ``cpu/1`` its ratio to the
+1-start baseline's CPU time, less sensitive than wall time to the load of a shared
+machine (both run in this process; its CPU time counts all its threads).
 ``--single-only`` skips the multi-start baseline (its columns show ``-``).
 
 Cases are ``MAP:UAVS`` (Fly-by-Logic map0 / map1) or a mission file, optionally
@@ -514,11 +517,12 @@ def main() -> None:
     header = (
         f"{'case':<20}{'ours s':>9}{'rho':>9}{'cont':>9}"
         f"{'base s':>9}{'rho':>9}{'cont':>9}{'speedup':>9}"
-        f"{'1-start s':>10}{'rho':>9}{'cont':>9}{'ours/1':>8}"
+        f"{'1-start s':>10}{'rho':>9}{'cont':>9}{'ours/1':>8}{'ours cpu':>10}{'cpu/1':>8}"
     )
     print(f"planner options: {options}")
     print("rho: exact sampled robustness (m); cont: certified continuous-time lower bound (m)")
     print("base: CasADi+IPOPT from the same starts; 1-start: from the first start only")
+    print("ours cpu: CPU time of this process (s, median); cpu/1: ours / 1-start in CPU time")
     print(header)
     for case in cases:
         mission = case_mission(case)
@@ -533,30 +537,34 @@ def main() -> None:
                 runs["base"] = functools.partial(_baseline, problem, starts, options, 0.0)
             runs["single"] = functools.partial(_baseline, problem, starts[:1], options, 0.0)
         # interleaved, so that the load of the machine weighs on every column alike
-        measured = {key: ([], [], []) for key in runs}
+        measured = {key: ([], [], [], []) for key in runs}
         for _ in range(args.repeats):
             for key, run in runs.items():
-                started = time.perf_counter()
+                started, cpu_started = time.perf_counter(), time.process_time()
                 rho, cont = run()
                 measured[key][0].append(time.perf_counter() - started)
                 measured[key][1].append(rho)
                 measured[key][2].append(cont)
+                measured[key][3].append(time.process_time() - cpu_started)
         medians = {key: [statistics.median(v) for v in values] for key, values in measured.items()}
-        ours_s, rho, cont = medians["ours"]
+        ours_s, rho, cont, ours_cpu = medians["ours"]
         line = f"{case_name(case):<20}{ours_s:>9.3f}{rho:>9.4f}{cont:>9.4f}"
         if too_big and not args.no_baseline:
             samples = problem.trajectory_map.n_samples
             line += f"   (baseline skipped: until over {samples} samples)"
         if "base" in medians:
-            base_s, base_rho, base_cont = medians["base"]
+            base_s, base_rho, base_cont, _ = medians["base"]
             line += f"{base_s:>9.3f}{base_rho:>9.4f}{base_cont:>9.4f}{base_s / ours_s:>8.1f}x"
         elif "single" in medians:
             line += f"{'-':>9}{'-':>9}{'-':>9}{'-':>9}"
         if "single" in medians:
-            single_s, single_rho, single_cont = medians["single"]
+            single_s, single_rho, single_cont, single_cpu = medians["single"]
             line += (
                 f"{single_s:>10.3f}{single_rho:>9.4f}{single_cont:>9.4f}{ours_s / single_s:>8.2f}"
+                f"{ours_cpu:>10.3f}{ours_cpu / single_cpu:>8.2f}"
             )
+        else:
+            line += f"   (ours cpu {ours_cpu:.3f} s)"
         print(line, flush=True)
 
 

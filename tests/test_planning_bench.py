@@ -20,7 +20,8 @@ def test_bench_planner_prints_a_table_with_the_baseline():
     rows = [line.split() for line in completed.stdout.splitlines() if line.startswith("map0:1")]
     assert len(rows) == 1
     case, ours_s, ours_rho, ours_cont, base_s, base_rho, base_cont, speedup = rows[0][:8]
-    single_s, single_rho, single_cont, fraction = rows[0][8:]
+    single_s, single_rho, single_cont, fraction, ours_cpu, cpu_fraction = rows[0][8:]
+    assert float(ours_cpu) > 0 and float(cpu_fraction) > 0
     assert float(ours_s) > 0 and float(base_s) > 0 and float(single_s) > 0
     assert min(float(ours_rho), float(ours_cont), float(base_rho), float(base_cont)) > 0
     assert min(float(single_rho), float(single_cont)) > 0
