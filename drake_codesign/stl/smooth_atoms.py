@@ -65,8 +65,10 @@ def _signed_sum(select: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
     """``values -> einsum("dk,skn->sdn", select, values)`` for a ``select`` (n_drones, k)
     of 0 and +-1 entries, bit for bit, without the dense contraction.
 
-    ``einsum`` adds the k terms of each output in order of k; the zero terms leave the
-    sum as it is, so the nonzero ones, added in the same order, give the same floats.
+    numpy's ``einsum`` adds the k terms of each output in order of k (as it runs this
+    contraction; ``tests/test_stl_smooth_atoms.py`` checks the floats against it); the
+    zero terms leave the sum as it is, so the nonzero ones, added in the same order,
+    give the same floats.
     Drone d's nonzero columns are gathered slot by slot (slot l: its l-th column),
     padded with weight 0 where a drone has fewer; values (3, k, n) -> (3, n_drones, n).
     """
