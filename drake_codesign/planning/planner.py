@@ -108,14 +108,21 @@ class PlannerOptions:
             (enough to rank the starts).
         finalist_iterations: a finalist that the screen left unconverged continues
             its last screening stage from there for up to this many iterations more,
-            before the last stage.
+            before the last stage. 70 (100 in all with the screen's 30; was 170):
+            measured on map0 with 2-16 UAVs and the stlpy set at 1 s and 0.05 s, the
+            same sampled robustness and bound (to 1e-4 m) with 17-24% fewer
+            evaluations on map0 (stlpy: the same or fewer, but stepping stones at
+            0.05 s, 16% more), but for 8 UAVs (bound 0.0581 instead of 0.0580 m) and
+            16 (sampled 0.0188 instead of 0.0192, bound 0.0029 instead of 0.0018):
+            where the last stage reaches its limit, the plan depends on the budget.
         tolerance: optimality tolerance of the solver.
         continuous_density: dense samples per sample period for the continuous bound.
         selection: how stages and starts are ranked, ``"certified"`` or ``"sampled"``
             (see the module docstring).
         margin_on_demand: the last stage is first solved without the margin
             constraint, and again with it (from there) only when its smooth
-            robustness misses the bound; False: always with it (Fly-by-Logic's
+            robustness misses the bound and its exact figures miss the margin
+            (see :func:`_margin_solves`); False: always with it (Fly-by-Logic's
             formulation; the same plans on map0, at twice the last stage's time).
         workers: screen the starts on a new local Dask cluster of this many
             single-threaded worker processes (created for the screening, closed
@@ -135,7 +142,7 @@ class PlannerOptions:
     routes_per_tour: int = 2
     max_iterations: int = 200
     screening_iterations: int = 30
-    finalist_iterations: int = 170
+    finalist_iterations: int = 70
     tolerance: float = 1e-6
     continuous_density: int = 10
     selection: str = "certified"
@@ -257,6 +264,9 @@ def _solver(
         solver_options.SetOption(sid, "Major optimality tolerance", options.tolerance)
         solver_options.SetOption(sid, "Major feasibility tolerance", 1e-8)
         solver_options.SetOption(sid, "Minor feasibility tolerance", 1e-9)
+        # no finite-difference check of our analytic gradient at the start of every
+        # solve (SNOPT's default "cheap test": evaluations that do not move the iterates)
+        solver_options.SetOption(sid, "Verify level", -1)
     else:
         solver = IpoptSolver()
         sid = solver.solver_id()
@@ -366,7 +376,9 @@ def solve_from_start(
     for i, function in enumerate(functions):
         last = i == len(functions) - 1
         required = function.epsilon_over + margin if last and constrain_last else None
-        for stage in _margin_solves(problem, function, x, required, options, iterations, program):
+        for stage in _margin_solves(
+            problem, function, x, required, margin, options, iterations, program
+        ):
             evaluations += stage.evaluations
             x, status = stage.x, stage.status
             if _better(stage, best, options, margin):
@@ -380,6 +392,7 @@ def _margin_solves(
     function: RobustnessFunction,
     x0: np.ndarray,
     required: float | None,
+    margin: float,
     options: PlannerOptions,
     iterations: int | None,
     program: WaypointProgram,
@@ -388,13 +401,20 @@ def _margin_solves(
 
     With ``options.margin_on_demand`` and a ``required`` smooth robustness, the stage
     is solved without the constraint first; only a solution whose smooth robustness
-    is below ``required`` is solved again with it, from that solution.
+    is below ``required`` and whose exact figures miss ``margin`` (m: its sampled
+    robustness or their continuous-time bound is at most it) is solved again with
+    it, from that solution. The constraint is a sufficient condition for the exact
+    sampled robustness to exceed the margin: a solution whose exact figures both
+    exceed it already has what the constraint would buy (map0 with 16 UAVs: the
+    second solve took a third of the plan's time, for the same plan).
     """
     first = required if required is not None and not options.margin_on_demand else None
     stage = solve_stage(problem, function, x0, first, options, iterations, program)
     if stage is not None:
         yield stage
-    if required is not None and first is None and (stage is None or stage.smooth < required):
+    if required is None or first is not None:
+        return
+    if stage is None or (stage.smooth < required and stage.score <= margin):
         x = x0 if stage is None else stage.x
         again = solve_stage(problem, function, x, required, options, iterations, program)
         if again is not None:
