@@ -101,7 +101,8 @@ samples with an input clipped, summed over the UAVs. delta: the certificate's bo
 all components; margin: the robustness the plan needs; planned: the plan's robustness at
 the samples and (cont) its certified continuous-time lower bound; paper: the paper's
 planned robustness; flown: the flight's robustness (m). chain: PASS when every link held
-(wind, margin, every group of every UAV, inputs, spec), else FAIL and the links that
+(wind, margin, every group of every UAV, inputs, rotors for the flat-rate certificates,
+whose model keeps the rotor speeds in range, spec), else FAIL and the links that
 failed. proof: "proven" when the certificate's proof is about the flown stack (the rigid
 body under the rate law sampled and held, up to the simulator's integration error,
 which no certificate bounds); "checked, not proven" when it is about a model of it
@@ -179,20 +180,11 @@ def _flown(value: float | None, bound: float | None, digits: int = 4) -> str:
 
 
 def verdict(report: dict) -> str:
-    """PASS, or FAIL and the links that failed (read from report.json ``chain``)."""
+    """PASS, or FAIL and the links that failed (report.json ``chain.links``: the statuses of
+    ``CodesignResult.chain_links``), the tracking link with the groups outside the set."""
     chain = report["chain"]
     if chain["holds"]:
         return "PASS"
-    failed = [
-        label
-        for label, key in (
-            ("wind", "wind_within_assumption"),
-            ("no plan: planned < margin", "planned_margin_met"),
-            ("inputs", "inputs_within_bounds"),
-            ("spec", "satisfied"),
-        )  # fmt: skip
-        if not chain[key]
-    ]
     outside = sorted(
         {
             group
@@ -201,8 +193,12 @@ def verdict(report: dict) -> str:
             if not ok
         }  # fmt: skip
     )
-    if outside:
-        failed.append("outside the set: " + ", ".join(outside))
+    labels = {
+        "margin": "no plan: planned < margin",
+        "tracking": "outside the set: " + ", ".join(outside),
+        "rotors": "rotors clamped",
+    }
+    failed = [labels.get(link, link) for link, status in chain["links"].items() if status == "FAIL"]
     return "FAIL (" + "; ".join(failed) + ")"
 
 

@@ -11,7 +11,9 @@ the flown trajectories and checks every link of the guarantee chain:
     => the flown trajectories satisfy the specification.
 
 Each link is checked independently on the simulated flight, so a broken link is
-reported, not assumed. The tracking link holds only when the flight stayed in the
+reported, not assumed (:attr:`CodesignResult.chain_links`: the one list of links that
+``run``'s chain line, report.json ``chain``, a campaign's ``failed_links`` and the case-study
+table read). The tracking link holds only when the flight stayed in the
 certified set: V(z) <= eta (``max_V_ratio`` <= 1) and every error group (position,
 velocity, attitude, in the certificate's coordinates) within its delta; for a sampled-data
 certificate also in its sample-time set at every sample instant (``max_sample_V_ratio``
@@ -19,8 +21,11 @@ certificate also in its sample-time set at every sample instant (``max_sample_V_
 error is bounded in continuous time (dense log at the control period plus a
 between-samples allowance); velocity, attitude and V are checked at the dense log's
 samples only (:data:`SAMPLED_ONLY`), and the report says so. Inputs are checked
-against their limits, rotor speeds against the mixer's (a diagnostic), and the spec
-on the flown trace at the control period.
+against their limits and the spec on the flown trace at the control period. The
+rotors link (no mixer clamp) is checked for a rotor-level certificate (:func:`rotor_level`:
+its model keeps every commanded rotor speed inside the limits on its set, so a clamp means
+the flight left the model); for the 8-state certificates, whose model commands the rates
+directly, clamps are reported and the link is "not checked".
 """
 
 from __future__ import annotations
@@ -158,6 +163,42 @@ class DroneOutcome:
         return checks
 
 
+def rotor_level(certificate: Certificate) -> bool:
+    """Whether ``certificate``'s model includes the rotors: a flat-rate certificate's rotor
+    budget (``notes.rotor_budget``) proves every commanded squared rotor speed inside [0,
+    w_max^2] on its set (the sample-time set for a sampled-data one, where the law is read),
+    so a mixer clamp on its flight means the flight left the certificate's model. The
+    8-state modes (paper, improved, flat) command the roll and pitch rates directly: their
+    model has no rotors."""
+    return MODES[certificate.mode].rigid_body
+
+
+@dataclass(frozen=True)
+class ChainLink:
+    """One link of the guarantee chain on one flight.
+
+    Attributes:
+        label: ``wind``, ``margin``, ``tracking``, ``inputs``, ``rotors`` or ``spec`` (run's
+            chain line, report.json ``chain.links``, results.csv ``failed_links``).
+        checked: whether the link is checked on this flight (False: ``rotors`` for a
+            certificate whose model has no rotors, or a flight on the 8-state model).
+        holds: the link held (meaningful only when ``checked``).
+        detail: what failed, or why the link is not checked; empty when it holds.
+    """
+
+    label: str
+    checked: bool
+    holds: bool
+    detail: str = ""
+
+    @property
+    def status(self) -> str:
+        """``"ok"``, ``"FAIL"`` or ``"not checked"``."""
+        if not self.checked:
+            return "not checked"
+        return "ok" if self.holds else "FAIL"
+
+
 def yaw_rate_limit(certificate: Certificate) -> float | None:
     """Omega, rad/s: the body yaw rate bound |w_z| <= Omega a flat-rate certificate's set
     assumes (``notes.rate_law.yaw_rate_limit``); None for the other modes.
@@ -264,13 +305,18 @@ class CodesignResult:
     def rotors_within_limits(self) -> bool:
         """The mixer never clamped a rotor speed, so every command was realized exactly.
 
-        A clamp means the plant received another wrench than the rate loop asked for.
-        Like the rate loop's lag, this is below the level the certificate speaks of (its
-        model commands roll and pitch rates directly), so it is reported as a diagnostic
-        and not a link of :attr:`chain_holds`: what the chain checks on the flight is
-        its consequence, the tracking error against delta_position.
+        A clamp means the plant received another wrench than the law or the rate loop
+        asked for. It is the ``rotors`` link of the chain for a rotor-level certificate
+        (:func:`rotor_level`, flown on the rotor-level plant); for an 8-state one it is
+        below the certificate's model and only reported (:attr:`rotors_checked`).
         """
         return all(d.mixer_clamps == 0 for d in self.drones.values())
+
+    @property
+    def rotors_checked(self) -> bool:
+        """The ``rotors`` link applies: a rotor-level certificate flown on the rotor-level
+        plant (the 8-state model flown with ``model="ideal"`` has no rotors)."""
+        return rotor_level(self.certificate) and self.simulation.model == "full"
 
     @property
     def satisfied(self) -> bool:
@@ -278,21 +324,46 @@ class CodesignResult:
         return self.simulated_robustness > 0.0
 
     @property
-    def chain_holds(self) -> bool:
-        """Every link of the guarantee chain held on this flight.
+    def chain_links(self) -> tuple[ChainLink, ...]:
+        """The links of the guarantee chain on this flight, in this order.
 
-        The links: the wind stayed inside the certificate's assumption, the plan's
-        certified continuous-time robustness reached the margin, every UAV stayed in the
-        certified set (:attr:`tracking_within_bound`), no controller input was clipped,
-        and the flown trace satisfies the specification.
+        The wind stayed inside the certificate's assumption, the plan's certified
+        continuous-time robustness reached the margin, every UAV stayed in the certified
+        set (:attr:`tracking_within_bound`), no controller input was clipped, no rotor
+        speed was clamped (checked for a rotor-level certificate only,
+        :attr:`rotors_checked`), and the flown trace satisfies the specification.
         """
-        return (
-            self.wind_within_assumption
-            and self.planned_margin_met
-            and self.tracking_within_bound
-            and self.inputs_within_bounds
-            and self.satisfied
+        c = self.certificate
+        outside = [f"{name} {group}" for name, checks in self.tracking_checks.items()
+                   for group, ok in checks.items() if not ok]  # fmt: skip
+        clamped = [f"{n} {d.mixer_clamps}" for n, d in self.drones.items() if d.mixer_clamps]
+        if self.rotors_checked:
+            rotors = "rotor speeds clamped (" + ", ".join(clamped) + " mixer samples): the "
+            rotors += "flight left the certificate's rotor-level model"
+        elif rotor_level(c):
+            rotors = "the 8-state model flown has no rotors"
+        else:
+            rotors = f"the {c.mode}-mode certificate's model commands the rates directly"
+        links = (
+            ("wind", True, self.wind_within_assumption,
+             f"wind {self.wind:g} m/s^2 beyond the certificate's {c.assumptions.wind:g}"),
+            ("margin", True, self.planned_margin_met, "planned robustness below the margin"),
+            ("tracking", True, self.tracking_within_bound,
+             "outside the certified set: " + ", ".join(outside)),
+            ("inputs", True, self.inputs_within_bounds, "inputs clipped"),
+            ("rotors", self.rotors_checked, self.rotors_within_limits, rotors),
+            ("spec", True, self.satisfied, "flown trajectories violate the spec"),
+        )  # fmt: skip
+        return tuple(
+            ChainLink(label, checked, holds, "" if checked and holds else detail)
+            for label, checked, holds, detail in links
         )
+
+    @property
+    def chain_holds(self) -> bool:
+        """Every checked link of the guarantee chain held on this flight
+        (:attr:`chain_links`)."""
+        return all(link.holds for link in self.chain_links if link.checked)
 
 
 def load_certificate(name_or_path: str) -> Certificate:

@@ -114,6 +114,7 @@ def build_report(result: CodesignResult) -> dict[str, Any]:
             "inputs_within_bounds": result.inputs_within_bounds,
             "rotors_within_limits": result.rotors_within_limits,
             "satisfied": result.satisfied,
+            "links": {link.label: link.status for link in result.chain_links},
             "holds": result.chain_holds,
         },
         "planning": planning,

@@ -53,7 +53,8 @@ class FlightRow:
         mixer_clamps, saturation_events: summed over the UAVs (-1: not measured).
         chain_holds: every link of the guarantee chain held (False for a failed flight).
         failed_links: the links that failed, ``;``-separated (wind, margin, tracking,
-            inputs, spec; ``other`` for a link this table does not name).
+            inputs, rotors, spec: :attr:`drake_codesign.pipeline.CodesignResult.chain_links`;
+            rotors only for a rotor-level certificate).
         error: why the task failed, one line; empty when it did not.
         wall_s: wall time of the flight task (simulation and checks), s.
     """

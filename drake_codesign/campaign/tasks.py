@@ -24,15 +24,6 @@ from drake_codesign.campaign.results import NAN, FlightRow, one_line
 from drake_codesign.control.certificate import Certificate
 from drake_codesign.mission import Mission
 
-#: Chain links of :class:`drake_codesign.pipeline.CodesignResult`, by failed_links label.
-CHAIN_LINKS = (
-    ("wind", "wind_within_assumption"),
-    ("margin", "planned_margin_met"),
-    ("tracking", "tracking_within_bound"),
-    ("inputs", "inputs_within_bounds"),
-    ("spec", "satisfied"),
-)
-
 
 @dataclass(frozen=True)
 class CertificateOutcome:
@@ -179,9 +170,7 @@ def _planned_fields(planned: PlanOutcome) -> dict[str, float]:
 def result_row(result, wind: float, seed: int, wall_s: float, planned: PlanOutcome) -> FlightRow:
     """The row of a flown :class:`~drake_codesign.pipeline.CodesignResult`."""
     drones = result.drones.values()
-    failed = [label for label, attribute in CHAIN_LINKS if not getattr(result, attribute)]
-    if not result.chain_holds and not failed:
-        failed = ["other"]
+    failed = [link.label for link in result.chain_links if link.status == "FAIL"]
     row = empty_row(result.mission, result.certificate_name, wind, seed, "")
     return dataclasses.replace(
         row,

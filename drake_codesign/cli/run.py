@@ -227,28 +227,9 @@ def write_outputs(folder: Path, result: CodesignResult, html: bool) -> None:
 
 
 def failed_links(result: CodesignResult) -> list[str]:
-    """The chain's links that failed, each with what failed (empty when the chain holds)."""
-    failed = []
-    if not result.wind_within_assumption:
-        failed.append(
-            f"wind {result.wind:g} m/s^2 beyond the certificate's "
-            f"{result.certificate.assumptions.wind:g}"
-        )
-    if not result.planned_margin_met:
-        failed.append("planned robustness below the margin")
-    outside = [
-        f"{name} {group}"
-        for name, checks in result.tracking_checks.items()
-        for group, ok in checks.items()
-        if not ok
-    ]
-    if outside:
-        failed.append("outside the certified set: " + ", ".join(outside))
-    if not result.inputs_within_bounds:
-        failed.append("inputs clipped")
-    if not result.satisfied:
-        failed.append("flown trajectories violate the spec")
-    return failed
+    """The chain's links that failed, each with what failed (empty when the chain holds;
+    :attr:`CodesignResult.chain_links`)."""
+    return [link.detail for link in result.chain_links if link.status == "FAIL"]
 
 
 def _cell(value: float, bound: float, width: int = 9) -> str:
@@ -260,7 +241,6 @@ def _cell(value: float, bound: float, width: int = 9) -> str:
 def summary_table(result: CodesignResult) -> str:
     """The closing table: per UAV every error group against its bound, then the chain."""
     c = result.certificate
-    ok = {True: "ok", False: "FAIL"}
     period = result.simulation.dense_trace.sample_period  # the control period, s
     claim = proof_scope(c, period, result.simulation.model).claim
     attitude_unit = MODES[c.mode].attitude_unit
@@ -301,15 +281,12 @@ def summary_table(result: CodesignResult) -> str:
             f"  sample-time set max_k c_k V_k (bound 1, at the {period:g} s control samples, "
             f"start included): {flown}"
         )
-    tracking = ok[result.tracking_within_bound]
-    lines.append(
-        f"  chain: wind {ok[result.wind_within_assumption]}, margin {ok[result.planned_margin_met]}"
-        f", tracking {tracking}, inputs {ok[result.inputs_within_bounds]}"
-        f", spec {ok[result.satisfied]} -> {'PASS' if result.chain_holds else 'FAIL'}"
-    )
-    if not result.rotors_within_limits:
+    links = ", ".join(f"{link.label} {link.status}" for link in result.chain_links)
+    lines.append(f"  chain: {links} -> {'PASS' if result.chain_holds else 'FAIL'}")
+    rotors = next(link for link in result.chain_links if link.label == "rotors")
+    if not (rotors.checked or result.rotors_within_limits):
         lines.append(
-            "  note: the mixer clamped rotor speeds (column 'clamped'): below the certificate's"
-            " model, reported, not a link of the chain"
+            f"  note: the mixer clamped rotor speeds (column 'clamped'); rotors not checked: "
+            f"{rotors.detail} (reported, below the certificate's model)"
         )
     return "\n".join(lines)
