@@ -95,10 +95,12 @@ def test_a_near_miss_set_is_shrunk_and_a_broken_gain_stays_rejected():
     # Enlarge the set by 4e-5: the feedback reach now misses the limit by about 1e-5.
     grown = P / (1.0 + 4e-5)
     assert axes.recheck(block, grown, K) < 0
-    shrunk, margin = axes._shrunk_to_pass(block, grown, K)
+    shrunk, margin, factor = axes._shrunk_to_pass(block, grown, K)
     assert margin >= 0 and np.all(np.linalg.eigvalsh(shrunk - grown) >= 0)
-    _, margin = axes._shrunk_to_pass(block, P, 3.0 * K)
-    assert margin < 0
+    assert factor > 1.0 and np.array_equal(shrunk, grown * factor)  # recorded as applied
+    assert axes._shrunk_to_pass(block, shrunk, K)[2] == 1.0  # a set that passes stays
+    _, margin, factor = axes._shrunk_to_pass(block, P, 3.0 * K)
+    assert margin < 0 and factor == 1.0
 
 
 def test_pole_margin_sees_a_fast_gain():

@@ -404,25 +404,32 @@ def _solve_block(block: AxisBlock, lam: float, settings: SynthesisSettings, solv
     return P, (result.GetSolution(Y) @ P).reshape(n), status, used, sos_margin
 
 
-def _shrunk_to_pass(block: AxisBlock, P: np.ndarray, K: np.ndarray) -> tuple[np.ndarray, float]:
-    """(P, its :func:`recheck` margin), or the first of (1 + eps) P, eps in _SHRINK, that
-    passes when P itself fails.
+def shrunk_to_pass(recheck_of, block, P: np.ndarray, K: np.ndarray):
+    """(P', its re-check margin, f) with P' = f P: P itself (f = 1), or the first of
+    (1 + eps) P, eps in _SHRINK, that passes ``recheck_of(block, P', K)`` when P fails
+    (then P, its margin and 1: nothing passes).
 
     The solver meets the ellipsoid-in-slab inequality only to its feasibility tolerance,
     which inverting an ill-conditioned Q can magnify to a 1e-5 violation of |K e| <= c;
     the slightly smaller set (1 + eps) P has reach sqrt(K P^-1 K') / sqrt(1 + eps) and
-    smaller extents. Whatever is returned, the numpy re-check of every condition decides.
+    smaller extents. Whatever is returned, the numpy re-check of every condition decides;
+    f is recorded in the certificate (``notes.axes.<block>.near_miss_shrink``).
     """
     margin = -1.0
     for eps in (0.0, *_SHRINK):
         candidate = P * (1.0 + eps)
         try:
-            margin = recheck(block, candidate, K)
+            margin = recheck_of(block, candidate, K)
         except np.linalg.LinAlgError:
             margin = -1.0
         if margin >= 0:
-            return candidate, margin
-    return P, margin
+            return candidate, margin, 1.0 + eps
+    return P, margin, 1.0
+
+
+def _shrunk_to_pass(block: AxisBlock, P: np.ndarray, K: np.ndarray):
+    """:func:`shrunk_to_pass` with :func:`recheck`."""
+    return shrunk_to_pass(recheck, block, P, K)
 
 
 def search_multipliers(block, grid, solve, shrink, max_pole_radius, progress) -> dict | None:
@@ -435,12 +442,14 @@ def search_multipliers(block, grid, solve, shrink, max_pole_radius, progress) ->
         grid: the multipliers tried first.
         solve: lam -> (P, K, status, solver, passes): the block's program at ``lam`` (P None
             when it gave no point); ``passes`` the solver-side re-check (True when none).
-        shrink: (block, P, K) -> (P, margin), the near-miss shrink and the numpy re-check.
+        shrink: (block, P, K) -> (P, margin, factor), the near-miss shrink and the numpy
+            re-check (:func:`shrunk_to_pass`).
         max_pole_radius: the closed-loop pole bound (None: none).
         progress: called as progress(lam, extent or NaN, status, accepted, seconds, solver).
     A candidate is kept when its re-check margin is >= 0, it passes, and its poles are in
     range; the kept one with the smallest position extent wins. Returns a dict (P, K, lam,
-    margin, status, extent), or None when no candidate is kept.
+    margin, status, extent, shrink: the factor the near-miss shrink applied to P), or None
+    when no candidate is kept.
     """
     best: dict = {}
 
@@ -449,12 +458,13 @@ def search_multipliers(block, grid, solve, shrink, max_pole_radius, progress) ->
         P, K, status, used, passes = solve(lam)
         ok, accepted, extent = False, False, math.nan
         if P is not None and np.all(np.isfinite(P)) and np.all(np.isfinite(K)):
-            P, margin = shrink(block, P, K)
+            P, margin, factor = shrink(block, P, K)
             ok = margin >= 0 and passes and pole_margin(block, K, max_pole_radius) >= 0
             if ok:
                 extent = float(math.sqrt(np.linalg.inv(P)[0, 0]))
             if ok and (not best or extent < best["extent"]):
-                best.update(P=P, K=K, lam=lam, margin=margin, status=status, extent=extent)
+                best.update(P=P, K=K, lam=lam, margin=margin, status=status, extent=extent,
+                            shrink=factor)  # fmt: skip
                 accepted = True
             if not ok:
                 status = "rejected"

@@ -59,7 +59,11 @@ from drake_codesign.control.hold_allowance import (
     hold_allowance,
 )
 from drake_codesign.control.synthesis import engine
-from drake_codesign.control.synthesis.axes import search_multipliers, solve_blocks
+from drake_codesign.control.synthesis.axes import (
+    search_multipliers,
+    shrunk_to_pass,
+    solve_blocks,
+)
 from drake_codesign.control.synthesis.engine import StepReport, SynthesisError
 from drake_codesign.control.synthesis.lmi import golden_section_argmax
 from drake_codesign.control.synthesis.settings import SynthesisSettings
@@ -67,7 +71,6 @@ from drake_codesign.control.synthesis.uncertain_model import InconsistentLimitsE
 
 _TIGHTEN = 1e-5
 _LAMBDA_GRID = tuple(np.geomspace(0.05, 60.0, 16))
-_SHRINK = (1e-4, 1e-3)  # relative shrinks of a near-miss candidate (axes._shrunk_to_pass)
 _HOLD_ITERATIONS = 8  # allowance fixed-point rounds (synthesize_rate_axes)
 _HOLD_INFLATION = 1.1  # each round carries the recomputed allowance raised by this factor
 
@@ -257,20 +260,9 @@ def recheck(block: RateBlock, P: np.ndarray, K: np.ndarray) -> float:
     return float(min(margins))
 
 
-def _shrunk_to_pass(block: RateBlock, P: np.ndarray, K: np.ndarray) -> tuple[np.ndarray, float]:
-    """(P, its :func:`recheck` margin), or the first (1 + eps) P, eps in _SHRINK, that
-    passes when P misses (the solver meets the slab inequality to its tolerance only, see
-    :func:`drake_codesign.control.axes._shrunk_to_pass`); the re-check decides."""
-    margin = -1.0
-    for eps in (0.0, *_SHRINK):
-        candidate = P * (1.0 + eps)
-        try:
-            margin = recheck(block, candidate, K)
-        except np.linalg.LinAlgError:
-            margin = -1.0
-        if margin >= 0:
-            return candidate, margin
-    return P, margin
+def _shrunk_to_pass(block: RateBlock, P: np.ndarray, K: np.ndarray):
+    """:func:`drake_codesign.control.synthesis.axes.shrunk_to_pass` with :func:`recheck`."""
+    return shrunk_to_pass(recheck, block, P, K)
 
 
 def _quadratic_form(prog: MathematicalProgram, matrix: np.ndarray, name: str):
@@ -327,6 +319,8 @@ class RateAxisSolution:
         block: what was solved.  P: (n, n).  K: (n,).  multiplier: lam of the kept solve.
         margin: the numpy re-check's worst margin.  status: solver status.
         wall_time_s: time of the block's search, s.
+        shrink: the factor f the near-miss shrink applied to the solver's P (P = f
+            P_solver; 1: none, :func:`~.axes.shrunk_to_pass`).
     """
 
     block: RateBlock
@@ -336,6 +330,7 @@ class RateAxisSolution:
     margin: float
     status: str
     wall_time_s: float
+    shrink: float = 1.0
 
     @property
     def extents(self) -> np.ndarray:
@@ -362,7 +357,8 @@ def solve_block(block: RateBlock, settings: SynthesisSettings, solvers, progress
     if not best:
         return None
     return RateAxisSolution(block, best["P"], best["K"], best["lam"], best["margin"],
-                            best["status"], time.perf_counter() - began)  # fmt: skip
+                            best["status"], time.perf_counter() - began,
+                            best["shrink"])  # fmt: skip
 
 
 @dataclass(frozen=True)

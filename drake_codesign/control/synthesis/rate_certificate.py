@@ -161,6 +161,7 @@ def certificate_from_rate_axes(result: RateSynthesisResult) -> Certificate:
                 "feedback_limit": b.block.feedback_limit,
                 "multiplier": b.multiplier,
                 "worst_margin": b.margin,
+                "near_miss_shrink": b.shrink,
                 "extents": b.extents.tolist(),
             }
             for b in result.blocks
@@ -256,6 +257,7 @@ def certificate_from_sampled(result) -> Certificate:
                 "feedback_limit": b.block.feedback_limit,
                 "multiplier": b.multiplier,
                 "worst_margin": b.margin,
+                "near_miss_shrink": b.shrink,
                 "extents": b.extents.tolist(),
             }
             for b in result.blocks

@@ -400,6 +400,11 @@ class SampledBlockSolution:
         block: the chain.  P: (n, n), the sample-time set {e' P e <= 1}.  K: (n,).
         multiplier: lam.  margin: :func:`recheck_sampled`'s worst margin.
         level: c, the in-between set {e' P e <= c}.
+        shrink: the factor applied to the solver's P before the re-check: always 1 here
+            (:func:`solve_sampled_block` keeps a candidate only when the solver's own P
+            passes :func:`recheck_sampled`, with the program's bounds tightened by
+            _TIGHTEN instead; the per-axis synthesis may shrink a near miss,
+            :func:`~drake_codesign.control.synthesis.axes.shrunk_to_pass`).
     """
 
     block: RateBlock
@@ -408,6 +413,7 @@ class SampledBlockSolution:
     multiplier: float
     margin: float
     level: float
+    shrink: float = 1.0
 
     @property
     def sample_extents(self) -> np.ndarray:
