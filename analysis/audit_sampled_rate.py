@@ -103,10 +103,16 @@ class SampledAudit(base.Audit):
             return [None]
         return list(self.certificate.notes["axes"][BLOCKS[k]]["gain_interval"])
 
-    def block_gain(self, k: int, a_z: float) -> float | None:
+    def block_gain(self, k: int, a_z: float, e) -> float | None:
+        """The chain gain at the sample: g + a_z (x: +, y: -), plus the held thrust feedback
+        k_t / m (k_t = K[0] e, e (10,) the sample's errors) for a certificate whose leak is
+        ``notes.thrust_leak`` "split" (its (k_t/m) e8 is in the gain, not in W)."""
         if len(self.supports[k]) == 2:
             return None
-        return (1.0 if k == 0 else -1.0) * (self.params.g + a_z)
+        gain = self.params.g + a_z
+        if self.certificate.notes.get("thrust_leak") == "split":
+            gain += float(self.K[0] @ e) / self.params.mass
+        return (1.0 if k == 0 else -1.0) * gain
 
 
 def one_hold(A, B, K, s: float) -> np.ndarray:
@@ -212,7 +218,7 @@ def hold_report(audit: SampledAudit, e, a, j, s, crackle, psi, w_z, steps: int =
     worst = 0.0
     for k in range(3):
         support = audit.supports[k]
-        A, B, K = audit.chain(k, audit.block_gain(k, a[2]))
+        A, B, K = audit.chain(k, audit.block_gain(k, a[2], e))
         residual = trace[-1][support] - one_hold(A, B, K, audit.h) @ e[support]
         worst = max(worst, float((np.abs(residual) / audit.boxes[k]).max()))
     return end, within, worst

@@ -122,9 +122,9 @@ def test_100_hz_flight_with_snap_jumps_on_the_grid_stays_in_its_set():
     "(flat-rate-map1-calm has no assumptions.hold_period: the proven allowance of "
     "control/hold_allowance.py has no fixed point at 100 Hz at these limits, the smallest "
     "proven hold at map1 is 2 ms with delta_position 86 mm; the sampled-data certificate of "
-    "control/sampled_rate.py proves 10 ms at map0, flat-rate-map0-calm-100hz, 9.9 mm, but "
+    "control/sampled_rate.py proves 10 ms at map0, flat-rate-map0-calm-100hz, 8.5 mm, but "
     "has no solution at map1 with jerk 5 at 10 or 5 ms; with jerk 3.5 it proves 10 ms, "
-    "flat-rate-map1-calm-100hz, 38.3 mm). This counterexample's reference "
+    "flat-rate-map1-calm-100hz, 25.6 mm). This counterexample's reference "
     "breaks the hold assumption (snap jumps at t = 0.1806 s, 0.6 ms after a sample; a hold "
     "certificate refuses it, test above) and reaches V/eta = 1.262 (zero "
     "clamps, zero clips; at 500 Hz and 1 kHz it stays <= 1); with the snap jumps on the "
@@ -294,7 +294,8 @@ def test_sampled_audit_script_smoke(capsys, monkeypatch):
     monkeypatch.setattr("sys.argv", [*argv, "--duration", "0.03", "--grid", "20"])
     module.main()
     out = capsys.readouterr().out
-    assert "| x | 8.81 |" in out and "| 0 | eigen |" in out
+    low = Certificate.load(shipped_certificates()[SAMPLED]).notes["axes"]["x"]["gain_interval"][0]
+    assert f"| x | {low} |" in out and "| 0 | eigen |" in out
 
 
 def _break_sample_reads(

@@ -43,6 +43,7 @@ def test_a_flight_outside_a_group_fails_and_is_marked(script):
     broken["max_tracking_error"][drone]["attitude"] = 2 * broken["error_bounds"]["attitude"]
     broken["tracking_checks"][drone]["attitude"] = False
     broken["chain"].update(tracking_within_bound=False, holds=False)
+    broken["chain"]["links"]["tracking"] = "FAIL"
     footnotes: dict[str, str] = {}
     row = _row(script, broken, footnotes)
     assert row["chain"] == "FAIL (outside the set: attitude)"
@@ -52,3 +53,17 @@ def test_a_flight_outside_a_group_fails_and_is_marked(script):
         "proof for the 8-state model; the rotor-level flight is checked, not proven": "a"
     }
     assert row["sample V"] == "-" and row["yaw rate rad/s"] == "-"
+
+
+def test_the_verdict_names_a_failed_rotors_link_and_ignores_one_not_checked(script):
+    report = json.loads((REPORTS / "fbl-reach-avoid-flat-rate-map0-calm-100hz.json").read_text())
+    assert report["chain"]["links"]["rotors"] == "ok"
+    clamped = copy.deepcopy(report)
+    clamped["chain"].update(rotors_within_limits=False, holds=False)
+    clamped["chain"]["links"]["rotors"] = "FAIL"
+    assert _row(script, clamped)["chain"] == "FAIL (rotors clamped)"
+    eight = json.loads((REPORTS / "reach-avoid-improved-map0-calm.json").read_text())
+    assert eight["chain"]["links"]["rotors"] == "not checked" and sum(
+        eight["mixer_clamps"].values()
+    )
+    assert _row(script, eight)["chain"] == "PASS"

@@ -23,7 +23,6 @@ from drake_codesign.systems.quadrotor import QuadrotorState
 from drake_codesign.systems.rigid_body import set_rigid_body_state
 
 SAMPLED = "flat-rate-map0-calm-100hz"
-START_RATIO = 1.03  # the start's max_k c_k V_k: outside the sample-time set, inside {V <= 1}
 
 
 def _sampled() -> Certificate:
@@ -75,12 +74,18 @@ def test_malformed_levels_are_one_input_error():
             sample_levels(with_levels(levels), "bad.json")
 
 
+def _start_ratio() -> float:
+    """The start's max_k c_k V_k: halfway between 1 and the z block's level c_z, so outside
+    the sample-time set and inside {V <= 1} (V = c_k V_k / c_z for a z error alone)."""
+    return (1.0 + float(_sampled().notes["sampled"]["levels"]["z"])) / 2.0
+
+
 def _z_offset() -> float:
-    """The start height error dz with max_k c_k V_k(e3 = dz) = START_RATIO."""
+    """The start height error dz with max_k c_k V_k(e3 = dz) = :func:`_start_ratio`."""
     certificate = _sampled()
     e = np.zeros((1, 10))
     e[0, 2] = 1.0
-    return math.sqrt(START_RATIO / float(sample_time_ratio(certificate, e)[0]))
+    return math.sqrt(_start_ratio() / float(sample_time_ratio(certificate, e)[0]))
 
 
 def _offset_start(dz: float):
@@ -117,7 +122,7 @@ def test_a_flight_started_outside_the_sample_time_set_fails_the_chain_with_exit_
     assert report["checked_at_samples_only"] == ["velocity", "attitude", "V", "yaw_rate",
                                                  "sample_V"]  # fmt: skip
     for name, checks in report["tracking_checks"].items():
-        assert report["max_sample_V_ratio"][name] >= START_RATIO * (1 - 1e-6)
+        assert report["max_sample_V_ratio"][name] >= _start_ratio() * (1 - 1e-9) > 1.0
         assert checks["sample_V"] is False
     assert report["chain"]["holds"] is False and report["chain"]["tracking_within_bound"] is False
     assert "uav1 sample_V" in captured.err and "does not hold" in captured.err

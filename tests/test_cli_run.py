@@ -192,7 +192,9 @@ def test_quiet_run_prints_nothing_on_stderr(tmp_path):
 
 
 def test_run_synthesize_resynthesizes_the_default_certificate(tmp_path):
-    """--synthesize re-runs the default certificate's preset (per-axis here) end to end."""
+    """--synthesize re-runs the default certificate's preset end to end: for map0 calm the
+    sampled-data flat-rate one, a rotor-level certificate whose proof covers the flown stack
+    (issue 12: chain PASS, every group inside its bound, zero clamps, zero saturation)."""
     out = tmp_path / "out"
     assert (
         main(["-q", "run", "fbl-reach-avoid", "--synthesize", "--no-html", "--out", str(out)]) == 0
@@ -202,3 +204,9 @@ def test_run_synthesize_resynthesizes_the_default_certificate(tmp_path):
     assert report["delta_position"] == pytest.approx(shipped.delta_position, rel=0.02)
     assert report["times_s"]["synthesis"] > 0  # recorded (its speed is analysis/bench_sos.py's)
     assert report["satisfied"]
+    assert report["certificate"]["mode"] == "flat-rate"
+    assert report["certificate"]["proof_covers_flight"] is True
+    assert report["chain"]["holds"] is True
+    assert set(report["chain"]["links"].values()) == {"ok"}  # the rotors link included
+    assert all(all(checks.values()) for checks in report["tracking_checks"].values())
+    assert set(report["mixer_clamps"].values()) == set(report["saturation_events"].values()) == {0}

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from drake_codesign.control import flat_rate as fr
-from drake_codesign.control.certificate import Certificate, PlanFacts
+from drake_codesign.control.certificate import Certificate, PlanFacts, shipped_certificates
 from drake_codesign.control.polynomial import MaxOfPolynomials, SparsePolynomial
 from drake_codesign.control.synthesis.assemble import synthesize_certificate
 from drake_codesign.control.synthesis.rate_axes import law_parameters, rate_blocks, recheck
@@ -174,6 +174,20 @@ def test_synthesis_is_a_proof_with_bounds_inside_the_limits(certificate, tmp_pat
     again = Certificate.load(path)
     assert again.assumptions.snap == SETTINGS.snap
     assert again.to_json() == certificate.to_json()
+
+
+def test_the_near_miss_shrink_is_recorded_as_applied(certificate):
+    """notes.axes.<block>.near_miss_shrink is the factor the synthesis applied to the
+    solver's P (issue 12); the shipped calm flat-rate files record theirs."""
+    for block in certificate.notes["axes"].values():
+        assert block["near_miss_shrink"] in (1.0, 1.0001, 1.001)
+    for name in ("flat-rate-map0-calm", "flat-rate-map1-calm", "flat-rate-map0-calm-100hz",
+                 "flat-rate-map1-calm-100hz"):  # fmt: skip
+        shipped = Certificate.load(shipped_certificates()[name])
+        factors = {b: n["near_miss_shrink"] for b, n in shipped.notes["axes"].items()}
+        assert set(factors) == {"x", "y", "z"} and set(factors.values()) <= {1.0, 1.0001, 1.001}
+        if shipped.notes["synthesis_model"] == "axes-sampled":  # never shrinks
+            assert set(factors.values()) == {1.0}
 
 
 def test_verify_accepts_the_certificate_and_refutes_broken_ones(certificate):

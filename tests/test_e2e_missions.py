@@ -33,6 +33,7 @@ from drake_codesign.pipeline import (
     fly_and_check,
     mission_certificate,
     plan_for_certificate,
+    rotor_level,
 )
 from drake_codesign.stl import robustness
 
@@ -85,15 +86,44 @@ def _expect_outside_the_certified_set(request, mission, name, wind):
         request.applymarker(pytest.mark.xfail(strict=True, reason=reason))
 
 
+#: Whether run's calm pick for a built-in mission is a rotor-level certificate (issue 12):
+#: the Fly-by-Logic missions plan min-snap and fly flat-rate-map*-calm-100hz; the paper-scale
+#: ones plan min-jerk and fly `paper` (their `controller` key), an 8-state certificate, so
+#: their rotors link is "not checked" (a flat-rate certificate covers min-snap plans only).
+ROTOR_LEVEL_PICK = {
+    "fbl-reach-avoid": True,
+    "fbl-multi-mission": True,
+    "reach-avoid": False,
+    "multi-mission": False,
+}
+
+
+def assert_inside_every_bound_without_a_clamp(result) -> None:
+    """Issue 12's calm flight list: the chain holds; every UAV's every group (position in
+    continuous time, velocity, attitude, V, and the flat-rate and sampled-data groups)
+    inside the certificate's own bound; zero mixer clamps, zero saturation events; the
+    rotors link "ok" for a rotor-level certificate, "not checked" for an 8-state one."""
+    c = result.certificate
+    for drone, outcome in result.drones.items():
+        assert all(outcome.within(c).values()), (drone, outcome.within(c))
+        assert outcome.position_error_bound <= c.delta_position, drone
+        assert outcome.velocity_error <= c.delta_velocity, drone
+        assert outcome.attitude_error <= c.delta_attitude, drone
+        assert outcome.mixer_clamps == 0 and outcome.saturation_events == 0, drone
+    links = {link.label: link.status for link in result.chain_links}
+    rotors = "ok" if rotor_level(c) else "not checked"
+    assert links == {"wind": "ok", "margin": "ok", "tracking": "ok", "inputs": "ok",
+                     "rotors": rotors, "spec": "ok"}  # fmt: skip
+    assert result.simulated_robustness > 0
+    assert result.chain_holds
+
+
 def test_flight_satisfies_the_spec_within_the_bounds(planned, request):
     mission, name, certificate, margin, plan = planned
     _expect_outside_the_certified_set(request, mission, name, 0.0)
+    assert rotor_level(certificate) == ROTOR_LEVEL_PICK[mission.name], name
     result = fly_and_check(mission, certificate, name, margin, plan)
-    for drone, outcome in result.drones.items():
-        assert outcome.position_error <= certificate.delta_position, drone
-        assert outcome.saturation_events == 0, drone
-    assert result.simulated_robustness > 0
-    assert result.chain_holds
+    assert_inside_every_bound_without_a_clamp(result)
 
 
 def test_certificate_claim_holds_on_the_8_state_model(planned):

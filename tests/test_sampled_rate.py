@@ -119,11 +119,17 @@ def _flights(map0, n, rng):
 
 
 def test_one_hold_map_dominates_the_rigid_body_under_the_held_law(map0):
-    """e(s) - M(s, gamma_k) e_k stays inside the proven disturbance box at every substep."""
+    """e(s) - M(s, gamma_k) e_k stays inside the proven disturbance box at every substep.
+
+    The chain gain at the sample is g + a_z, plus the held thrust feedback k_t / m with
+    thrust_leak "split" (flat_rate.thrust_leak: the leak (k_t/m) e8 is then in the gain, not
+    in the box)."""
     rng = np.random.default_rng(3)
     e, reference, flights = _flights(map0, 150, rng)
     g = map0.settings.g
     gamma = g + reference[0][:, 2]
+    if map0.settings.thrust_leak == "split":
+        gamma = gamma + (e @ map0.K[0]) / map0.settings.mass
     worst_fraction = 0.0
     for b in map0.blocks:
         idx = list(b.block.indices)

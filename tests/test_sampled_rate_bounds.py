@@ -21,8 +21,12 @@ from tests.test_sampled_rate import map0  # noqa: F401  (the shipped blocks fixt
 
 
 def test_tilt_leak_is_the_bound_the_presets_were_made_with():
-    """thrust_leak "tilt" is kappa T / m with the rotor budget's own T, bit for bit."""
-    for name in ("flat-rate-map0-calm-100hz", "flat-rate-map1-calm-100hz", "flat-rate-map1-calm"):
+    """thrust_leak "tilt" is kappa T / m with the rotor budget's own T, bit for bit (the
+    continuous-time presets; the sampled ones use the tighter bounds since issue 12)."""
+    for name in ("flat-rate-map0-calm-100hz", "flat-rate-map1-calm-100hz"):
+        assert PRESETS[name].thrust_leak == "split"
+        assert PRESETS[name].in_between_bound == "s-lemma"
+    for name in ("flat-rate-map0-calm", "flat-rate-map1-calm"):
         s = PRESETS[name]
         tilt = rotor_budget(s.acceleration, s.jerk, s.snap, s.angle_limit, s.rate_limit,
                             s.thrust_deviation, law_parameters(s)).tilt  # fmt: skip
@@ -127,16 +131,16 @@ def _held_flow_peak(A, held, e0, P, d0, d1, signs, h, steps=400) -> float:
 
 
 def test_s_lemma_level_of_the_shipped_blocks_is_tighter_and_holds_on_the_flow(map0):  # noqa: F811
-    """The shipped blocks' S-lemma level is below the stored (triangle) one, and the exact
-    linear one-hold flow from the sample-time boundary, driven by bang-bang disturbances
-    at the drift bound, stays below it at every instant."""
+    """The shipped blocks' S-lemma level (the stored one, rounded up) is below the triangle
+    bound's, and the exact linear one-hold flow from the sample-time boundary, driven by
+    bang-bang disturbances at the drift bound, stays below it at every instant."""
     drift = map0.drift
     h = drift.hold_period
     rng = np.random.default_rng(4)
     for solution in map0.blocks:
         b, P, K = solution.block, solution.P, solution.K
         tight = in_between_level(b, P, K, drift, method="s-lemma")
-        assert 1.0 <= tight < in_between_level(b, P, K, drift) <= solution.level
+        assert 1.0 <= tight <= solution.level < in_between_level(b, P, K, drift)
         d0, d1 = drift.rows(b)
         L = np.linalg.cholesky(np.linalg.inv(P))
         worst = 0.0

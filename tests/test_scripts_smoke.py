@@ -73,7 +73,7 @@ def test_hold_allowance_table_runs(tmp_path):
 def test_wind_flat_rate_script_runs(tmp_path):
     output = _run(
         [str(ROOT / "analysis" / "wind_flat_rate.py"), "--preset", "flat-rate-map0-calm-100hz",
-         "--only", "as is"],
+         "--only", "as is", "--set", "thrust_leak=tilt", "in_between_bound=triangle"],
         tmp_path,
     )  # fmt: skip
     assert "R 133 1/s^3" in output and "x extents: position 0.0099 m" in output

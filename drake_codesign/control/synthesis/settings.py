@@ -205,6 +205,10 @@ _FLAT_RATE_MAP1_CALM = SynthesisSettings(
 # The 100 Hz hold proven in discrete time (model "sampled"): min-snap plans with 1 s
 # segments, crackle 7 * 40 m/s^5, a 10 ms hold; the sampled synthesis has no pole bound.
 _HOLD = {"model": "sampled", "max_pole_radius": None, "hold_period": 0.01, "crackle": 280.0}
+# The tighter of the sound leak and in-between bounds (flat_rate.thrust_leak,
+# sampled_rate.in_between_level): calm map0 9.87 mm ("tilt", "triangle") -> 9.36 mm
+# (s-lemma) -> 8.48 mm (both); map1 38.3 -> 33.0 -> 25.6 mm (docs/DESIGN.md).
+_TIGHT = {"thrust_leak": "split", "in_between_bound": "s-lemma"}
 
 
 # Measured choices (analysis/bench_sos.py, drake-codesign verify, full-plant flights of
@@ -287,12 +291,14 @@ PRESETS: dict[str, SynthesisSettings] = {
         max_pole_radius=10.0,
     ),
     "flat-rate-map0-calm": _FLAT_RATE_MAP0_CALM,
-    "flat-rate-map0-calm-100hz": replace(_FLAT_RATE_MAP0_CALM, **_HOLD),
+    "flat-rate-map0-calm-100hz": replace(_FLAT_RATE_MAP0_CALM, **_HOLD, **_TIGHT),
     # At map1 only with jerk 3.5 (jerk 5: the x block is infeasible on every multiplier) and
-    # rate_limit 0.3 (0.5: 71 mm, 0.2: 58 mm). A min-snap plan with 1 s segments and snap
-    # 40 has jerk <= 3.42 (its displacement bound 40 / 140 binds before 3.5 / 11.96), so
-    # jerk 3.5 costs fbl-multi-mission nothing (docs/DESIGN.md).
-    "flat-rate-map1-calm-100hz": replace(_FLAT_RATE_MAP1_CALM, jerk=3.5, rate_limit=0.3, **_HOLD),
+    # rate_limit 0.3 (0.5: 71 mm, 0.2: 58 mm; both with "tilt", "triangle"). A min-snap plan
+    # with 1 s segments and snap 40 has jerk <= 3.42 (its displacement bound 40 / 140 binds
+    # before 3.5 / 11.96), so jerk 3.5 costs fbl-multi-mission nothing (docs/DESIGN.md).
+    "flat-rate-map1-calm-100hz": replace(
+        _FLAT_RATE_MAP1_CALM, jerk=3.5, rate_limit=0.3, **_HOLD, **_TIGHT
+    ),
     "flat-rate-map1-calm": _FLAT_RATE_MAP1_CALM,
     # Wind 0.1 at map0 with the 100 Hz hold proven: the tighter leak and in-between bounds
     # (both proofs), thrust feedback 0.16 N for the vertical wind; delta_position 20.6 mm.
