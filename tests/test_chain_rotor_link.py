@@ -13,6 +13,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+from drake_codesign.campaign.tasks import CertificateOutcome, PlanOutcome, result_row
 from drake_codesign.cli.main import main
 from drake_codesign.cli.run import failed_links, summary_table
 from drake_codesign.control.certificate import Certificate, shipped_certificates
@@ -25,6 +26,7 @@ from drake_codesign.pipeline import (
     plan_for_certificate,
     rotor_level,
 )
+from drake_codesign.report import build_report
 from drake_codesign.systems import flight_computer
 from drake_codesign.systems.mixer import mix
 from drake_codesign.vehicle import DEFAULT_VEHICLE
@@ -118,6 +120,11 @@ def test_a_rotor_level_flight_that_clamps_fails_the_chain_with_exit_4(
     assert [k for k, v in chain["links"].items() if v != "ok"] == ["rotors"]
     assert chain["rotors_within_limits"] is False and chain["holds"] is False
     assert summary_table(clamped).count("rotors FAIL") == 1
+    # a campaign's results.csv row names the same link, from the same chain_links
+    outcome = PlanOutcome(mission, CertificateOutcome(name, certificate), margin, plan)
+    row = result_row(clamped, 0.0, 0, 0.0, outcome)
+    assert row.failed_links == "rotors" and not row.chain_holds and row.mixer_clamps > 0
+    assert build_report(clamped)["chain"]["links"] == chain["links"]
 
 
 def test_an_8_state_flight_with_clamps_keeps_its_verdict_and_says_rotors_not_checked(
