@@ -3,8 +3,9 @@
 Exit codes: 0 the chain holds; 2 bad input (including a mission whose limits and wind
 no shipped certificate covers, unless ``--synthesize`` or ``--controller`` is given);
 3 the plan falls short of the margin or synthesis failed; 4 the guarantee chain does not
-hold (e.g. a certificate flown beyond its wind, or a UAV that left the certified set;
-outputs are written), or a UAV flipped or diverged in flight (nothing is written).
+hold (e.g. a certificate flown beyond its wind, a UAV that left the certified set, or a
+rotor-level certificate's flight whose mixer clamped a rotor speed; outputs are written),
+or a UAV flipped or diverged in flight (nothing is written).
 Outputs are written before exit 3. ``--workers N`` / ``--scheduler ADDRESS`` screen the
 planner's starts on Dask (as ``plan``'s), checked before any work.
 """
