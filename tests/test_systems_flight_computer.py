@@ -22,6 +22,7 @@ from drake_codesign.systems.parameters import (
 )
 from drake_codesign.systems.quadrotor import FULL_TO_IDEAL
 from drake_codesign.systems.reference import rest_to_rest_min_jerk
+from drake_codesign.systems.rigid_body import drake_rotor_inputs
 from drake_codesign.systems.tracking_controller import ClippedController
 
 CERTIFICATE = lqr_certificate()
@@ -39,10 +40,7 @@ def make_computer(state, reference, timing: ControlTiming | None = None):
 
 
 def outputs(computer, context):
-    return {
-        name: computer.GetOutputPort(name).Eval(context).tolist()
-        for name in ("command", "saturation_events", "rotor_speeds", "clamp_events")
-    }
+    return {name: computer.GetOutputPort(name).Eval(context).tolist() for name in HELD_ROWS}
 
 
 def test_a_sample_mixes_the_held_command_and_then_holds_a_new_one():
@@ -98,8 +96,9 @@ def test_separate_tracking_and_inner_periods_sample_on_their_own_clocks():
 
 
 @pytest.mark.parametrize("timing", [ControlTiming(), ControlTiming(0.02, 0.01)])
-def test_the_held_output_stacks_the_four_held_ports(timing):
-    """The log reads ``held``; the ports command, rotor_speeds and the counters are its rows."""
+def test_the_held_output_stacks_the_five_held_ports(timing):
+    """The log reads ``held``; the ports command, rotor_speeds, rotor_inputs and the counters
+    are its rows, and the rotor inputs are the held speeds squared in Drake's rotor order."""
     state = np.zeros(12)
     state[0:3] = [10.0, -10.0, -10.0]  # clipped and clamped: the counters move
     computer, simulator, _ = make_computer(state, np.zeros(12), timing)
@@ -111,6 +110,7 @@ def test_the_held_output_stacks_the_four_held_ports(timing):
     assert got["saturation_events"] == [5.0 if timing.tracking_period == 0.02 else 10.0]
     for name, rows in HELD_ROWS.items():
         assert held[rows].tolist() == got[name]
+    assert got["rotor_inputs"] == drake_rotor_inputs(got["rotor_speeds"])
 
 
 @pytest.mark.parametrize("timing", [ControlTiming(), ControlTiming(0.02, 0.01)])

@@ -11,6 +11,8 @@ from drake_codesign.sim import simulate
 from drake_codesign.systems.parameters import QuadrotorParameters
 from drake_codesign.systems.quadrotor import QuadrotorPlant, rigid_body_derivatives, rotor_wrench
 from drake_codesign.systems.rigid_body import (
+    DRAKE_ROTOR_ORDER,
+    drake_rotor_inputs,
     linear_acceleration,
     make_rigid_body_plant,
     set_rigid_body_state,
@@ -99,3 +101,8 @@ def test_flight_on_the_drake_plant_equals_the_python_plants(wind):
         )
     assert fast.mixer_clamps == slow.mixer_clamps
     assert fast.saturation_events == slow.saturation_events
+
+
+def test_drake_rotor_inputs_square_our_speeds_in_drakes_rotor_order():
+    speeds = np.random.default_rng(4).uniform(0.0, 900.0, 4).tolist()
+    assert drake_rotor_inputs(speeds) == [speeds[i] * speeds[i] for i in DRAKE_ROTOR_ORDER]

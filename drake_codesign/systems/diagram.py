@@ -2,9 +2,10 @@
 
 One UAV (``model="full"``)::
 
-    reference -> flight_computer -> plant
-                       ^              |
-                       +--------------+   (state8 selector: exported output only)
+    reference -> flight_computer -> rotor_inputs (Demultiplexer of its held rows) -> plant
+                       ^                                                              |
+                       +--------------------------------------------------------------+
+                                                     (state8 selector: exported output only)
 
 The :class:`~drake_codesign.systems.flight_computer.FlightComputer` samples the tracking
 controller, the attitude loop and the mixer in one update per sample. Wired as three
@@ -26,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import (
+    Demultiplexer,
     MatrixGain,
     Multiplexer,
     TrajectorySource,
@@ -35,7 +37,7 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from drake_codesign.control.certificate import Certificate
 from drake_codesign.control.modes import MODES
-from drake_codesign.systems.flight_computer import HELD_ROWS, FlightComputer
+from drake_codesign.systems.flight_computer import HELD_ROWS, HELD_SIZE, FlightComputer
 from drake_codesign.systems.parameters import (
     AttitudeLoopGains,
     ControlTiming,
@@ -117,7 +119,9 @@ def make_uav_closed_loop(
     (3,), ``saturation_events`` (1,), and for the full model ``state`` (12,), ``rotor_speeds``
     (4,), ``clamp_events`` (1,) and ``held``
     (:data:`~drake_codesign.systems.flight_computer.HELD_SIZE`,), the flight computer's command,
-    rotor speeds and counters stacked (:data:`~drake_codesign.systems.flight_computer.HELD_ROWS`),
+    rotor speeds, rotor inputs and counters stacked
+    (:data:`~drake_codesign.systems.flight_computer.HELD_ROWS`; on Drake's plant a
+    ``rotor_inputs`` Demultiplexer of its rows drives the plant),
     which the fleet's log reads.
 
     ``monitors=False`` (a simulation's fleet, :func:`make_fleet_diagram`): the full model
@@ -154,7 +158,14 @@ def make_uav_closed_loop(
     if MODES[stack.certificate.mode].needs_snap:  # its law needs the planned snap
         snap = builder.AddNamedSystem("snap", TrajectorySource(trajectory.derivative(4)))
         builder.Connect(snap.get_output_port(), controller.GetInputPort("snap"))
-    connect_rotors(builder, controller, plant, "rotor_inputs" if rotor_inputs else "rotor_speeds")
+    if rotor_inputs:  # Drake's input: the held values' rotor-input rows, selected in C++
+        inputs = builder.AddNamedSystem("rotor_inputs", _held_rows_demultiplexer())
+        builder.Connect(controller.GetOutputPort("held"), inputs.get_input_port())
+        connect_rotors(
+            builder, controller, plant, "rotor_inputs", inputs.get_output_port(_ROTOR_INPUTS)
+        )
+    else:
+        connect_rotors(builder, controller, plant, "rotor_speeds")
     builder.ExportOutput(controller.GetOutputPort("held"), "held")
     return finish_closed_loop(builder, name, plant, reference, controller)
 
@@ -203,12 +214,26 @@ def add_state8_selector(builder: DiagramBuilder, plant) -> MatrixGain:
     return selector
 
 
-def connect_rotors(builder: DiagramBuilder, rotors, plant, drive: str) -> None:
-    """``rotors``' ``drive`` output (rotor speeds or their squares) into the plant; its
-    ``rotor_speeds`` and ``clamp_events`` exported."""
-    builder.Connect(rotors.GetOutputPort(drive), plant.GetInputPort(drive))
+def connect_rotors(builder: DiagramBuilder, rotors, plant, drive: str, source=None) -> None:
+    """``rotors``' ``drive`` output (rotor speeds or their squares), or the output port
+    ``source`` when given, into the plant's ``drive`` input; ``rotors``' ``rotor_speeds`` and
+    ``clamp_events`` exported."""
+    builder.Connect(source or rotors.GetOutputPort(drive), plant.GetInputPort(drive))
     builder.ExportOutput(rotors.GetOutputPort("rotor_speeds"), "rotor_speeds")
     builder.ExportOutput(rotors.GetOutputPort("clamp_events"), "clamp_events")
+
+
+_ROTOR_INPUTS = 1
+"""Output of :func:`_held_rows_demultiplexer` that holds the rotor inputs."""
+
+
+def _held_rows_demultiplexer() -> Demultiplexer:
+    """Splits the flight computer's ``held`` (:data:`~drake_codesign.systems.flight_computer.
+    HELD_SIZE`,) into the rows before the rotor inputs, the rotor inputs (4,) (output
+    :data:`_ROTOR_INPUTS`) and the rows after them: a C++ selection of Drake's plant input,
+    evaluated once per held value (a Python output port would be a callback per step)."""
+    rows = HELD_ROWS["rotor_inputs"]
+    return Demultiplexer([rows.start, rows.stop - rows.start, HELD_SIZE - rows.stop])
 
 
 def add_tracking_controller(

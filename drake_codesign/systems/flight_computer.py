@@ -51,13 +51,18 @@ _SUCCEEDED = EventStatus.Succeeded()
 HELD_ROWS = {
     "command": slice(0, 3),
     "rotor_speeds": slice(3, 7),
-    "saturation_events": slice(7, 8),
-    "clamp_events": slice(8, 9),
+    "rotor_inputs": slice(7, 11),
+    "saturation_events": slice(11, 12),
+    "clamp_events": slice(12, 13),
 }
 """Rows of the flight computer's ``held`` output (:data:`HELD_SIZE`,) that each of its output
-ports of that name copies."""
+ports of that name copies. Command, rotor speeds and rotor inputs are consecutive: a sample
+writes them with one assignment."""
 HELD_SIZE = max(rows.stop for rows in HELD_ROWS.values())
-_COMMAND_AND_SPEEDS = slice(HELD_ROWS["command"].start, HELD_ROWS["rotor_speeds"].stop)
+_COMMAND = HELD_ROWS["command"]
+_SPEEDS = HELD_ROWS["rotor_speeds"]
+_SPEEDS_AND_INPUTS = slice(_SPEEDS.start, HELD_ROWS["rotor_inputs"].stop)
+_SAMPLED = slice(_COMMAND.start, HELD_ROWS["rotor_inputs"].stop)
 _SATURATIONS, _CLAMPS = HELD_ROWS["saturation_events"].start, HELD_ROWS["clamp_events"].start
 
 
@@ -96,11 +101,14 @@ class FlightComputer(LeafSystem):
             QuadrotorPlant (:func:`~drake_codesign.systems.rigid_body.drake_rotor_inputs`):
             its input, held with them (a separate system squaring them cost a Python
             callback per step, about a tenth of a step).
-        held: (:data:`HELD_SIZE`,) the four above it, stacked (:data:`HELD_ROWS`): one
-            discrete-state group, which the fleet's log reads (those four ports copy their
-            rows of it in a Python callback, for a reader other than the log). One group
-            written in one update instead of four, each of them updated and invalidated by
-            Drake at every step, cost less (measured, analysis/bench_sim.py).
+        held: (:data:`HELD_SIZE`,) the five above it, stacked (:data:`HELD_ROWS`): one
+            discrete-state group, which the fleet's log reads and from whose rows a C++
+            ``Demultiplexer`` feeds Drake's plant
+            (:func:`~drake_codesign.systems.diagram.make_uav_closed_loop`); those five ports
+            copy their rows of it in a Python callback, for other readers. One group written
+            by one assignment per sample, instead of one Drake call per group (each about as
+            costly as the attitude loop's arithmetic), cost less (measured, callgrind:
+            docs/RESEARCH.md, "Simulation speed").
     """
 
     def __init__(
@@ -140,10 +148,9 @@ class FlightComputer(LeafSystem):
         """The held group (:data:`HELD_SIZE`: ``command`` (3,) and hover speeds to start),
         the held rotor inputs, and the output ports."""
         hover = np.full(4, parameters.hover_rotor_speed)
-        self._held = self.DeclareDiscreteState(np.concatenate([command, hover, [0.0, 0.0]]))
-        self._rotor_inputs = self.DeclareDiscreteState(drake_rotor_inputs(hover.tolist()))
+        inputs = drake_rotor_inputs(hover.tolist())
+        self._held = self.DeclareDiscreteState(np.concatenate([command, hover, inputs, [0, 0]]))
         self.DeclareStateOutputPort("held", self._held)
-        self.DeclareStateOutputPort("rotor_inputs", self._rotor_inputs)
         held_ticket = {self.discrete_state_ticket(self._held)}
         for name, rows in HELD_ROWS.items():
             self.DeclareVectorOutputPort(
@@ -167,9 +174,8 @@ class FlightComputer(LeafSystem):
         )
         speeds, clamped = mix(wrench, self._parameters)
         held = discrete_state.get_mutable_value(self._held)
-        held[_COMMAND_AND_SPEEDS] = feedback + speeds
+        held[_SAMPLED] = feedback + speeds + drake_rotor_inputs(speeds)
         _count(held, clipped, clamped)
-        self._hold_rotor_inputs(speeds, discrete_state)
         return _SUCCEEDED
 
     def _command(self, state: list[float], context) -> tuple[list[float], bool]:
@@ -183,29 +189,31 @@ class FlightComputer(LeafSystem):
         """
         return mix(attitude_wrench(state, command, self._parameters, self._gains), self._parameters)
 
-    def _hold_rotor_inputs(self, speeds: list[float], discrete_state) -> None:
-        """Holds the plant's input made of the rotor speeds (4,) rad/s.
-
-        As a numpy array: a list costs pybind's list-to-Eigen conversion, 2.5 us per call
-        against 1.3 us for building the array and passing it (measured; the same floats).
-        """
-        discrete_state.set_value(self._rotor_inputs, np.array(drake_rotor_inputs(speeds)))
-
     def _initialize(self, context, discrete_state) -> EventStatus:
         command, _ = self._command(self._state_port.Eval(context).tolist(), context)
         discrete_state.get_mutable_value(self._held)[HELD_ROWS["command"]] = command
         return _SUCCEEDED
 
     def _sample(self, context, discrete_state) -> EventStatus:
-        """Inner and outer sample at once; ``discrete_state`` starts as a copy of the state."""
+        """Inner and outer sample at once; ``discrete_state`` starts as a copy of the state.
+
+        :meth:`_rotor_speeds` and :meth:`_command` written out, the same calls on the same
+        floats: this runs at every step of every UAV, where each
+        Python call and attribute look-up is a measurable part of the step; command, speeds
+        and rotor inputs written by one assignment (the held rows are consecutive).
+        """
         state = self._state_port.Eval(context).tolist()
         held = discrete_state.get_mutable_value(self._held)
-        held_command = held[HELD_ROWS["command"]].tolist()  # read before it is replaced
-        speeds, clamped = self._rotor_speeds(state, held_command)
-        command, clipped = self._command(state, context)
-        held[_COMMAND_AND_SPEEDS] = command + speeds
-        _count(held, clipped, clamped)
-        self._hold_rotor_inputs(speeds, discrete_state)
+        parameters = self._parameters
+        speeds, clamped = mix(
+            attitude_wrench(state, held[_COMMAND].tolist(), parameters, self._gains), parameters
+        )  # the held command, read before it is replaced
+        command, clipped = self._law(
+            _select_state8(state), self._reference_port.Eval(context).tolist()
+        )
+        held[_SAMPLED] = command + speeds + drake_rotor_inputs(speeds)
+        if clipped or clamped:
+            _count(held, clipped, clamped)
         return _SUCCEEDED
 
     def _sample_controller(self, context, discrete_state) -> EventStatus:
@@ -222,7 +230,6 @@ class FlightComputer(LeafSystem):
         state = self._state_port.Eval(context).tolist()
         speeds, clamped = self._rotor_speeds(state, held_command.tolist())
         held = discrete_state.get_mutable_value(self._held)
-        held[HELD_ROWS["rotor_speeds"]] = speeds
+        held[_SPEEDS_AND_INPUTS] = speeds + drake_rotor_inputs(speeds)
         _count(held, False, clamped)
-        self._hold_rotor_inputs(speeds, discrete_state)
         return _SUCCEEDED

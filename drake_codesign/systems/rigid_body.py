@@ -44,8 +44,10 @@ DRAKE_ROTOR_ORDER = (1, 2, 3, 0)
 
 def drake_rotor_inputs(rotor_speeds) -> list[float]:
     """Drake's QuadrotorPlant input (4,) rad^2/s^2 for our rotor speeds w (4,) rad/s: the squared
-    speeds w_i * w_i in Drake's rotor order (:data:`DRAKE_ROTOR_ORDER`)."""
-    return [rotor_speeds[i] * rotor_speeds[i] for i in DRAKE_ROTOR_ORDER]
+    speeds w_i * w_i in Drake's rotor order (:data:`DRAKE_ROTOR_ORDER`, written out: a
+    comprehension costs a Python call more, at every step of every UAV)."""
+    w1, w2, w3, w4 = rotor_speeds
+    return [w2 * w2, w3 * w3, w4 * w4, w1 * w1]
 
 
 def rotor_inputs_thrust(rotor_inputs, parameters: QuadrotorParameters) -> float:

@@ -67,11 +67,13 @@ class CompiledPolynomials:
             sums.append(" + ".join(terms))
         lines.append(f"    return [{', '.join(sums)}]")
         exec("\n".join(lines), constants)  # the source holds only indices and names
-        self._evaluate = constants["evaluate"]
+        self.evaluate = constants["evaluate"]
+        """The compiled function itself: ``evaluate(z)`` is ``self(z)`` without the call
+        through ``__call__`` (for a caller at every control sample)."""
 
     def __call__(self, z: Sequence[float]) -> list[float]:
         """Values (n_polynomials,) at the point ``z`` (n_vars,), as floats."""
-        return self._evaluate(z)
+        return self.evaluate(z)
 
 
 def scalar_controller_variables(
@@ -121,7 +123,7 @@ class ClippedController:
         self._assumptions = certificate.assumptions
         self._polynomials = CompiledPolynomials(
             [certificate.controller[name] for name in CONTROLLER_OUTPUTS]
-        )
+        ).evaluate
         assumed = certificate.assumptions
         self._bounds = tuple(zip(assumed.input_lower, assumed.input_upper, strict=True))
         self.hover_command = (assumed.mass * assumed.g, 0.0, 0.0)
