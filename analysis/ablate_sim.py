@@ -11,8 +11,8 @@ the same load, and gives each variant's time over the unchanged flight's:
   held command and rotor speeds stay as they are): what the flight stack's arithmetic costs,
   hence the most a faster law (numba, C++) could save; the Drake callback remains.
 - ``no-logs``: the fleet log records only the flight computer's held values (command, rotor
-  speeds and counters, one 9-vector per UAV, ``held``): the cost of logging the state and
-  reference every control period.
+  speeds, rotor inputs and counters, one 13-vector per UAV, ``held``): the cost of logging the
+  state and reference every control period.
 - ``calm`` (rows with --wind > 0): no wind sources and no wind drift in the plant.
 
 The ablated flights fly differently (a free law hovers at the start), so only their step

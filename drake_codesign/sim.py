@@ -45,10 +45,13 @@ same flights), in this process or, with ``workers`` > 1, shared out over forked 
 
 Speed (issue 14's target: 16 UAVs x 20 s at >= 20x real time, analysis/bench_sim.py).
 A fleet's UAV is the design's units and nothing else: reference, flight computer (which
-holds Drake's rotor inputs with the rotor speeds, so no system squares them), Drake's
-plant (with the wind drift and its sum when windy) and the one log; no state8 selector or
-accelerometer (the log and :func:`~drake_codesign.systems.diagram.logged_acceleration`
-give both).
+holds Drake's rotor inputs with the rotor speeds, as rows of its one held group, so no system
+squares them and one assignment per sample writes them; a C++ ``Demultiplexer`` selects them
+for the plant), Drake's plant (with the wind drift and its sum when windy) and the one log; no
+state8 selector or accelerometer (the log and
+:func:`~drake_codesign.systems.diagram.logged_acceleration` give both). The flight computer's
+Python update is still over half of a step's instructions, half of them calls into Drake;
+one process at 20x would need that law compiled (measured: docs/RESEARCH.md).
 Its speed (analysis/bench_sim.py, analysis/ablate_sim.py: where a step goes) is measured
 in docs/RESEARCH.md, "Simulation speed".
 

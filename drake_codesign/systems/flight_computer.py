@@ -145,8 +145,8 @@ class FlightComputer(LeafSystem):
         self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
 
     def _declare_held(self, command: np.ndarray, parameters: QuadrotorParameters) -> None:
-        """The held group (:data:`HELD_SIZE`: ``command`` (3,) and hover speeds to start),
-        the held rotor inputs, and the output ports."""
+        """The held group (:data:`HELD_SIZE`: ``command`` (3,), hover speeds and their rotor
+        inputs, zero counters to start) and the output ports."""
         hover = np.full(4, parameters.hover_rotor_speed)
         inputs = drake_rotor_inputs(hover.tolist())
         self._held = self.DeclareDiscreteState(np.concatenate([command, hover, inputs, [0, 0]]))
