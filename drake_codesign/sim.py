@@ -51,7 +51,9 @@ for the plant), Drake's plant (with the wind drift and its sum when windy) and t
 state8 selector or accelerometer (the log and
 :func:`~drake_codesign.systems.diagram.logged_acceleration` give both). The flight computer's
 Python update is still over half of a step's instructions, half of them calls into Drake;
-one process at 20x would need that law compiled (measured: docs/RESEARCH.md).
+16 UAVs at 20x in one process were measured at some hours and not at others (the machine's
+speed per second varied 2x), and at the slower speed would need that law compiled
+(measured: docs/RESEARCH.md).
 Its speed (analysis/bench_sim.py, analysis/ablate_sim.py: where a step goes) is measured
 in docs/RESEARCH.md, "Simulation speed".
 
