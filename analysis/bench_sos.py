@@ -48,14 +48,6 @@ CONFIGURATIONS = {
     "paper (hover model)": replace(
         PRESETS["paper"], model="hover", allowance=0.25, objective="volume", iterations=6
     ),
-    "paper, sector model, a=0.8": replace(
-        PRESETS["paper"],
-        model="sector",
-        acceleration=0.8,
-        angle_limit=0.3,
-        thrust_deviation=1.5,
-        allowance=0.0,
-    ),
     "flat-map0 (flat, wind 0.5)": PRESETS["flat-map0"],
     "flat-map1 (flat, wind 0.5)": PRESETS["flat-map1"],
     "improved, axes, map0, wind 0.5": replace(

@@ -12,9 +12,7 @@ from drake_codesign.cli.main import main
 from drake_codesign.cli.verify import claim_line
 from drake_codesign.control.certificate import Certificate, shipped_certificates
 from drake_codesign.control.synthesis.assemble import is_proof
-from drake_codesign.control.synthesis.ellipsoid import synthesize
-from drake_codesign.control.synthesis.lmi import check_conditions
-from drake_codesign.control.synthesis.settings import SynthesisSettings, load_settings
+from drake_codesign.control.synthesis.settings import load_settings
 from drake_codesign.control.verify import VerifyOptions, verify_certificate
 from drake_codesign.errors import InputError
 
@@ -140,7 +138,7 @@ def test_inconsistent_limits_are_one_line_errors(tmp_path, capsys, model):
     assert not out.exists()
 
 
-@pytest.mark.parametrize("model", ["sector", "hover", "taylor"])
+@pytest.mark.parametrize("model", ["hover", "taylor"])
 def test_improved_mode_has_the_per_axis_model_only(tmp_path, model):
     """The one-ellipsoid improved-mode paths (kept for comparison only) are gone."""
     config = tmp_path / "settings.yaml"
@@ -151,24 +149,24 @@ def test_improved_mode_has_the_per_axis_model_only(tmp_path, model):
 
 
 def test_infeasible_synthesis_writes_nothing(tmp_path, capsys):
+    """A hover box widened by 2 m/s^2 per axis with |e7|, |e8| <= 0.05: no start is feasible."""
     config = tmp_path / "settings.yaml"
-    config.write_text("preset: paper\nmodel: sector\nangle_limit: 0.2\nthrust_deviation: 1.0\n")
+    config.write_text("preset: paper\nmodel: hover\nangle_limit: 0.05\nallowance: 2.0\n")
     out = tmp_path / "cert.json"
     assert main(["synthesize", "--config", str(config), "--out", str(out)]) == 3
     assert "initial step" in capsys.readouterr().err
     assert not out.exists()
 
 
-def test_sector_model_synthesis_is_a_checked_proof():
-    """At a = 0.5 the sector model is feasible; the result passes the numpy re-check."""
-    settings = SynthesisSettings(
-        mode="paper",
-        acceleration=0.5,
-        angle_limit=0.3,
-        thrust_deviation=1.5,
-        objective="delta",
-        iterations=1,
-    )
-    result = synthesize(settings, lambda_grid=(0.6, 1.5))
-    assert check_conditions(result.P, result.K, result.model).holds
-    assert result.check.invariance >= 0
+def test_the_removed_sector_model_is_refused(tmp_path, capsys):
+    """model sector (removed: nothing shipped on it) is one error line naming the file and
+    the key, exit 2, nothing written."""
+    config = tmp_path / "settings.yaml"
+    config.write_text("preset: paper\nmodel: sector\n")
+    out = tmp_path / "cert.json"
+    assert main(["synthesize", "--config", str(config), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.splitlines() == [f"error: {config}:model: model sector was removed: the "
+                                "paper's program, model taylor, is paper mode's proof for the "
+                                "true dynamics"]  # fmt: skip
+    assert not out.exists()

@@ -16,8 +16,6 @@ from drake_codesign.control.synthesis.settings import PRESETS
 from drake_codesign.control.synthesis.uncertain_model import build_model
 
 HOVER = replace(PRESETS["paper"], model="hover", allowance=0.25, objective="volume")
-SECTOR = replace(PRESETS["paper"], model="sector", acceleration=0.5, angle_limit=0.2,
-                 thrust_deviation=1.0)  # fmt: skip
 
 
 def _gram_in_basis(p, x) -> np.ndarray:
@@ -36,12 +34,11 @@ def _gram_in_basis(p, x) -> np.ndarray:
     return M
 
 
-@pytest.mark.parametrize("settings", [HOVER, SECTOR], ids=["hover", "sector"])
 @np.errstate(invalid="ignore")  # symbolic numpy arithmetic re-reads stale floating-point flags
-def test_engine_conditions_are_the_recheck_gram_matrices(settings):
+def test_engine_conditions_are_the_recheck_gram_matrices():
     """-dV/dt - lam (V - 1) as the engine states it (e-form, and z-form with e = Q z) has the
     Gram matrices lmi.vertex_matrices re-checks in numpy (the z-form's congruent by Q)."""
-    model = build_model(settings)
+    model = build_model(HOVER)
     rng = np.random.default_rng(3)
     root = rng.normal(size=(8, 8))
     P = root @ root.T + 8.0 * np.eye(8)

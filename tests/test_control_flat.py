@@ -191,7 +191,7 @@ def test_flat_blocks_are_exact_chains_with_the_leak_bound():
 
 def test_flat_mode_needs_the_per_axis_model():
     with pytest.raises(InputError, match="model"):
-        settings_from_mapping({"preset": "flat-map0", "model": "sector"}, "s.yaml")
+        settings_from_mapping({"preset": "flat-map0", "model": "hover"}, "s.yaml")
 
 
 def test_flat_variables_are_the_documented_ones():

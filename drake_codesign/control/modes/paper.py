@@ -33,7 +33,7 @@ class PaperMode(CoordinateMode):
     variables = ERROR_VARIABLES
     feeds_forward = False
     attitude_description = "roll, pitch"
-    models = ("taylor", "sector", "hover")
+    models = ("taylor", "hover")
     default_preset = "paper"
     notes_variables = (
         "e = [p - p_ref (3, m), v - v_ref (3, m/s), phi, theta (rad)], z-up model of DESIGN.md; "

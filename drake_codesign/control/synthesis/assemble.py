@@ -1,7 +1,7 @@
 """From a synthesis result to a certificate: polynomials, bounds delta, notes.
 
 :func:`synthesize_certificate` is the one entry point for every model of the settings
-(``sector``/``hover``: one ellipsoid, :mod:`drake_codesign.control.synthesis.ellipsoid`; ``axes``:
+(``hover``: one ellipsoid, :mod:`drake_codesign.control.synthesis.ellipsoid`; ``axes``:
 one ellipsoid per axis, :mod:`drake_codesign.control.synthesis.axes`).
 """
 
@@ -74,16 +74,14 @@ def _certificate(result, V, groups: dict[str, float], notes: dict) -> Certificat
 
 
 def certificate_from_result(result: SynthesisResult) -> Certificate:
-    """The certificate of a synthesis result: set {e' P e <= 1}, delta from P exactly."""
+    """The certificate of a one-ellipsoid (hover-model) synthesis: set {e' P e <= 1}, delta
+    from P exactly; numerically checked only (``notes.proof`` false)."""
     s = result.settings
     variables = MODES[s.mode].variables
     bounds = error_bounds(result.P, 1.0)
     groups = group_bounds(bounds)
     soundness = (
-        "proof for the true trigonometric dynamics: vertex conditions of a sector-bounded "
-        "polytopic model, re-checked with numpy"
-        if s.model == "sector"
-        else "hover-linearized model with a widened disturbance box; the true dynamics are "
+        "hover-linearized model with a widened disturbance box; the true dynamics are "
         "checked numerically only (drake-codesign verify)"
     )
     notes = {

@@ -1,9 +1,10 @@
 """SOS synthesis of the tracking controller and its invariant set (paper Sec. V).
 
-One ellipsoid V = e' P e <= 1 and a linear feedback u_fb = K e for the polytopic models of
-:mod:`drake_codesign.control.synthesis.uncertain_model` (``sector``: a proof for the true
-dynamics; ``hover``: numerically checked only). It is also the convex start of the paper
-program (:func:`drake_codesign.control.synthesis.paper_program.initial_candidate`).
+One ellipsoid V = e' P e <= 1 and a linear feedback u_fb = K e for the hover model of
+:mod:`drake_codesign.control.synthesis.uncertain_model` (numerically checked only): the
+convex start of the paper program
+(:func:`drake_codesign.control.synthesis.paper_program.initial_candidate`), and
+``model: hover``'s certificates.
 
 The bilinear problem (V and the controller/multipliers multiply each other) is solved as
 in the paper by the alternating direction algorithm (Smith, Yin, Arcak, CDC 2019):
@@ -21,8 +22,8 @@ Every invariance condition, ``-dV/dt - lam (V - 1)`` SOS at each vertex (one con
 multiplier per vertex; for quadratics the S-procedure is lossless), is a polynomial in
 Drake indeterminates stated through :func:`drake_codesign.control.synthesis.engine.add_sos`
 (``NewSosPolynomial``: 9x9 Gram matrices in the basis [1, e], 8 indeterminates, one per
-vertex). The vertex split replaces multipliers in the disturbance and sector variables,
-so the programs stay small. What is not a polynomial condition in e stays a matrix
+vertex). The vertex split replaces multipliers in the disturbance variables, so the
+programs stay small. What is not a polynomial condition in e stays a matrix
 inequality (``AddPositiveSemidefiniteConstraint``): the ellipsoid in the slabs of the
 input and attitude bounds (Schur complements) and the pole disk of A + B K.
 

@@ -11,9 +11,8 @@ point (:data:`PRESETS`) whose fields the other keys override::
 Input bounds (u = [f_t (N), u_x, u_y (N m)]) are the team's fixed choice
 ``[0, -1, -1] .. [9.81, 1, 1]`` (f_t up to 2 m g); the paper does not give them.
 ``angle_limit`` and ``thrust_deviation`` bound the attitude error and the thrust
-feedback on the certified set; the sector bounds of
-:mod:`drake_codesign.control.synthesis.uncertain_model` hold inside these limits, and the
-synthesis enforces them, so they are design choices, not assumptions.
+feedback on the certified set; the proven bounds the syntheses use hold inside these
+limits, and the synthesis enforces them, so they are design choices, not assumptions.
 """
 
 from __future__ import annotations
@@ -33,7 +32,11 @@ from drake_codesign.errors import InputError
 from drake_codesign.vehicle import DEFAULT_VEHICLE
 
 OBJECTIVES = ("volume", "position", "delta")
-MODELS = ("taylor", "sector", "hover", "axes", "sampled")
+MODELS = ("taylor", "hover", "axes", "sampled")
+#: models a settings file may still name, and what replaced them (refused with this hint).
+REMOVED_MODELS = {
+    "sector": "the paper's program, model taylor, is paper mode's proof for the true dynamics",
+}
 SOLVERS = ("auto", "Clarabel", "SCS", "CSDP")
 #: in_between_bound values (sampled_rate.LEVEL_METHODS; not imported: sampled_rate imports this).
 IN_BETWEEN_BOUNDS = ("triangle", "s-lemma")
@@ -67,17 +70,16 @@ class SynthesisSettings:
         model: ``"taylor"`` (paper mode: the paper's SOS program with a degree-3 model of
             the trigonometric terms and proven remainder bounds,
             :mod:`drake_codesign.control.synthesis.paper_program`: a proof for the true dynamics),
-            ``"sector"`` (paper mode: the polytopic model of
-            :mod:`~drake_codesign.control.synthesis.uncertain_model`, one ellipsoid: a proof
-            for the true dynamics), ``"axes"`` (improved, flat and flat-rate modes: one
-            ellipsoid per axis with the couplings as proven bounds,
-            :mod:`~drake_codesign.control.synthesis.axes`: a proof for the true dynamics),
-            ``"sampled"`` (flat-rate mode with ``hold_period``: the axes' chains as a
-            sampled-data certificate of the held law,
+            ``"axes"`` (improved, flat and flat-rate modes: one ellipsoid per axis with the
+            couplings as proven bounds, :mod:`~drake_codesign.control.synthesis.axes`: a
+            proof for the true dynamics), ``"sampled"`` (flat-rate mode with
+            ``hold_period``: the axes' chains as a sampled-data certificate of the held law,
             :mod:`~drake_codesign.control.synthesis.sampled_rate`: a proof of the hold) or
-            ``"hover"`` (paper mode: the hover linearization with the disturbance box widened
-            by ``allowance``: the true dynamics are then checked only numerically, by
-            :mod:`drake_codesign.control.verify`). Which mode offers which:
+            ``"hover"`` (paper mode: the hover linearization with the disturbance box
+            widened by ``allowance``, one ellipsoid,
+            :mod:`~drake_codesign.control.synthesis.uncertain_model`: the true dynamics are
+            then checked only numerically, by :mod:`drake_codesign.control.verify`; also
+            the paper program's convex start). Which mode offers which:
             :attr:`~drake_codesign.control.modes.base.CoordinateMode.models`.
         allowance: hover model only: per-axis acceleration added to the disturbance box to
             absorb the neglected nonlinearity, m/s^2.
@@ -129,7 +131,7 @@ class SynthesisSettings:
     g: float = DEFAULT_VEHICLE.g
     angle_limit: float = 0.25
     thrust_deviation: float = 2.0
-    model: str = "sector"
+    model: str = "taylor"
     allowance: float = 0.0
     objective: str = "volume"
     max_pole_radius: float | None = None
@@ -377,6 +379,8 @@ def _validated(key: str, value: Any, source: str) -> Any:
         if value not in MODES:
             raise InputError(source, key, f"expected one of {MODE_NAMES}, got {value!r}")
         return value
+    if key == "model" and isinstance(value, str) and value in REMOVED_MODELS:
+        raise InputError(source, key, f"model {value} was removed: {REMOVED_MODELS[value]}")
     choices = {
         "model": MODELS,
         "objective": OBJECTIVES,

@@ -1,34 +1,22 @@
-"""A polytopic linear model that contains the true trigonometric error dynamics on the set.
+"""The hover-linearized uncertain model of paper mode, and improved mode's reference ranges.
 
-On the certified set the attitude error obeys |e7|, |e8| <= alpha (``angle_limit``) and
-the thrust feedback |f_t - f_ff| <= kappa (``thrust_deviation``); the synthesis enforces
-both. There, every trigonometric term of the error dynamics (module
-:mod:`drake_codesign.control.dynamics`) is written *exactly* as a state-dependent gain
-times an error, with the gain inside a known interval (sector bounds, mean-value
-theorem), plus a bounded additive term. With the controller's feedback
-``u_fb = K e`` the true dynamics at any point of the set are therefore::
+Paper mode (e7 = phi, e8 = theta, a the planned acceleration), the one-ellipsoid start of
+the paper program (:mod:`drake_codesign.control.synthesis.ellipsoid`). The controller's
+thrust is ``f = m g (1 + (e7^2 + e8^2)/2) + k_t`` (the fixed quadratic term compensates
+the tilt loss of vertical thrust); on the set |e7|, |e8| <= alpha (``angle_limit``) and
+|k_t| <= kappa (``thrust_deviation``), so f in [m g - kappa, m g (1 + alpha^2) + kappa],
+which must lie inside the thrust bounds. With the feedback ``u_fb = K e`` the model is the
+hover linearization plus a disturbance box::
 
-    de/dt = (A(p) + B(p) K) e + d,   p in a box,   d in a box,
+    de/dt = (A + B K) e + d,   d in a box (velocity rows),
 
-and a quadratic V = e' P e has dV/dt <= 0 on {V = 1} for all of them iff it does at
-every vertex (p_i, d_j): dV/dt is affine in (p, d) (no products p d occur). That is
-what makes the certificate a proof for the true dynamics, not for a Taylor model.
-
-Paper mode (e7 = phi, e8 = theta, a the planned acceleration). The controller's thrust is
-``f = m g (1 + (e7^2 + e8^2)/2) + k_t`` (the fixed quadratic term compensates the tilt
-loss of vertical thrust, so k has degree 2); on the set f in [f_lo, f_hi] =
-[m g - kappa, m g (1 + alpha^2) + kappa] and::
-
-    de4 = (f/m) cos(e7) sin(e8) - a_x = mu e8 - a_x,
-          mu in [(f_lo/m) cos(alpha) sinc(alpha), f_hi/m]
-    de5 = -(f/m) sin(e7) - a_y = -nu e7 - a_y,  nu in [(f_lo/m) sinc(alpha), f_hi/m]
-    de6 = (f/m) cos(e7) cos(e8) - g - a_z = rho k_t/m + g r - a_z,  rho in [cos(alpha)^2, 1],
-          r = cos(e7) cos(e8) (1 + u + v) - 1 in [-3 (alpha^2/2)^2, 0]  (u, v = e7^2/2, e8^2/2)
-
-The bound on r: with cos(x) in [1 - x^2/2, 1 - x^2/2 + x^4/24], the lower end is
-(1-u)(1-v)(1+u+v) - 1 = -(u^2 + uv + v^2) + uv(u + v) >= -3 (alpha^2/2)^2, and
-cos(x)(1 + x^2/2) <= 1 - 5x^4/24 + x^6/48 <= 1 gives r <= 0. The term g r is an
-additive disturbance.
+A[3, 7] = g, A[4, 6] = -g, B = diag(1/m, 1/Ix, 1/Iy) on the rows of e6..e8, and the box
+[-a, a] per axis (a = acceleration + wind), the z row lowered by the tilt loss bound
+g 3 (alpha^2/2)^2 (with cos(x) in [1 - x^2/2, 1 - x^2/2 + x^4/24],
+cos(e7) cos(e8) (1 + (e7^2 + e8^2)/2) - 1 lies in [-3 (alpha^2/2)^2, 0]), then widened
+by ``allowance`` per axis to absorb the neglected nonlinearity. It is not a proof for
+the true dynamics (``model: hover`` certificates are checked numerically only); the
+paper program (``model: taylor``) is the proof.
 
 Improved mode has the per-axis model only (:mod:`drake_codesign.control.synthesis.axes`);
 its reference ranges are here (:func:`reference_ranges`, :func:`improved_feedback_limits`):
@@ -58,21 +46,18 @@ N_INPUTS = 3
 
 @dataclass(frozen=True)
 class UncertainLinearModel:
-    """de/dt = (A_i + B_i K) e + d_j for some vertex model i and disturbance vertex j.
+    """de/dt = (A_i + B_i K) e + d_j for some model i and disturbance vertex j.
 
     Attributes:
-        A: (n_models, 8, 8) open-loop vertex matrices.
-        B: (n_models, 8, 3) vertex input matrices of the feedback u_fb = [k_t, k_x, k_y].
+        A: (n_models, 8, 8) open-loop matrices (the hover model: one, the linearization).
+        B: (n_models, 8, 3) input matrices of the feedback u_fb = [k_t, k_x, k_y].
         disturbances: (n_disturbances, 8) disturbance vertices. When the disturbance box is
             symmetric only one of each pair +-d is kept: for an ellipsoid centred at 0 the
             conditions at d and -d are the same (substitute e -> -e).
         feedback_limits: (3,) the certified set must keep |k_t|, |k_x|, |k_y| below these
             (N, N m, N m), so that the inputs with feed-forward stay within the input bounds.
         angle_limit: the set must keep |e7|, |e8| below this, rad.
-        thrust_feedforward: paper mode: the hover thrust m g, N, of the feed-forward
-            m g (1 + (e7^2 + e8^2)/2) (improved: 0, the feed-forward is the reference thrust).
-        feedforward_rate_bounds: (2,) bounds of |dphi_ref|, |dtheta_ref|, rad/s.
-        notes: how every interval was obtained, with its numbers.
+        notes: how the box and the limits were obtained, with their numbers.
     """
 
     A: np.ndarray
@@ -80,8 +65,6 @@ class UncertainLinearModel:
     disturbances: np.ndarray
     feedback_limits: np.ndarray
     angle_limit: float
-    thrust_feedforward: float
-    feedforward_rate_bounds: np.ndarray
     notes: dict[str, Any] = field(default_factory=dict)
 
     @property
@@ -95,63 +78,56 @@ class InconsistentLimitsError(ValueError):
 
 
 def build_model(settings: SynthesisSettings) -> UncertainLinearModel:
-    """The polytopic model of the module docstring for ``settings``.
+    """The hover model of the module docstring for ``settings`` (paper mode, model hover).
 
-    With ``settings.model == "hover"`` only the hover linearization is kept (one vertex
-    model: mu = nu = gamma = g, rho = 1, no cross terms) and the disturbance box grows by
-    ``settings.allowance`` per axis; that model is not a proof for the true dynamics.
+    Raises:
+        ValueError: another model or mode (they have no one-ellipsoid form).
+        InconsistentLimitsError: the thrust range on the set leaves the thrust bounds.
     """
-    if settings.model not in ("sector", "hover"):
+    if settings.model != "hover" or settings.model not in MODES[settings.mode].models:
         raise ValueError(
-            f"model {settings.model!r} has no one-ellipsoid form "
+            f"mode {settings.mode!r} model {settings.model!r} has no one-ellipsoid form "
             "(use drake_codesign.control.synthesis.assemble.synthesize_certificate)"
         )
-    if settings.model not in MODES[settings.mode].models:
-        raise ValueError(f"mode {settings.mode!r} has no {settings.model} model")
-    model = _paper_model(settings)  # the one mode that offers one
-    return _hover_model(model, settings) if settings.model == "hover" else model
+    return _hover_model(settings)
 
 
-def _hover_model(model: UncertainLinearModel, s: SynthesisSettings) -> UncertainLinearModel:
-    A, B = _base_matrices()
-    A[3, 7], A[4, 6] = s.g, -s.g
-    B[5, 0], B[6, 1], B[7, 2] = 1.0 / s.mass, 1.0 / s.Ix, 1.0 / s.Iy
-    box = model.notes["hover_disturbance_box"]
-    lower = np.asarray(box["lower"]) - s.allowance
-    upper = np.asarray(box["upper"]) + s.allowance
-    notes = dict(model.notes)
-    notes["model"] = "hover linearization, disturbance box widened by the allowance"
-    notes["disturbance_box"] = {"lower": lower.tolist(), "upper": upper.tolist()}
-    for key in ("sector_intervals", "cross_term_bound_x", "hover_disturbance_box"):
-        notes.pop(key, None)
-    notes["allowance"] = s.allowance
-    return UncertainLinearModel(
-        A[None],
-        B[None],
-        _disturbance_vertices(lower, upper),
-        model.feedback_limits,
-        model.angle_limit,
-        model.thrust_feedforward,
-        model.feedforward_rate_bounds,
-        notes,
-    )
-
-
-def _base_matrices() -> tuple[np.ndarray, np.ndarray]:
+def _hover_model(s: SynthesisSettings) -> UncertainLinearModel:
+    alpha, kappa, m = s.angle_limit, s.thrust_deviation, s.mass
+    hover = m * s.g
+    f_lo, f_hi = hover - kappa, hover * (1.0 + alpha**2) + kappa
+    if f_lo < s.input_lower[0] or f_hi > s.input_upper[0] or f_lo <= 0:
+        raise InconsistentLimitsError(
+            f"thrust [{f_lo:.3g}, {f_hi:.3g}] N on the set leaves the input bounds "
+            f"[{s.input_lower[0]:g}, "
+            f"{s.input_upper[0]:g}] or reaches 0"
+        )
     A = np.zeros((N_ERRORS, N_ERRORS))
     A[0:3, 3:6] = np.eye(3)
-    return A, np.zeros((N_ERRORS, N_INPUTS))
-
-
-def _vertex_models(intervals: dict[str, tuple[float, float]], fill) -> tuple:
-    names = list(intervals)
-    As, Bs = [], []
-    for values in itertools.product(*(intervals[name] for name in names)):
-        A, B = _base_matrices()
-        fill(A, B, dict(zip(names, values, strict=True)))
-        As.append(A)
-        Bs.append(B)
-    return np.array(As), np.array(Bs)
+    A[3, 7], A[4, 6] = s.g, -s.g
+    B = np.zeros((N_ERRORS, N_INPUTS))
+    B[5, 0], B[6, 1], B[7, 2] = 1.0 / m, 1.0 / s.Ix, 1.0 / s.Iy
+    gravity_loss = s.g * 3.0 * (alpha**2 / 2.0) ** 2
+    a = s.acceleration + s.wind  # both enter additively: de_v = ... - a_ref + w
+    lower = np.array([-a, -a, -a - gravity_loss]) - s.allowance
+    upper = np.array([a, a, a]) + s.allowance
+    limits = np.array(
+        [
+            kappa,
+            _feedback_limit(s.input_lower[1], s.input_upper[1], 0.0),
+            _feedback_limit(s.input_lower[2], s.input_upper[2], 0.0),
+        ]
+    )
+    notes = {
+        "disturbance_box": {"lower": lower.tolist(), "upper": upper.tolist()},
+        "gravity_loss_bound": gravity_loss,
+        "thrust_range_on_set": [f_lo, f_hi],
+        "model": "hover linearization, disturbance box widened by the allowance",
+        "allowance": s.allowance,
+    }
+    return UncertainLinearModel(
+        A[None], B[None], _disturbance_vertices(lower, upper), limits, alpha, notes
+    )
 
 
 def _disturbance_vertices(lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
@@ -168,54 +144,6 @@ def _disturbance_vertices(lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
 def _feedback_limit(lower: float, upper: float, feedforward_bound: float) -> float:
     """Largest c with [-c, c] + [-ff, ff] inside [lower, upper]."""
     return min(upper - feedforward_bound, -lower - feedforward_bound)
-
-
-def _paper_model(s: SynthesisSettings) -> UncertainLinearModel:
-    alpha, kappa, m = s.angle_limit, s.thrust_deviation, s.mass
-    hover = m * s.g
-    f_lo, f_hi = hover - kappa, hover * (1.0 + alpha**2) + kappa
-    if f_lo < s.input_lower[0] or f_hi > s.input_upper[0] or f_lo <= 0:
-        raise InconsistentLimitsError(
-            f"thrust [{f_lo:.3g}, {f_hi:.3g}] N on the set leaves the input bounds "
-            f"[{s.input_lower[0]:g}, "
-            f"{s.input_upper[0]:g}] or reaches 0"
-        )
-    sinc = math.sin(alpha) / alpha
-    intervals = {
-        "mu": ((f_lo / m) * math.cos(alpha) * sinc, f_hi / m),
-        "nu": ((f_lo / m) * sinc, f_hi / m),
-        "rho": (math.cos(alpha) ** 2, 1.0),
-    }
-
-    def fill(A, B, p):
-        A[3, 7] = p["mu"]
-        A[4, 6] = -p["nu"]
-        B[5, 0] = p["rho"] / m
-        B[6, 1] = 1.0 / s.Ix
-        B[7, 2] = 1.0 / s.Iy
-
-    As, Bs = _vertex_models(intervals, fill)
-    gravity_loss = s.g * 3.0 * (alpha**2 / 2.0) ** 2
-    a = s.acceleration + s.wind  # both enter additively: de_v = ... - a_ref + w
-    lower = np.array([-a, -a, -a - gravity_loss])
-    upper = np.array([a, a, a])
-    limits = np.array(
-        [
-            kappa,
-            _feedback_limit(s.input_lower[1], s.input_upper[1], 0.0),
-            _feedback_limit(s.input_lower[2], s.input_upper[2], 0.0),
-        ]
-    )
-    notes = {
-        "sector_intervals": {name: list(bounds) for name, bounds in intervals.items()},
-        "disturbance_box": {"lower": lower.tolist(), "upper": upper.tolist()},
-        "hover_disturbance_box": {"lower": lower.tolist(), "upper": upper.tolist()},
-        "gravity_loss_bound": gravity_loss,
-        "thrust_range_on_set": [f_lo, f_hi],
-    }
-    return UncertainLinearModel(
-        As, Bs, _disturbance_vertices(lower, upper), limits, alpha, hover, np.zeros(2), notes
-    )
 
 
 def reference_ranges(s: SynthesisSettings) -> dict[str, float]:
