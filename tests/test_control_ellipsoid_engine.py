@@ -1,5 +1,5 @@
 """The one-ellipsoid conditions stated through the SOS engine against the Gram matrices of the
-numpy re-check (lmi.py) and against the hand-assembled Gram LMIs they replace."""
+numpy re-check (vertex_check.py) and against the hand-assembled Gram LMIs they replace."""
 
 from __future__ import annotations
 
@@ -11,9 +11,9 @@ from pydrake.solvers import ClarabelSolver, MathematicalProgram
 from pydrake.symbolic import Variable
 
 from drake_codesign.control.synthesis import ellipsoid, engine
-from drake_codesign.control.synthesis.lmi import vertex_matrices
 from drake_codesign.control.synthesis.settings import PRESETS
 from drake_codesign.control.synthesis.uncertain_model import build_model
+from drake_codesign.control.synthesis.vertex_check import vertex_matrices
 
 HOVER = replace(PRESETS["paper"], model="hover", allowance=0.25, objective="volume")
 
@@ -37,7 +37,7 @@ def _gram_in_basis(p, x) -> np.ndarray:
 @np.errstate(invalid="ignore")  # symbolic numpy arithmetic re-reads stale floating-point flags
 def test_engine_conditions_are_the_recheck_gram_matrices():
     """-dV/dt - lam (V - 1) as the engine states it (e-form, and z-form with e = Q z) has the
-    Gram matrices lmi.vertex_matrices re-checks in numpy (the z-form's congruent by Q)."""
+    Gram matrices vertex_check.vertex_matrices re-checks in numpy (the z-form's congruent by Q)."""
     model = build_model(HOVER)
     rng = np.random.default_rng(3)
     root = rng.normal(size=(8, 8))

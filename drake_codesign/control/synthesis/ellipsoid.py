@@ -28,8 +28,8 @@ inequality (``AddPositiveSemidefiniteConstraint``): the ellipsoid in the slabs o
 input and attitude bounds (Schur complements) and the pole disk of A + B K.
 
 Steps 2 and 3 alternate until the objective stops improving. Every candidate is
-re-checked with :func:`drake_codesign.control.synthesis.lmi.check_conditions` (numpy, own
-multipliers) before it replaces the last valid one, so a solver failure or an
+re-checked with :func:`drake_codesign.control.synthesis.vertex_check.check_conditions`
+(numpy, own multipliers) before it replaces the last valid one, so a solver failure or an
 inaccurate solution never reaches a certificate.
 """
 
@@ -52,10 +52,10 @@ from drake_codesign.control.synthesis.engine import (
     choose_solvers,
     peak_memory_mib,
 )
-from drake_codesign.control.synthesis.lmi import ConditionCheck, check_conditions
 from drake_codesign.control.synthesis.multiplier_search import refined_multipliers
 from drake_codesign.control.synthesis.settings import SynthesisSettings
 from drake_codesign.control.synthesis.uncertain_model import UncertainLinearModel, build_model
+from drake_codesign.control.synthesis.vertex_check import ConditionCheck, check_conditions
 
 _LOG = logging.getLogger(__name__)
 _POSITION = (0, 1, 2)

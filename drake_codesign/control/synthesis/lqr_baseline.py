@@ -4,8 +4,8 @@ The gain and quadratic cost-to-go come from ``LinearQuadraticRegulator`` on the
 linearization of the symbolic model (:func:`drake_codesign.control.dynamics.
 symbolic_state_derivative`) at hover. Its invariant set is {e' S e <= eta} with the
 *smallest* eta for which the vertex conditions of the same model the synthesis uses hold
-(checked with :func:`drake_codesign.control.synthesis.lmi.check_conditions`); larger levels break
-the input or attitude limits. The synthesis must beat this set.
+(checked with :func:`drake_codesign.control.synthesis.vertex_check.check_conditions`);
+larger levels break the input or attitude limits. The synthesis must beat this set.
 """
 
 from __future__ import annotations
@@ -19,9 +19,9 @@ from pydrake.systems.controllers import LinearQuadraticRegulator
 
 from drake_codesign.control.dynamics import symbolic_state_derivative
 from drake_codesign.control.modes import MODES
-from drake_codesign.control.synthesis.lmi import ConditionCheck, check_conditions
 from drake_codesign.control.synthesis.settings import SynthesisSettings
 from drake_codesign.control.synthesis.uncertain_model import build_model
+from drake_codesign.control.synthesis.vertex_check import ConditionCheck, check_conditions
 
 
 @dataclass(frozen=True)

@@ -61,7 +61,7 @@ from drake_codesign.control.hold_allowance import (
 from drake_codesign.control.synthesis import engine
 from drake_codesign.control.synthesis.axes import search_multipliers, solve_blocks
 from drake_codesign.control.synthesis.engine import StepReport, SynthesisError
-from drake_codesign.control.synthesis.lmi import golden_section_argmax
+from drake_codesign.control.synthesis.multiplier_search import golden_section_argmax
 from drake_codesign.control.synthesis.settings import SynthesisSettings
 from drake_codesign.control.synthesis.uncertain_model import InconsistentLimitsError
 

@@ -75,7 +75,7 @@ from drake_codesign.control.hold_allowance import HoldInfeasibleError, ratio_jer
 from drake_codesign.control.hold_allowance import _geometry as _geometry_rate
 from drake_codesign.control.synthesis import engine
 from drake_codesign.control.synthesis.engine import SynthesisError
-from drake_codesign.control.synthesis.lmi import golden_section_argmax
+from drake_codesign.control.synthesis.multiplier_search import golden_section_argmax
 from drake_codesign.control.synthesis.rate_axes import (
     RateBlock,
     budget,

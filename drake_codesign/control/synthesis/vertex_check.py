@@ -1,8 +1,8 @@
-"""The numpy re-check of a one-ellipsoid certificate: the Gram matrices of its SOS conditions.
+"""The numpy re-check of the vertex conditions of a one-ellipsoid certificate (no solver).
 
 For V = e' P e, level 1, feedback u_fb = K e and one vertex (A, B, d) of the
-:class:`~drake_codesign.control.synthesis.uncertain_model.UncertainLinearModel`, the SOS condition
-``-dV/dt + s (V - 1)`` in Sigma[e] with a constant multiplier s = -lam is, in the monomial
+:class:`~drake_codesign.control.synthesis.uncertain_model.UncertainLinearModel`, the SOS
+condition ``-dV/dt + s (V - 1)`` in Sigma[e] with a constant multiplier s = -lam is, in the monomial
 basis [e; 1] (its Gram matrix, unique for a quadratic; the S-procedure is lossless)::
 
     M(lam) = [[-(Acl' P + P Acl) - lam P, -P d],
