@@ -11,8 +11,9 @@ from drake_codesign.cli import verify as verify_command
 from drake_codesign.cli.main import main
 from drake_codesign.cli.verify import claim_line
 from drake_codesign.control.certificate import Certificate, shipped_certificates
-from drake_codesign.control.synthesis.assemble import is_proof
-from drake_codesign.control.synthesis.settings import load_settings
+from drake_codesign.control.modes import MODES
+from drake_codesign.control.synthesis.assemble import SYNTHESES, is_proof
+from drake_codesign.control.synthesis.settings import MODELS, load_settings, settings_from_mapping
 from drake_codesign.control.verify import VerifyOptions, verify_certificate
 from drake_codesign.errors import InputError
 
@@ -146,6 +147,24 @@ def test_improved_mode_has_the_per_axis_model_only(tmp_path, model):
     with pytest.raises(InputError, match="improved mode has the model") as raised:
         load_settings(config)
     assert raised.value.where == "model"
+
+
+def test_every_model_has_one_synthesis():
+    """assemble.SYNTHESES maps every settings model (and every model a mode offers) to its
+    synthesis: synthesize_certificate dispatches by that table alone."""
+    assert set(SYNTHESES) == set(MODELS)
+    assert all(set(mode.models) <= set(MODELS) for mode in MODES.values())
+
+
+def test_a_setting_of_another_model_is_refused():
+    """Degrees belong to model taylor, in_between_bound to sampled: given with another model,
+    or carried away from its default by the preset, they are refused, naming the key."""
+    with pytest.raises(InputError, match="k_degree: a setting of model taylor only"):
+        settings_from_mapping({"preset": "paper", "model": "hover", "k_degree": 1}, "s.yaml")
+    carried = {"preset": "flat-rate-map0-wind01-100hz", "model": "axes"}  # s-lemma, sampled
+    with pytest.raises(InputError, match="in_between_bound: a setting of model sampled only"):
+        settings_from_mapping(carried, "s.yaml")
+    assert settings_from_mapping({"preset": "paper", "model": "hover"}, "s.yaml").k_degree == 2
 
 
 def test_infeasible_synthesis_writes_nothing(tmp_path, capsys):

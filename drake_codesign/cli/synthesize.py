@@ -17,7 +17,7 @@ import time
 from drake_codesign.control.modes import MODES
 from drake_codesign.control.synthesis.assemble import is_proof, synthesize_verified
 from drake_codesign.control.synthesis.engine import SynthesisError, describe_status
-from drake_codesign.control.synthesis.settings import load_settings
+from drake_codesign.control.synthesis.settings import MODEL_SETTINGS, load_settings
 from drake_codesign.control.synthesis.uncertain_model import InconsistentLimitsError
 from drake_codesign.errors import InputError, NoSolutionError
 from drake_codesign.outputs import check_output_file
@@ -48,7 +48,7 @@ def run(args: argparse.Namespace) -> int:
         settings.model,
         settings.objective,
         f", V degree {settings.v_degree}, k degree {settings.k_degree}"
-        if settings.model == "taylor"
+        if MODEL_SETTINGS["v_degree"] == settings.model
         else "",
     )
     if not is_proof(settings):

@@ -1,11 +1,18 @@
 """From a synthesis result to a certificate: polynomials, bounds delta, notes.
 
-:func:`synthesize_certificate` is the one entry point for every model of the settings
-(``hover``: one ellipsoid, :mod:`drake_codesign.control.synthesis.ellipsoid`; ``axes``:
-one ellipsoid per axis, :mod:`drake_codesign.control.synthesis.axes`).
+:func:`synthesize_certificate` is the one entry point for every model of the settings;
+:data:`SYNTHESES` maps the model name to its synthesis (``taylor``: the paper program,
+:mod:`drake_codesign.control.synthesis.paper_program`; ``hover``: one ellipsoid,
+:mod:`drake_codesign.control.synthesis.ellipsoid`; ``axes``: one ellipsoid per axis,
+:mod:`drake_codesign.control.synthesis.axes`, or for the rigid-body mode
+:mod:`drake_codesign.control.synthesis.rate_axes`; ``sampled``: the held rate law,
+:mod:`drake_codesign.control.synthesis.sampled_rate`).
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -142,36 +149,64 @@ def certificate_from_axes(result: AxesSynthesisResult) -> Certificate:
     return _certificate(result, MaxOfPolynomials(tuple(parts)), groups, notes)
 
 
-def synthesize_certificate(
-    settings: SynthesisSettings, progress=None
-) -> tuple[Certificate, SynthesisResult | AxesSynthesisResult]:
-    """Synthesizes with ``settings`` (any model) and returns the certificate and the result.
+Synthesis = Callable[[SynthesisSettings, Any], tuple[Certificate, Any]]
+"""(settings, progress callback or None) -> (certificate, the synthesis' result)."""
 
-    Raises the synthesis' SynthesisError / InconsistentLimitsError.
-    """
-    if settings.model == "taylor":
-        from drake_codesign.control.synthesis.paper_certificate import certificate_from_paper
-        from drake_codesign.control.synthesis.paper_program import synthesize_paper
 
-        result = synthesize_paper(settings, progress)
-        return certificate_from_paper(result), result
-    if settings.model == "sampled":
-        from drake_codesign.control.synthesis.rate_certificate import certificate_from_sampled
-        from drake_codesign.control.synthesis.sampled_rate import synthesize_sampled
+def _paper(settings: SynthesisSettings, progress) -> tuple[Certificate, Any]:
+    from drake_codesign.control.synthesis.paper_certificate import certificate_from_paper
+    from drake_codesign.control.synthesis.paper_program import synthesize_paper
 
-        result = synthesize_sampled(settings)
-        return certificate_from_sampled(result), result
+    result = synthesize_paper(settings, progress)
+    return certificate_from_paper(result), result
+
+
+def _hover(settings: SynthesisSettings, progress) -> tuple[Certificate, SynthesisResult]:
+    result = synthesize(settings, progress)
+    return certificate_from_result(result), result
+
+
+def _axes(settings: SynthesisSettings, progress) -> tuple[Certificate, Any]:
+    """One SOS program per axis block: the 8-state modes' blocks, or flat-rate's chains."""
     if MODES[settings.mode].rigid_body:
         from drake_codesign.control.synthesis.rate_axes import synthesize_rate_axes
         from drake_codesign.control.synthesis.rate_certificate import certificate_from_rate_axes
 
         result = synthesize_rate_axes(settings, progress)
         return certificate_from_rate_axes(result), result
-    if settings.model == "axes":
-        result = synthesize_axes(settings, progress)
-        return certificate_from_axes(result), result
-    result = synthesize(settings, progress)
-    return certificate_from_result(result), result
+    result = synthesize_axes(settings, progress)
+    return certificate_from_axes(result), result
+
+
+def _sampled(settings: SynthesisSettings, progress) -> tuple[Certificate, Any]:
+    """The held rate law (its synthesis reports no steps: ``progress`` is not called)."""
+    from drake_codesign.control.synthesis.rate_certificate import certificate_from_sampled
+    from drake_codesign.control.synthesis.sampled_rate import synthesize_sampled
+
+    result = synthesize_sampled(settings)
+    return certificate_from_sampled(result), result
+
+
+SYNTHESES: dict[str, Synthesis] = {
+    "taylor": _paper,
+    "hover": _hover,
+    "axes": _axes,
+    "sampled": _sampled,
+}
+"""Model name (settings ``model``, :data:`~drake_codesign.control.synthesis.settings.MODELS`)
+-> its synthesis; which mode offers which model is the mode's
+:attr:`~drake_codesign.control.modes.base.CoordinateMode.models`."""
+
+
+def synthesize_certificate(settings: SynthesisSettings, progress=None) -> tuple[Certificate, Any]:
+    """Synthesizes with ``settings`` (any model) and returns the certificate and the result.
+
+    Raises the synthesis' SynthesisError / InconsistentLimitsError; ValueError for a model
+    that is not in :data:`SYNTHESES`.
+    """
+    if settings.model not in SYNTHESES:
+        raise ValueError(f"no synthesis for model {settings.model!r}; models: {list(SYNTHESES)}")
+    return SYNTHESES[settings.model](settings, progress)
 
 
 def synthesize_verified(

@@ -40,6 +40,9 @@ REMOVED_MODELS = {
 SOLVERS = ("auto", "Clarabel", "SCS", "CSDP")
 #: in_between_bound values (sampled_rate.LEVEL_METHODS; not imported: sampled_rate imports this).
 IN_BETWEEN_BOUNDS = ("triangle", "s-lemma")
+#: settings only one model reads -> that model: with another model, such a setting given in
+#: the file or carried away from its default by the preset is refused (it would be ignored).
+MODEL_SETTINGS = {"v_degree": "taylor", "k_degree": "taylor", "in_between_bound": "sampled"}
 
 
 @dataclass(frozen=True)
@@ -366,10 +369,11 @@ def settings_from_mapping(data: dict[str, Any], source: str) -> SynthesisSetting
             raise InputError(source, str(key), "unknown setting")
         changes[key] = _validated(key, value, source)
     settings = replace(PRESETS[preset], **changes)
-    if settings.model != "taylor":
-        for key in DEGREES:
-            if key in changes:
-                raise InputError(source, key, "degrees are settings of model taylor only")
+    defaults = SynthesisSettings()
+    for key, model in MODEL_SETTINGS.items():
+        carried = getattr(settings, key) != getattr(defaults, key)
+        if settings.model != model and (key in changes or carried):
+            raise InputError(source, key, f"a setting of model {model} only")
     _check_consistency(settings, source)
     return settings
 
@@ -454,7 +458,5 @@ def _check_consistency(settings: SynthesisSettings, source: str) -> None:
         raise InputError(source, "hold_period", "model sampled proves a hold: set its period")
     if settings.hold_period is not None and not mode.needs_snap:
         raise InputError(source, "hold_period", "a hold allowance is a flat-rate setting")
-    if settings.in_between_bound != "triangle" and settings.model != "sampled":
-        raise InputError(source, "in_between_bound", "the in-between level is model sampled's")
     if settings.thrust_leak != "tilt" and not mode.needs_snap:
         raise InputError(source, "thrust_leak", "the thrust leak model is a flat-rate setting")
