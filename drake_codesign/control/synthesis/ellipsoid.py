@@ -1,9 +1,10 @@
 """SOS synthesis of the tracking controller and its invariant set (paper Sec. V).
 
-One ellipsoid V = e' P e <= 1 and a linear feedback u_fb = K e for the polytopic models of
-:mod:`drake_codesign.control.synthesis.uncertain_model` (``sector``: a proof for the true
-dynamics; ``hover``: numerically checked only). It is also the convex start of the paper
-program (:func:`drake_codesign.control.synthesis.paper_program.initial_candidate`).
+One ellipsoid V = e' P e <= 1 and a linear feedback u_fb = K e for the hover model of
+:mod:`drake_codesign.control.synthesis.uncertain_model` (numerically checked only): the
+convex start of the paper program
+(:func:`drake_codesign.control.synthesis.paper_program.initial_candidate`), and
+``model: hover``'s certificates.
 
 The bilinear problem (V and the controller/multipliers multiply each other) is solved as
 in the paper by the alternating direction algorithm (Smith, Yin, Arcak, CDC 2019):
@@ -21,14 +22,14 @@ Every invariance condition, ``-dV/dt - lam (V - 1)`` SOS at each vertex (one con
 multiplier per vertex; for quadratics the S-procedure is lossless), is a polynomial in
 Drake indeterminates stated through :func:`drake_codesign.control.synthesis.engine.add_sos`
 (``NewSosPolynomial``: 9x9 Gram matrices in the basis [1, e], 8 indeterminates, one per
-vertex). The vertex split replaces multipliers in the disturbance and sector variables,
-so the programs stay small. What is not a polynomial condition in e stays a matrix
+vertex). The vertex split replaces multipliers in the disturbance variables, so the
+programs stay small. What is not a polynomial condition in e stays a matrix
 inequality (``AddPositiveSemidefiniteConstraint``): the ellipsoid in the slabs of the
 input and attitude bounds (Schur complements) and the pole disk of A + B K.
 
 Steps 2 and 3 alternate until the objective stops improving. Every candidate is
-re-checked with :func:`drake_codesign.control.synthesis.lmi.check_conditions` (numpy, own
-multipliers) before it replaces the last valid one, so a solver failure or an
+re-checked with :func:`drake_codesign.control.synthesis.vertex_check.check_conditions`
+(numpy, own multipliers) before it replaces the last valid one, so a solver failure or an
 inaccurate solution never reaches a certificate.
 """
 
@@ -51,10 +52,10 @@ from drake_codesign.control.synthesis.engine import (
     choose_solvers,
     peak_memory_mib,
 )
-from drake_codesign.control.synthesis.lmi import ConditionCheck, check_conditions
 from drake_codesign.control.synthesis.multiplier_search import refined_multipliers
 from drake_codesign.control.synthesis.settings import SynthesisSettings
 from drake_codesign.control.synthesis.uncertain_model import UncertainLinearModel, build_model
+from drake_codesign.control.synthesis.vertex_check import ConditionCheck, check_conditions
 
 _LOG = logging.getLogger(__name__)
 _POSITION = (0, 1, 2)
