@@ -32,6 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import minimize
+from threadpoolctl import threadpool_limits
 
 from drake_codesign.control.certificate import CONTROLLER_OUTPUTS, Certificate
 from drake_codesign.control.coordinates import (
@@ -471,19 +472,25 @@ def _optimize(problem: _Problem, boundary, derivative, options: VerifyOptions, s
 
     found_points, found_values = [], []
     worst = np.argsort(derivative)[len(derivative) - options.n_optimized :]
-    for count, index in enumerate(worst):
-        if say is not None and count:
-            say(f"invariance: local optimization, point {count + 1} of {len(worst)}")
-        start = np.concatenate([boundary[index], np.zeros(n_extra)])
-        result = minimize(
-            negative_rate,
-            start,
-            method="L-BFGS-B",
-            bounds=bounds,
-            options={"maxiter": options.optimizer_iterations, "workers": batch_map},
-        )
-        found_points.append(problem.boundary_points(result.x[None, :8])[0])
-        found_values.append(-result.fun)
+    # One BLAS thread while L-BFGS-B runs (the previous limits are restored after): scipy's
+    # L-BFGS-B solves its tiny triangular systems with LAPACK dtrtrs, which the OpenBLAS
+    # bundled with scipy hands to its thread pool even at these sizes, so every iteration
+    # waited for a pool thread (docs/RESEARCH.md, "BLAS threads"). Nothing here is large
+    # enough for a second thread to pay: 8 or 14 variables, one small batch per gradient.
+    with threadpool_limits(limits=1, user_api="blas"):
+        for count, index in enumerate(worst):
+            if say is not None and count:
+                say(f"invariance: local optimization, point {count + 1} of {len(worst)}")
+            start = np.concatenate([boundary[index], np.zeros(n_extra)])
+            result = minimize(
+                negative_rate,
+                start,
+                method="L-BFGS-B",
+                bounds=bounds,
+                options={"maxiter": options.optimizer_iterations, "workers": batch_map},
+            )
+            found_points.append(problem.boundary_points(result.x[None, :8])[0])
+            found_values.append(-result.fun)
     if not found_points:
         return boundary, derivative
     return (
