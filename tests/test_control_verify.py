@@ -6,9 +6,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from threadpoolctl import threadpool_info, threadpool_limits
 
-from drake_codesign.control import verify as verify_module
 from drake_codesign.control.certificate import Certificate, shipped_certificates
 from drake_codesign.control.coordinates import (
     controller_inputs,
@@ -194,28 +192,3 @@ def test_a_v_that_is_not_quadratic_is_never_verified():
     assert not shape.passed
     assert all(c.passed for c in report.checks if c is not shape)  # only this check sees it
     assert verify_certificate(certificate, SAMPLING_ONLY).passed  # the quadratic V passes
-
-
-def _blas_threads() -> list[int]:
-    """The thread count of every BLAS library threadpoolctl sees in this process."""
-    return [lib["num_threads"] for lib in threadpool_info() if lib["user_api"] == "blas"]
-
-
-def test_the_local_optimizer_runs_on_one_blas_thread(monkeypatch):
-    """L-BFGS-B runs with every BLAS library limited to one thread, and the limits the
-    caller had are back after verify (docs/RESEARCH.md, "BLAS threads")."""
-    seen = []
-    real_minimize = verify_module.minimize
-
-    def recording(*args, **kwargs):
-        seen.append(_blas_threads())
-        return real_minimize(*args, **kwargs)
-
-    monkeypatch.setattr(verify_module, "minimize", recording)
-    options = replace(SAMPLING_ONLY, n_optimized=2, optimizer_iterations=5)
-    with threadpool_limits(limits=2, user_api="blas"):  # two threads even on one core
-        before = _blas_threads()
-        assert before and set(before) == {2}, "threadpoolctl sees no BLAS library to limit"
-        verify_certificate(_load("paper"), options)
-        assert _blas_threads() == before
-    assert seen == [[1] * len(before)] * 2

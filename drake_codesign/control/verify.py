@@ -32,7 +32,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import minimize
-from threadpoolctl import threadpool_limits
 
 from drake_codesign.control.certificate import CONTROLLER_OUTPUTS, Certificate
 from drake_codesign.control.coordinates import (
@@ -44,6 +43,7 @@ from drake_codesign.control.delta import GROUPS
 from drake_codesign.control.modes import MODES
 from drake_codesign.control.polynomial import SparsePolynomial, polynomial_parts
 from drake_codesign.errors import InputError
+from drake_codesign.threads import one_blas_thread
 
 
 @dataclass(frozen=True)
@@ -472,12 +472,11 @@ def _optimize(problem: _Problem, boundary, derivative, options: VerifyOptions, s
 
     found_points, found_values = [], []
     worst = np.argsort(derivative)[len(derivative) - options.n_optimized :]
-    # One BLAS thread while L-BFGS-B runs (the previous limits are restored after): scipy's
-    # L-BFGS-B solves its tiny triangular systems with LAPACK dtrtrs, which the OpenBLAS
-    # bundled with scipy hands to its thread pool even at these sizes, so every iteration
-    # waited for a pool thread (docs/RESEARCH.md, "BLAS threads"). Nothing here is large
-    # enough for a second thread to pay: 8 or 14 variables, one small batch per gradient.
-    with threadpool_limits(limits=1, user_api="blas"):
+    # One BLAS thread while L-BFGS-B runs: scipy's L-BFGS-B solves its tiny triangular
+    # systems with LAPACK dtrtrs, which the OpenBLAS bundled with scipy hands to its thread
+    # pool even at these sizes, so every iteration waited for a pool thread. Nothing here
+    # is large enough for a second thread to pay: 8 or 14 variables, small batches.
+    with one_blas_thread():
         for count, index in enumerate(worst):
             if say is not None and count:
                 say(f"invariance: local optimization, point {count + 1} of {len(worst)}")

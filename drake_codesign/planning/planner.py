@@ -68,6 +68,7 @@ from drake_codesign.planning.minjerk import spline_trajectory
 from drake_codesign.planning.problem import PlanningProblem, RobustnessFunction, build_problem
 from drake_codesign.planning.program import WaypointProgram
 from drake_codesign.planning.result import PlanResult, StartOutcome
+from drake_codesign.threads import one_blas_thread
 
 log = logging.getLogger(__name__)
 
@@ -471,6 +472,21 @@ def plan(
     report = progress or log.info
     if not (math.isfinite(margin) and margin >= 0.0):
         raise InputError("margin", "", f"must be a finite number >= 0, got {margin}")
+    # One BLAS thread for the whole plan: the only products large enough for OpenBLAS to
+    # split (the dense samples of the continuous-time bound, (n, K + 2) @ (K + 2, 3 n_drones))
+    # are too thin for a second thread to pay; handing them to its pool cost CPU time.
+    with one_blas_thread():
+        return _plan(mission, margin, options, report, client)
+
+
+def _plan(
+    mission: Mission,
+    margin: float,
+    options: PlannerOptions,
+    report: Callable[[str], None],
+    client,
+) -> PlanResult:
+    """:func:`plan` once its arguments are checked."""
     started = time.perf_counter()
     problem = build_problem(mission)
     try:
