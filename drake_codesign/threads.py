@@ -16,7 +16,8 @@ from threadpoolctl import threadpool_limits
 def one_blas_thread() -> threadpool_limits:
     """Context manager: every BLAS library threadpoolctl sees (numpy's and scipy's
     OpenBLAS) runs on one thread while it is entered, process-wide (another thread's BLAS
-    calls too); the previous limits are restored on exit. Entering scans the loaded
-    libraries (milliseconds with Drake loaded): use it around a whole computation, not
-    around each call."""
+    calls too); each caller restores on exit the limits it found, so callers in several
+    threads at once can leave the process at one thread (speed only, never results).
+    Entering scans the loaded libraries (25 ms with Drake loaded on a busy machine): use
+    it around a whole computation, not around each call."""
     return threadpool_limits(limits=1, user_api="blas")
