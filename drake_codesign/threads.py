@@ -17,7 +17,8 @@ def one_blas_thread() -> threadpool_limits:
     """Context manager: every BLAS library threadpoolctl sees (numpy's and scipy's
     OpenBLAS) runs on one thread while it is entered, process-wide (another thread's BLAS
     calls too); each caller restores on exit the limits it found, so callers in several
-    threads at once can leave the process at one thread (speed only, never results).
+    threads at once can leave the process at one thread (a matter of speed: every output
+    compared was the same bit for bit on one thread and on two).
     Entering scans the loaded libraries (25 ms with Drake loaded on a busy machine): use
     it around a whole computation, not around each call."""
     return threadpool_limits(limits=1, user_api="blas")
