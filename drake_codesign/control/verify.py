@@ -43,6 +43,7 @@ from drake_codesign.control.delta import GROUPS
 from drake_codesign.control.modes import MODES
 from drake_codesign.control.polynomial import SparsePolynomial, polynomial_parts
 from drake_codesign.errors import InputError
+from drake_codesign.threads import one_blas_thread
 
 
 @dataclass(frozen=True)
@@ -471,19 +472,24 @@ def _optimize(problem: _Problem, boundary, derivative, options: VerifyOptions, s
 
     found_points, found_values = [], []
     worst = np.argsort(derivative)[len(derivative) - options.n_optimized :]
-    for count, index in enumerate(worst):
-        if say is not None and count:
-            say(f"invariance: local optimization, point {count + 1} of {len(worst)}")
-        start = np.concatenate([boundary[index], np.zeros(n_extra)])
-        result = minimize(
-            negative_rate,
-            start,
-            method="L-BFGS-B",
-            bounds=bounds,
-            options={"maxiter": options.optimizer_iterations, "workers": batch_map},
-        )
-        found_points.append(problem.boundary_points(result.x[None, :8])[0])
-        found_values.append(-result.fun)
+    # One BLAS thread while L-BFGS-B runs: scipy's L-BFGS-B solves its tiny triangular
+    # systems with LAPACK dtrtrs, which the OpenBLAS bundled with scipy hands to its thread
+    # pool even at these sizes, so every iteration waited for a pool thread. Nothing here
+    # is large enough for a second thread to pay: 8 or 14 variables, small batches.
+    with one_blas_thread():
+        for count, index in enumerate(worst):
+            if say is not None and count:
+                say(f"invariance: local optimization, point {count + 1} of {len(worst)}")
+            start = np.concatenate([boundary[index], np.zeros(n_extra)])
+            result = minimize(
+                negative_rate,
+                start,
+                method="L-BFGS-B",
+                bounds=bounds,
+                options={"maxiter": options.optimizer_iterations, "workers": batch_map},
+            )
+            found_points.append(problem.boundary_points(result.x[None, :8])[0])
+            found_values.append(-result.fun)
     if not found_points:
         return boundary, derivative
     return (
