@@ -10,15 +10,10 @@ from drake_codesign.control.polynomial import polynomial_parts
 from drake_codesign.control.synthesis.assemble import synthesize_certificate
 from drake_codesign.control.synthesis.settings import PRESETS
 
-#: Shipped certificates the engine does not reproduce (issue 11), with why they stay.
-NOT_REPRODUCED = {
-    "flat-map1": (
-        "issue 11: the engine-stated blocks reach delta_position 0.046343095 m (shipped "
-        "0.0463429682) with a different z block (z position extent 0.00357 vs 0.0209 m); "
-        "that file flies fbl-multi-mission in wind 0.5, seed 1 on the rotor-level plant to "
-        "V/eta 1.03 (chain FAIL) where the shipped one keeps 0.975, so the shipped file stays"
-    ),
-}
+#: Shipped certificates the engine does not reproduce (issue 11), with why they stay
+#: (empty: flat-map1's pre-engine z block, a near-miss of the old search, was replaced by
+#: the engine's with ``z_objective: volume``, see settings.PRESETS).
+NOT_REPRODUCED: dict[str, str] = {}
 
 
 @pytest.mark.slow

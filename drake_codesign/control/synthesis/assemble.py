@@ -138,6 +138,7 @@ def certificate_from_axes(result: AxesSynthesisResult) -> Certificate:
                 "multiplier": solution.multiplier,
                 "worst_margin": solution.margin,
                 "extents": solution.extents.tolist(),
+                "objective": solution.objective,
             }
             for solution in result.blocks
         },

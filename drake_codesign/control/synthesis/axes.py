@@ -267,6 +267,8 @@ class AxisSolution:
         margin: numpy re-check: the worst vertex min-eigenvalue with its own best multiplier.
         status: the solver's status of the accepted solve.
         wall_time_s: time of the block's whole search, s.
+        objective: ``"position"`` (the smallest position extent) or ``"volume"`` (the
+            largest set within caps, :func:`solve_axis`).
     """
 
     block: AxisBlock
@@ -276,6 +278,7 @@ class AxisSolution:
     margin: float
     status: str
     wall_time_s: float
+    objective: str = "position"
 
     @property
     def extents(self) -> np.ndarray:
@@ -339,8 +342,18 @@ def _closed_loop_dynamics(block: AxisBlock, A, B, Q, Y, z, d: np.ndarray) -> np.
     return (A @ Q + B @ Y) @ z + d
 
 
-def _solve_block(block: AxisBlock, lam: float, settings: SynthesisSettings, solvers):
+def _solve_block(
+    block: AxisBlock,
+    lam: float,
+    settings: SynthesisSettings,
+    solvers,
+    caps: tuple[float, float] | None = None,
+):
     """The convex (Q, Y) SOS program of one block for multiplier lam.
+
+    Objective: the smallest position extent (min Q_00), or with ``caps`` = (position m,
+    velocity m/s) the largest set (max log det Q, Drake's ``AddMaximizeLogDeterminantCost``)
+    whose position and velocity extents stay below the caps (Q_00, Q_11 <= cap^2).
 
     Conditions, each stated through :func:`~drake_codesign.control.synthesis.engine.add_sos`
     (polynomials in Drake indeterminates, native SOS constraints):
@@ -370,7 +383,7 @@ def _solve_block(block: AxisBlock, lam: float, settings: SynthesisSettings, solv
         z = prog.NewIndeterminates(n, "z")
         Q = prog.NewSymmetricContinuousVariables(n, "Q")
         Y = prog.NewContinuousVariables(1, n, "Y")
-        tau = prog.NewContinuousVariables(1, "tau")[0]
+        tau = prog.NewContinuousVariables(1, "tau")[0] if caps is None else None
         d = block.disturbance_vector()
         V = z @ Q @ z
         invariance = []
@@ -390,8 +403,13 @@ def _solve_block(block: AxisBlock, lam: float, settings: SynthesisSettings, solv
         prog.AddPositiveSemidefiniteConstraint(np.block([[np.array([[c * c]]), Y], [Y.T, Q]]))
         if block.angle_limit is not None:
             prog.AddLinearConstraint(Q[2, 2] <= (block.angle_limit * (1.0 - _TIGHTEN)) ** 2)
-        prog.AddLinearConstraint(Q[0, 0] <= tau)
-        prog.AddLinearCost(tau)
+        if caps is None:
+            prog.AddLinearConstraint(Q[0, 0] <= tau)
+            prog.AddLinearCost(tau)
+        else:
+            for i, cap in enumerate(caps):
+                prog.AddLinearConstraint(Q[i, i] <= (cap * (1.0 - _TIGHTEN)) ** 2)
+            prog.AddMaximizeLogDeterminantCost(Q)
     result, used = engine.solve(prog, solvers, gap_tolerance=_GAP_TOLERANCE)
     status = result.get_solution_result().name
     if not result.is_success():
@@ -435,7 +453,20 @@ def _shrunk_to_pass(block: AxisBlock, P: np.ndarray, K: np.ndarray):
     return shrunk_to_pass(recheck, block, P, K)
 
 
-def search_multipliers(block, grid, solve, shrink, max_pole_radius, progress) -> dict | None:
+def position_extent(P: np.ndarray) -> float:
+    """max |e_position| over {e'Pe <= 1} (m): the default score of a candidate."""
+    return float(math.sqrt(np.linalg.inv(P)[0, 0]))
+
+
+def inverse_size(P: np.ndarray) -> float:
+    """det(P)^(1/2n): the inverse of the geometric mean of the ellipsoid's semi-axes (smaller:
+    a larger set); the score of a block solved for the largest set."""
+    return float(np.linalg.det(P) ** (0.5 / P.shape[0]))
+
+
+def search_multipliers(
+    block, grid, solve, shrink, max_pole_radius, progress, score=position_extent
+) -> dict | None:
     """The best candidate of one block over the multiplier ``grid``, then refined around the
     best (:func:`~drake_codesign.control.synthesis.multiplier_search.refined_multipliers`).
 
@@ -448,11 +479,12 @@ def search_multipliers(block, grid, solve, shrink, max_pole_radius, progress) ->
         shrink: (block, P, K) -> (P, margin, factor), the near-miss shrink and the numpy
             re-check (:func:`shrunk_to_pass`).
         max_pole_radius: the closed-loop pole bound (None: none).
-        progress: called as progress(lam, extent or NaN, status, accepted, seconds, solver).
+        progress: called as progress(lam, score or NaN, status, accepted, seconds, solver).
+        score: P -> the value the search minimizes (default: the position extent, m).
     A candidate is kept when its re-check margin is >= 0, it passes, and its poles are in
-    range; the kept one with the smallest position extent wins. Returns a dict (P, K, lam,
-    margin, status, extent, shrink: the factor the near-miss shrink applied to P), or None
-    when no candidate is kept.
+    range; the kept one with the smallest score wins. Returns a dict (P, K, lam, margin,
+    status, extent: its score, shrink: the factor the near-miss shrink applied to P), or
+    None when no candidate is kept.
     """
     best: dict = {}
 
@@ -464,7 +496,7 @@ def search_multipliers(block, grid, solve, shrink, max_pole_radius, progress) ->
             P, margin, factor = shrink(block, P, K)
             ok = margin >= 0 and passes and pole_margin(block, K, max_pole_radius) >= 0
             if ok:
-                extent = float(math.sqrt(np.linalg.inv(P)[0, 0]))
+                extent = score(P)
             if ok and (not best or extent < best["extent"]):
                 best.update(P=P, K=K, lam=lam, margin=margin, status=status, extent=extent,
                             shrink=factor)  # fmt: skip
@@ -482,25 +514,40 @@ def search_multipliers(block, grid, solve, shrink, max_pole_radius, progress) ->
 
 
 def solve_axis(
-    block: AxisBlock, settings: SynthesisSettings, solvers: list, progress=None
+    block: AxisBlock,
+    settings: SynthesisSettings,
+    solvers: list,
+    progress=None,
+    caps: tuple[float, float] | None = None,
 ) -> AxisSolution | None:
-    """The smallest position extent of one block over a multiplier grid, refined.
+    """The smallest position extent of one block over a multiplier grid, refined; with
+    ``caps`` (position m, velocity m/s) the largest set (smallest :func:`inverse_size`)
+    whose extents stay within them (:func:`_solve_block`).
 
     Args:
         solvers: the engine's solvers in fallback order
             (:func:`~drake_codesign.control.synthesis.engine.choose_solvers`).
-        progress: called as progress(lam, extent or NaN, status, accepted, seconds, solver).
+        progress: called as progress(lam, score or NaN, status, accepted, seconds, solver).
     Returns None when no multiplier gives a candidate that passes both numpy re-checks:
-    the engine's SOS re-check of every stated condition and :func:`recheck` of (P, K).
+    the engine's SOS re-check of every stated condition and :func:`recheck` of (P, K)
+    (with ``caps``: and the extents within them, :func:`recheck_within`).
     """
     began = time.perf_counter()
 
     def solve(lam: float):
-        P, K, status, used, sos_margin = _solve_block(block, lam, settings, solvers)
+        P, K, status, used, sos_margin = _solve_block(block, lam, settings, solvers, caps)
         return P, K, status, used, sos_margin > 0
 
+    if caps is None:
+        shrink, score = _shrunk_to_pass, position_extent
+    else:
+
+        def shrink(block, P, K):
+            return shrunk_to_pass(lambda b, p, k: recheck_within(b, p, k, caps), block, P, K)
+
+        score = inverse_size
     best = search_multipliers(
-        block, _LAMBDA_GRID, solve, _shrunk_to_pass, settings.max_pole_radius, progress
+        block, _LAMBDA_GRID, solve, shrink, settings.max_pole_radius, progress, score
     )
     if not best:
         return None
@@ -512,7 +559,24 @@ def solve_axis(
         best["margin"],
         best["status"],
         time.perf_counter() - began,
+        "position" if caps is None else "volume",
     )
+
+
+def recheck_within(block: AxisBlock, P: np.ndarray, K: np.ndarray, caps) -> float:
+    """:func:`recheck`, and each of the first ``len(caps)`` extents of {e'Pe <= 1} below its
+    cap (the margin cap_i - extent_i); numpy alone, >= 0: all hold."""
+    extents = np.sqrt(np.diag(np.linalg.inv(P)))[: len(caps)]
+    return min(recheck(block, P, K), float(np.min(np.asarray(caps) - extents)))
+
+
+def z_caps(solutions) -> tuple[float, float]:
+    """(position m, velocity m/s): the largest position and velocity extents of the x/y block
+    ``solutions``, the caps of a z block solved for the largest set (settings
+    ``z_objective: volume``): within them the z block raises neither delta_position nor
+    delta_velocity."""
+    extents = np.array([solution.extents[:2] for solution in solutions])
+    return float(extents[:, 0].max()), float(extents[:, 1].max())
 
 
 @dataclass(frozen=True)
@@ -544,16 +608,28 @@ class AxesSynthesisResult:
 
 
 def synthesize_axes(settings: SynthesisSettings, progress=None) -> AxesSynthesisResult:
-    """Solves the x, y and z blocks of ``settings`` (``model: axes``).
+    """Solves the x, y and z blocks of ``settings`` (``model: axes``), in that order; with
+    ``z_objective: volume`` the z block takes the largest set within the x/y blocks'
+    position and velocity extents (:func:`z_caps`) instead of its smallest position extent.
 
     Raises:
         InconsistentLimitsError: the limits leave no room for a controller.
         SynthesisError: a block has no valid certificate (message: block, statuses).
     """
     start = time.perf_counter()
+    solved: list[AxisSolution] = []  # x, y before z (axis_blocks' order)
+
+    def solve(block: AxisBlock, solvers, report) -> AxisSolution | None:
+        largest = settings.z_objective == "volume" and block.name == "z"
+        caps = z_caps(solved) if largest else None
+        solution = solve_axis(block, settings, solvers, report, caps)
+        if solution is not None:
+            solved.append(solution)
+        return solution
+
     solutions, K, steps, used_solvers = solve_blocks(
         axis_blocks(settings),
-        lambda block, solvers, report: solve_axis(block, settings, solvers, report),
+        solve,
         settings,
         8,
         lambda block: f"disturbance {block.disturbance:.3g} m/s^2",

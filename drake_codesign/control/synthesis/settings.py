@@ -32,6 +32,8 @@ from drake_codesign.errors import InputError
 from drake_codesign.vehicle import DEFAULT_VEHICLE
 
 OBJECTIVES = ("volume", "position", "delta")
+#: z_objective values (model axes, modes improved and flat: :func:`~.axes.synthesize_axes`).
+Z_OBJECTIVES = ("position", "volume")
 MODELS = ("taylor", "hover", "axes", "sampled")
 #: models a settings file may still name, and what replaced them (refused with this hint).
 REMOVED_MODELS = {
@@ -119,6 +121,12 @@ class SynthesisSettings:
             ``"triangle"`` (||M||_P plus the drift box at the end of the hold) or
             ``"s-lemma"`` (the S-lemma bound with the drift box grown to each instant);
             both are proofs, the second is tighter.
+        z_objective: model ``axes``, modes improved and flat: what the z block (e3, e6)
+            optimizes (:func:`~drake_codesign.control.synthesis.axes.synthesize_axes`):
+            ``"position"`` (its smallest position extent, like x and y) or ``"volume"``
+            (its largest set, max log det, whose position and velocity extents stay within
+            the x/y blocks': delta_position and delta_velocity are then the x/y blocks'
+            alone, and the z set keeps room for what the 8-state model leaves out).
     """
 
     mode: str = "paper"
@@ -150,6 +158,7 @@ class SynthesisSettings:
     crackle: float | None = None
     thrust_leak: str = "tilt"
     in_between_bound: str = "triangle"
+    z_objective: str = "position"
 
     def assumptions(self) -> Assumptions:
         """The assumptions a certificate made with these settings claims."""
@@ -251,6 +260,12 @@ PRESETS: dict[str, SynthesisSettings] = {
         objective="position",
         max_pole_radius=20.0,
     ),
+    # z_objective volume: the z block takes the largest set within the x/y extents (z
+    # position extent 0.0463 m, as x and y) instead of its smallest (3.6 mm, with the
+    # near-miss shrink; 20.9 mm in the pre-engine file, whose solver missed the thrust
+    # limit by ~1e-6 at every larger multiplier). The smallest flies fbl-multi-mission in
+    # wind 0.5 seed 1 to V_z 1.03 on the rotor-level plant (chain FAIL); the largest keeps
+    # V/eta <= 0.95 over seeds 1-3, with z tracking errors up to ~0.03 m (bound 0.0463).
     "flat-map1": SynthesisSettings(
         mode="flat",
         acceleration=2.0,
@@ -261,6 +276,7 @@ PRESETS: dict[str, SynthesisSettings] = {
         model="axes",
         objective="position",
         max_pole_radius=20.0,
+        z_objective="volume",
     ),
     "improved-map0-wind025": SynthesisSettings(
         mode="improved",
@@ -396,6 +412,7 @@ def _validated(key: str, value: Any, source: str) -> Any:
         "objective": OBJECTIVES,
         "thrust_leak": THRUST_LEAKS,
         "in_between_bound": IN_BETWEEN_BOUNDS,
+        "z_objective": Z_OBJECTIVES,
         "solver": SOLVERS,
     }.get(key)
     if choices is not None:
@@ -466,3 +483,7 @@ def _check_consistency(settings: SynthesisSettings, source: str) -> None:
         raise InputError(source, "hold_period", "a hold allowance is a flat-rate setting")
     if settings.thrust_leak != "tilt" and not mode.needs_snap:
         raise InputError(source, "thrust_leak", "the thrust leak model is a flat-rate setting")
+    if settings.z_objective != "position" and (settings.model != "axes" or mode.rigid_body):
+        raise InputError(
+            source, "z_objective", "a setting of model axes in modes improved and flat only"
+        )
