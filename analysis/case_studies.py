@@ -155,13 +155,21 @@ def fly(mission: Mission, name: str, certificate: Certificate, wind: float, out:
     return json.loads((out / "report.json").read_text())
 
 
+def declared_wind(report: dict) -> float:
+    """The row's wind bound (``--wind``, m/s^2) from report.json: ``wind.bound`` (``wind.max``
+    is the flown winds' exact max since issue 12; reports written before kept the bound
+    there)."""
+    wind = report["wind"]
+    return wind.get("bound", wind["max"])
+
+
 def reusable(path: Path, mission: str, name: str, wind: float) -> dict | None:
     """The report.json object at ``path`` when it is this row's (mission, certificate,
     wind); None when absent or another row's."""
     if not path.is_file():
         return None
     report = json.loads(path.read_text())
-    same = (report["mission"], report["certificate"]["name"], report["wind"]["max"])
+    same = (report["mission"], report["certificate"]["name"], declared_wind(report))
     return report if same == (mission, name, wind) else None
 
 
@@ -220,7 +228,7 @@ def table_row(report: dict, auto: bool, footnotes: dict[str, str]) -> list[str]:
         f"{report['mission']} ({PLACE.get(report['mission'], '')})",
         certificate["name"] + (" (auto)" if auto else ""),
         proof,
-        f"{report['wind']['max']:g}",
+        f"{declared_wind(report):g}",
         f"{report['delta']:.3f}",
         _flown(most["position"], bounds["position"]),
         _flown(max(report["tracking_error_bound"].values()), bounds["position"]),

@@ -67,3 +67,14 @@ def test_the_verdict_names_a_failed_rotors_link_and_ignores_one_not_checked(scri
         eight["mixer_clamps"].values()
     )
     assert _row(script, eight)["chain"] == "PASS"
+
+
+def test_the_wind_cell_is_the_declared_bound_in_either_report_format(script):
+    """Since issue 12 ``wind.max`` is the flown winds' max and ``wind.bound`` the row's bound;
+    older reports kept the bound in ``max``: the row (and --reuse) read the bound."""
+    report = json.loads((REPORTS / "fbl-multi-mission-flat-map1-wind0.5.json").read_text())
+    assert report["wind"]["max"] < report["wind"]["bound"] == 0.5
+    assert _row(script, report)["wind"] == "0.5"
+    older = copy.deepcopy(report)
+    older["wind"] = {"max": 0.5, "assumed": 0.5, "within_assumption": True}
+    assert script["declared_wind"](older) == 0.5 and _row(script, older)["wind"] == "0.5"
