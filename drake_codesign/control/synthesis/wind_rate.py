@@ -137,18 +137,35 @@ class WindRateBlock:
         K = np.asarray(K, float)
         return WindRateBlock(block, K, equilibrium_offset(block, K), wind, wind_rate, drift)
 
+    def drift_rows(self) -> tuple[np.ndarray, np.ndarray]:
+        """(d0 (n,), d1 (n,)): the wind-free drift's per-row bound d0 + d1 s."""
+        return self.drift.rows(self.block)
+
     def _rows(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         A_abs = np.max([np.abs(A) for A, _ in self.block.vertex_matrices()], axis=0)
-        d0, d1 = self.drift.rows(self.block)
+        d0, d1 = self.drift_rows()
         return A_abs, d0, d1 + self.wind_rate * velocity_row(self.block)
 
     def drift_box(self, h: float) -> np.ndarray:
         """(n,) the box of v(h): the drift and the wind's change through the velocity row."""
         return taylor_box(*self._rows(), h)
 
+    def middle_chain(self) -> np.ndarray:
+        """(n, n) A(gamma0): the chain at the middle gain."""
+        return _chain(self.block, middle_gain(self.block))[0]
+
+    def closed_maps(self, h: float) -> list[tuple[np.ndarray, np.ndarray]]:
+        """(A (n, n), M (n, n)) per gain vertex: the chain and the one-hold closed-loop map
+        M = Ad + Bd K of xi_k."""
+        maps = []
+        for A, B in self.block.vertex_matrices():
+            Ad, Bd = hold_map(A, B, h)
+            maps.append((A, Ad + Bd @ self.K[None, :]))
+        return maps
+
     def offset_rate(self, A: np.ndarray, h: float) -> np.ndarray:
         """(n,) r(h) of the vertex chain A: (int_0^h e^{A t} dt) (A - A(gamma0)) G."""
-        A0, _ = _chain(self.block, middle_gain(self.block))
+        A0 = self.middle_chain()
         _, integral = hold_map(A, (A - A0) @ self.G[:, None], h)
         return integral[:, 0]
 
@@ -164,8 +181,9 @@ class WindRateBlock:
     def in_between_box(self, s: float) -> np.ndarray:
         """(n,) a box of r(s') w_k - G om(s') + v(s') for every s' <= s and both vertices."""
         A_abs, _, _ = self._rows()
-        spread = np.max([np.abs((A - _chain(self.block, middle_gain(self.block))[0]) @ self.G)
-                         for A, _ in self.block.vertex_matrices()], axis=0)  # fmt: skip
+        A0 = self.middle_chain()
+        spread = np.max([np.abs((A - A0) @ self.G) for A, _ in self.block.vertex_matrices()],
+                        axis=0)  # fmt: skip
         offset = taylor_box(A_abs, spread * self.wind, np.zeros(self.block.size), s)
         return self.drift_box(s) + offset + np.abs(self.G) * self.wind_rate * s
 
@@ -186,7 +204,7 @@ def solve_shape(wb: WindRateBlock, level: float, lam: float, settings, solvers, 
     squares, sigma >= 0 added to the cost: sigma > 0 at the optimum says no ellipsoid of
     this program meets the bounds at this K and lam, and by how much (an analysis tool).
     """
-    block, n, h = wb.block, wb.block.size, wb.drift.hold_period
+    n, h = wb.block.size, wb.drift.hold_period
     room = wb.feedback_room()
     limits = wb.limits()
     if room <= 0 or any(b <= 0 for _, b in limits):
@@ -197,9 +215,8 @@ def solve_shape(wb: WindRateBlock, level: float, lam: float, settings, solvers, 
         sigma = prog.NewContinuousVariables(1, "sigma")[0]
         prog.AddBoundingBoxConstraint(0.0, math.inf if slack else 0.0, sigma)
         widen = (1.0 - _TIGHTEN) * (1.0 + sigma)
-        for A, B in block.vertex_matrices():
-            Ad, Bd = hold_map(A, B, h)
-            closed = (Ad + Bd @ wb.K[None, :]) @ Q
+        for A, M in wb.closed_maps(h):
+            closed = M @ Q
             for w in wb.hold_vertices(A, h):
                 M = np.block([
                     [lam * Q, np.zeros((n, 1)), closed.T],
@@ -230,9 +247,7 @@ def recheck(wb: WindRateBlock, P: np.ndarray, lam: float, level: float) -> float
     P_inv = np.linalg.inv(P)
     margins = [wb.feedback_room() - math.sqrt(max(wb.K @ P_inv @ wb.K, 0.0))]
     margins += [b - math.sqrt(level * P_inv[i, i]) for i, b in wb.limits()]
-    for A, B in wb.block.vertex_matrices():
-        Ad, Bd = hold_map(A, B, h)
-        closed = Ad + Bd @ wb.K[None, :]
+    for A, closed in wb.closed_maps(h):
         margins += [_lemma_margin(P, closed, w, lam) for w in wb.hold_vertices(A, h)]
     return float(min(margins))
 
