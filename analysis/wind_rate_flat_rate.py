@@ -121,10 +121,13 @@ def _sizes(args) -> str:
     )
 
 
-def _run(args, relaxation: str, poles) -> dict:
-    command = [sys.executable, __file__, "--preset", args.preset, "--set", *args.set,
-               "--wind", str(args.wind), "--rate", str(args.rate), "--solver", args.solver,
-               "--one", json.dumps([relaxation, poles])]  # fmt: skip
+def run_one(script: str, args, options: list[str], one) -> dict:
+    """``script`` with ``options`` and the shared screening options on the configuration
+    ``one`` (JSON) in a child process (Clarabel can abort it): its last line's JSON, or
+    an error entry."""
+    command = [sys.executable, script, *options, "--set", *args.set, "--wind", str(args.wind),
+               "--rate", str(args.rate), "--solver", args.solver,
+               "--one", json.dumps(one)]  # fmt: skip
     if args.validate:
         command.append("--validate")
     done = subprocess.run(command, capture_output=True, text=True)
@@ -132,6 +135,10 @@ def _run(args, relaxation: str, poles) -> dict:
     if done.returncode != 0 or not lines:
         return {"error": f"solver process failed (exit {done.returncode})"}
     return json.loads(lines[-1])
+
+
+def _run(args, relaxation: str, poles) -> dict:
+    return run_one(__file__, args, ["--preset", args.preset], [relaxation, poles])
 
 
 def _line(out: dict) -> str:
@@ -147,15 +154,14 @@ def _line(out: dict) -> str:
     return text
 
 
-def main() -> None:
+def parse_screening(parser: argparse.ArgumentParser) -> argparse.Namespace:
+    """Adds the options the wind screening scripts share (this one and
+    integral_flat_rate.py) and parses; R defaults to the family bound of W."""
     from drake_codesign.wind_extremes import family_rate_bound
 
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--preset", default=PRESET)
     parser.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE")
     parser.add_argument("--wind", type=float, default=0.5, help="W, m/s^2")
     parser.add_argument("--rate", type=float, help="R, m/s^3 (default 3 W / knot period)")
-    parser.add_argument("--poles", type=float, nargs=4, metavar=("W1", "Z1", "W2", "Z2"))
     parser.add_argument("--only", nargs="*", help="relaxations to run (names as printed)")
     parser.add_argument("--search", type=int, default=0, metavar="N")
     parser.add_argument("--validate", action="store_true")
@@ -164,6 +170,14 @@ def main() -> None:
     args = parser.parse_args()
     if args.rate is None:
         args.rate = family_rate_bound(args.wind)
+    return args
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--preset", default=PRESET)
+    parser.add_argument("--poles", type=float, nargs=4, metavar=("W1", "Z1", "W2", "Z2"))
+    args = parse_screening(parser)
     if args.one:
         relaxation, poles = json.loads(args.one)
         print(json.dumps(_one(args, relaxation, poles)))
