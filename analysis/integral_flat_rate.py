@@ -10,8 +10,8 @@ the integral at rest), the room it leaves, and the slack sigma of the sample-tim
 on the feedback and design bounds (0: an invariant ellipsoid exists; > 0: none of this
 program at these gains, by how much their squares are short), best of 1 - lam in GRID at
 level 1.01, with the position extent (a screening number). ``--validate`` re-checks a
-feasible one over the full multiplier grid with the in-between level and the numpy
-margins (wind_rate.solve_gains); only those numbers are validated. ``--search N``:
+feasible one (the program without slack at the screening's multiplier, its in-between
+level and wind_rate.recheck's numpy margins); only those numbers are validated. ``--search N``:
 Nelder-Mead over the poles (log of the rates) minimizing extent + 10 sigma. R defaults to
 the simulator's family bound 3 W / knot_period. Each configuration runs in its own
 process (Clarabel can abort)::
@@ -77,7 +77,7 @@ def _solve_one(args, relaxation: str, values) -> dict:
     import numpy as np
 
     from drake_codesign.control.synthesis import engine
-    from drake_codesign.control.synthesis.wind_rate import solve_gains, solve_shape
+    from drake_codesign.control.synthesis.wind_rate import solve_shape
 
     settings, wb = _block(args, relaxation, values)
     solvers = engine.choose_solvers(args.solver)
@@ -97,12 +97,32 @@ def _solve_one(args, relaxation: str, values) -> dict:
     out = {"sigma": sigma, "extent": extent, "one_minus_lambda": one_minus,
            "shares": {k: round(v, 3) for k, v in shares.items()}}  # fmt: skip
     if args.validate and sigma <= 1e-6:  # the solver's tolerance; the re-check decides
-        solution = solve_gains(wb, settings, solvers)
-        out["validated"] = None
-        if solution is not None:
-            out["validated"] = {"extents": solution.extents.tolist(), "level": solution.level,
-                                "margin": solution.margin, "lam": solution.multiplier}  # fmt: skip
+        out["validated"] = _validate(wb, 1.0 - one_minus, settings, solvers)
     return out
+
+
+def _validate(wb, lam: float, settings, solvers) -> dict | None:
+    """The program without slack at the screening's lam (wind_rate.solve_gains' check at
+    one multiplier: the full grid's smallest 1 - lam abort Clarabel here), its in-between
+    level and the numpy re-check at that level; None when it fails."""
+    import numpy as np
+
+    from drake_codesign.control.synthesis.wind_rate import (
+        WindRateSolution,
+        level_of,
+        recheck,
+        solve_shape,
+    )
+
+    P, _, _ = solve_shape(wb, 1.01, lam, settings, solvers)
+    if P is None or not np.all(np.isfinite(P)):
+        return None
+    level = level_of(wb, P)
+    margin = recheck(wb, P, lam, level)
+    if margin < 0:
+        return None
+    solution = WindRateSolution(wb, P, lam, margin, level)
+    return {"extents": solution.extents.tolist(), "level": level, "margin": margin}
 
 
 def _in_subprocess(args, relaxation: str, values) -> dict:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -92,3 +93,20 @@ def test_wind_rate_flat_rate_script_runs(tmp_path):
     assert "R 1.5 m/s^3" in output and "offset G1 W = 0.0321 m" in output
     assert "R = 0, exact gain  sigma 0.000" in output
     assert "validated: position 0.0458 m" in output
+
+
+@pytest.mark.slow
+def test_integral_flat_rate_script_runs(tmp_path):
+    """The integral blocks at map0 wind 0.1 (poles all at -4): the equilibrium has no
+    position offset (G W starts with 0.0) and the slack program finds an ellipsoid; at
+    wind 0.5 the same gains do not (docs/DESIGN.md, "Integral action")."""
+    script = str(ROOT / "analysis" / "integral_flat_rate.py")
+    poles = ["--poles", "4", "1", "4", "1", "4", "--only", "as is"]
+    output = _run(
+        [script, "--wind", "0.1", "--set", "thrust_deviation=0.16", *poles], tmp_path
+    )  # fmt: skip
+    assert "R 0.3 " in output and re.search(r"G W \[-?0\.0, ", output)
+    assert "as is              sigma 0.000" in output
+    output = _run([script, "--set", "thrust_deviation=0.36", *poles], tmp_path)
+    sigma = float(re.search(r"as is +sigma ([0-9.]+)", output).group(1))
+    assert sigma > 10.0  # 28.0 measured: no ellipsoid of this program at wind 0.5
