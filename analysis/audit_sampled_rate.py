@@ -135,7 +135,7 @@ def p_norm(P, M) -> float:
 def arithmetic(audit: SampledAudit, grid: int = 2000) -> list[tuple]:
     """Per block and gain vertex: (block, gain, |hold_map - expm|, ||M(h)||_P,
     dense sup_s ||M(s)||_P^2, stored c, [||M(s)||_P at h/2, h/5, h/10])."""
-    from drake_codesign.control.synthesis.sampled_rate import hold_map
+    from drake_codesign.control.sampled_checks import hold_map
 
     rows = []
     for k in range(3):

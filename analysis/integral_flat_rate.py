@@ -53,11 +53,11 @@ def _block(args, relaxation: str, values):
     """(settings, IntegralRateBlock) of one configuration."""
     import yaml
 
+    from drake_codesign.control.rate_blocks import rate_blocks
     from drake_codesign.control.synthesis.integral_rate import (
         IntegralRateBlock,
         integral_pole_gains,
     )
-    from drake_codesign.control.synthesis.rate_axes import rate_blocks
     from drake_codesign.control.synthesis.settings import settings_from_mapping
     from drake_codesign.control.synthesis.wind_rate import middle_gain, wind_free_drift
 

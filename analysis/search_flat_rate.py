@@ -19,8 +19,9 @@ import argparse
 import itertools
 
 from drake_codesign.control.flat_rate import rotor_budget
+from drake_codesign.control.rate_blocks import law_parameters
 from drake_codesign.control.synthesis.engine import SynthesisError
-from drake_codesign.control.synthesis.rate_axes import law_parameters, synthesize_rate_axes
+from drake_codesign.control.synthesis.rate_axes import synthesize_rate_axes
 from drake_codesign.control.synthesis.settings import SynthesisSettings
 from drake_codesign.control.synthesis.uncertain_model import InconsistentLimitsError
 

@@ -46,11 +46,11 @@ def _parse(pairs: list[str]) -> dict:
 
 def _one(preset: str, overrides: dict, relaxation: dict, full: bool) -> dict:
     """One solve in this process: the x block under ``relaxation`` (or all blocks)."""
+    from drake_codesign.control.rate_blocks import rate_blocks
+    from drake_codesign.control.sampled_checks import sampled_drift
     from drake_codesign.control.synthesis import engine
     from drake_codesign.control.synthesis.engine import SynthesisError
-    from drake_codesign.control.synthesis.rate_axes import rate_blocks
     from drake_codesign.control.synthesis.sampled_rate import (
-        sampled_drift,
         solve_sampled_block,
         synthesize_sampled,
     )
@@ -86,8 +86,8 @@ def _one(preset: str, overrides: dict, relaxation: dict, full: bool) -> dict:
 
 
 def _budget_line(preset: str, overrides: dict) -> str:
-    from drake_codesign.control.synthesis.rate_axes import budget, rate_blocks
-    from drake_codesign.control.synthesis.sampled_rate import sampled_drift
+    from drake_codesign.control.rate_blocks import budget, rate_blocks
+    from drake_codesign.control.sampled_checks import sampled_drift
     from drake_codesign.control.synthesis.settings import PRESETS
 
     s = replace(PRESETS[preset], **overrides)

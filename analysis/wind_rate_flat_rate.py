@@ -45,7 +45,7 @@ def _setup(args, relaxation: str, poles):
     import numpy as np
 
     from drake_codesign.control.certificate import Certificate, shipped_certificates
-    from drake_codesign.control.synthesis.rate_axes import rate_blocks
+    from drake_codesign.control.rate_blocks import rate_blocks
     from drake_codesign.control.synthesis.settings import settings_from_mapping
     from drake_codesign.control.synthesis.wind_rate import (
         WindRateBlock,

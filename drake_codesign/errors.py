@@ -29,6 +29,14 @@ class InputError(Exception):
         return f"{self.source}: {self.what}"
 
 
+class InconsistentLimitsError(ValueError):
+    """The settings' limits leave no room for a controller (e.g. feed-forward > input bound).
+
+    Raised by the synthesis (:mod:`drake_codesign.control.synthesis.uncertain_model`) and by
+    the solver-free flat-rate blocks (:func:`drake_codesign.control.rate_blocks.budget`).
+    """
+
+
 class NoSolutionError(Exception):
     """The problem has no solution at the asked margin; the CLI exits with code 3.
 

@@ -11,8 +11,8 @@ import pytest
 from drake_codesign.control import flat_rate as fr
 from drake_codesign.control.certificate import Certificate, PlanFacts, shipped_certificates
 from drake_codesign.control.polynomial import MaxOfPolynomials, SparsePolynomial
+from drake_codesign.control.rate_blocks import law_parameters, rate_blocks, recheck
 from drake_codesign.control.synthesis.assemble import synthesize_certificate
-from drake_codesign.control.synthesis.rate_axes import law_parameters, rate_blocks, recheck
 from drake_codesign.control.synthesis.settings import (
     PRESETS,
     SynthesisSettings,

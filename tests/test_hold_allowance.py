@@ -16,12 +16,8 @@ from drake_codesign.control.hold_allowance import (
     min_snap_crackle,
     ratio_jerk_bound,
 )
-from drake_codesign.control.synthesis.rate_axes import (
-    allowance_of,
-    rate_blocks,
-    recheck,
-    synthesize_rate_axes,
-)
+from drake_codesign.control.rate_blocks import allowance_of, rate_blocks, recheck
+from drake_codesign.control.synthesis.rate_axes import synthesize_rate_axes
 from drake_codesign.control.synthesis.rate_certificate import certificate_from_rate_axes
 from drake_codesign.control.synthesis.settings import PRESETS
 from drake_codesign.control.verify import VerifyOptions, verify_certificate

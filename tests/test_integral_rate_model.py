@@ -8,13 +8,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from drake_codesign.control.rate_blocks import rate_blocks
 from drake_codesign.control.synthesis.integral_rate import (
     IntegralChain,
     IntegralRateBlock,
     integral_offset,
     integral_pole_gains,
 )
-from drake_codesign.control.synthesis.rate_axes import rate_blocks
 from drake_codesign.control.synthesis.settings import PRESETS
 from drake_codesign.control.synthesis.wind_rate import middle_gain, wind_free_drift
 
@@ -94,7 +94,7 @@ def test_a_constant_wind_rests_at_zero_position_error(index):
         assert K_x @ G == pytest.approx(-SETTINGS.mass, rel=1e-9)
     # the discrete loop with the wind on converges to G w from zero errors
     A0, _ = chain.chain(gamma)
-    from drake_codesign.control.synthesis.sampled_rate import hold_map
+    from drake_codesign.control.sampled_checks import hold_map
 
     _, wind_effect = hold_map(A0, np.eye(chain.size)[1][:, None], H)
     x = np.zeros(chain.size)

@@ -8,19 +8,17 @@ import numpy as np
 import pytest
 
 from drake_codesign.control.hold_allowance import min_snap_crackle
-from drake_codesign.control.synthesis.rate_axes import law_parameters, rate_blocks
-from drake_codesign.control.synthesis.sampled_rate import (
+from drake_codesign.control.rate_blocks import law_parameters, rate_blocks
+from drake_codesign.control.sampled_checks import (
     SampledBlockSolution,
-    SampledSynthesisResult,
     check_sampled_block,
     effect_box,
-    held_errors,
     hold_map,
     sampled_drift,
-    synthesize_sampled,
 )
+from drake_codesign.control.synthesis.sampled_rate import SampledSynthesisResult, synthesize_sampled
 from drake_codesign.control.synthesis.settings import PRESETS
-from drake_codesign.control.verify_rate import _Problem, feedback_gains
+from drake_codesign.control.verify_rate import _Problem, feedback_gains, held_errors
 
 PERIOD = 0.01
 

@@ -9,12 +9,8 @@ import numpy as np
 import pytest
 
 from drake_codesign.control.flat_rate import rotor_budget, thrust_leak
-from drake_codesign.control.synthesis.rate_axes import law_parameters, rate_blocks
-from drake_codesign.control.synthesis.sampled_rate import (
-    _s_lemma_bounds,
-    in_between_level,
-    sampled_drift,
-)
+from drake_codesign.control.rate_blocks import law_parameters, rate_blocks
+from drake_codesign.control.sampled_checks import _s_lemma_bounds, in_between_level, sampled_drift
 from drake_codesign.control.synthesis.settings import PRESETS, settings_from_mapping
 from drake_codesign.errors import InputError
 from tests.test_sampled_rate import map0  # noqa: F401  (the shipped blocks fixture)

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
-from drake_codesign.control.synthesis.rate_axes import rate_blocks
-from drake_codesign.control.synthesis.sampled_rate import box_vertices, hold_map
+from drake_codesign.control.rate_blocks import rate_blocks
+from drake_codesign.control.sampled_checks import box_vertices, hold_map
 from drake_codesign.control.synthesis.settings import PRESETS
 from drake_codesign.control.synthesis.wind_rate import (
     WindRateBlock,

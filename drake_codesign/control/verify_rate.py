@@ -22,8 +22,8 @@ A certificate that proves the sample-and-hold (``assumptions.hold_period``,
 
 * hold allowance, a numpy re-check of the proof: the blocks rebuilt from the certificate
   with the allowance it carries (``notes.hold_allowance``) pass the vertex re-check of
-  :func:`~drake_codesign.control.synthesis.rate_axes.recheck`, and the allowance recomputed from V's
-  and the controller's matrices is within the carried one;
+  :func:`~drake_codesign.control.rate_blocks.recheck`, and the allowance recomputed from V's and
+  the controller's matrices is within the carried one;
 * the held law on the rigid body, sampled: from points of the set and references at their
   bounds (crackle at its vertices), the wrench of the sample is held for one hold period
   (RK4 of the rigid body) and the drift of the chain inputs against the law's at each
@@ -52,6 +52,18 @@ from drake_codesign.control.flat_rate import (
 )
 from drake_codesign.control.hold_allowance import HoldAllowance, HoldInfeasibleError
 from drake_codesign.control.polynomial import polynomial_parts
+from drake_codesign.control.rate_blocks import (
+    RateLimits,
+    allowance_of,
+    law_parameters,
+    rate_blocks,
+    recheck,
+)
+from drake_codesign.control.sampled_checks import (
+    SampledBlockSolution,
+    check_sampled_block,
+    sampled_drift,
+)
 from drake_codesign.control.verify import CheckResult, VerificationReport, VerifyOptions
 from drake_codesign.errors import InputError
 from drake_codesign.systems.mixer import squared_rotor_speeds
@@ -218,6 +230,27 @@ def held_flight(error, reference, crackle, gains, law: RateLawParameters, period
         yield x, held, (p, v, a, j, snap + c * t)
 
 
+def held_errors(
+    error: np.ndarray,
+    reference: tuple[np.ndarray, ...],
+    crackle: np.ndarray,
+    gains: np.ndarray,
+    law,
+    period: float,
+    substeps: int = 20,
+) -> np.ndarray:
+    """(n, substeps + 1, 10) errors of the rigid body flown with the law's wrench held.
+
+    From plant states with errors ``error`` (n, 10) and the reference (a, j, s (n, 3), yaw
+    psi (n,), body yaw rate w_z (n,)) at the sample, the wrench of the law with feedback
+    ``gains`` (3, 10) is held for ``period`` s while the reference moves with constant
+    ``crackle`` (n, 3), m/s^5; RK4 with ``substeps`` steps, the errors at every step.
+    """
+    steps = held_flight(error, reference, crackle, gains, law, period, substeps)
+    out = [error] + [flat_rate_error(x, p, v, a, j, law.g) for x, _, (p, v, a, j, _) in steps]
+    return np.stack(out, axis=1)
+
+
 def held_drift(
     error: np.ndarray,
     reference: tuple[np.ndarray, ...],
@@ -282,20 +315,16 @@ def _held_references(problem, a, n: int, rng) -> tuple[tuple, np.ndarray]:
 
 def _hold_checks(problem: _Problem, options: VerifyOptions, source: str, rng, say):
     """The two hold checks of the module docstring (a certificate with hold_period)."""
-    from drake_codesign.control.synthesis.rate_axes import allowance_of, rate_blocks, recheck
-
     c, a = problem.c, problem.a
     notes = c.notes
-    settings = _settings_of(problem, source, "notes.hold_allowance")
+    limits = _limits_of(problem, source, "notes.hold_allowance")
     try:
         carried = HoldAllowance.from_json(notes["hold_allowance"])
     except (KeyError, TypeError, ValueError) as error:
         raise InputError(source, "notes.hold_allowance", f"bad or missing: {error}") from None
     say("hold allowance: numpy re-check of the blocks with it, and recomputed from V and K")
-    from drake_codesign.control.synthesis.rate_axes import law_parameters
-
     gains = feedback_gains(c)
-    blocks = rate_blocks(settings, carried)
+    blocks = rate_blocks(limits, carried)
     parts = {tuple(support): B for support, B in problem.blocks}
     if any(tuple(b.indices) not in parts for b in blocks):  # each block's indices are sorted
         raise InputError(source, "V", "a hold certificate needs V = max(V_x, V_y, V_z)")
@@ -303,11 +332,11 @@ def _hold_checks(problem: _Problem, options: VerifyOptions, source: str, rng, sa
     K = [gains[b.output, list(b.indices)] for b in blocks]
     margins = [recheck(b, p, k) for b, p, k in zip(blocks, P, K, strict=True)]
     detail = f"carried {carried.ratio_drift:.3g} 1/s^2, {carried.thrust_drift:.3g} m/s^2"
-    if law_parameters(settings) != problem.law:
+    if law_parameters(limits) != problem.law:
         margins.append(-1.0)
         detail += "; notes.rate_law differs from the law the allowance is computed for"
     try:
-        required = allowance_of(settings, blocks, P, K)
+        required = allowance_of(limits, blocks, P, K)
         margins += [
             carried.ratio_drift - required.ratio_drift,
             carried.thrust_drift - required.thrust_drift,
@@ -345,49 +374,39 @@ def _hold_checks(problem: _Problem, options: VerifyOptions, source: str, rng, sa
     return proof, sampled
 
 
-def _settings_of(problem: _Problem, source: str, field: str):
-    """The synthesis settings a hold certificate's assumptions and notes describe."""
-    from drake_codesign.control.synthesis.settings import SynthesisSettings
-
+def _limits_of(problem: _Problem, source: str, field: str) -> RateLimits:
+    """The limits a hold certificate's assumptions and notes describe (the blocks'
+    :class:`~drake_codesign.control.rate_blocks.RateLimits`)."""
     a, notes = problem.a, problem.c.notes
     leak = notes.get("thrust_leak", "tilt")
     if leak not in THRUST_LEAKS:
         raise InputError(source, "notes.thrust_leak", f"expected one of {THRUST_LEAKS}")
     try:
-        return SynthesisSettings(
-            mode="flat-rate", model="axes", acceleration=a.acceleration, jerk=a.jerk,
-            snap=a.snap, wind=a.wind, mass=a.mass, Ix=a.Ix, Iy=a.Iy, g=a.g,
-            angle_limit=float(notes["angle_limit"]), rate_limit=float(notes["rate_limit_per_s"]),
-            thrust_deviation=float(notes["thrust_deviation_N"]),
-            max_pole_radius=notes.get("max_pole_radius"), hold_period=a.hold_period,
-            crackle=a.crackle, thrust_leak=leak,
+        return RateLimits(
+            acceleration=a.acceleration, jerk=a.jerk, snap=a.snap, wind=a.wind, mass=a.mass,
+            Ix=a.Ix, Iy=a.Iy, g=a.g, angle_limit=float(notes["angle_limit"]),
+            rate_limit=float(notes["rate_limit_per_s"]),
+            thrust_deviation=float(notes["thrust_deviation_N"]), thrust_leak=leak,
+            hold_period=a.hold_period, crackle=a.crackle,
         )  # fmt: skip
     except (KeyError, TypeError, ValueError) as error:
         raise InputError(source, field, f"bad or missing: {error}") from None
 
 
 def _sampled_checks(problem: _Problem, options: VerifyOptions, source: str, rng, say):
-    """A sampled-data certificate's checks (:mod:`~drake_codesign.control.synthesis.sampled_rate`):
+    """A sampled-data certificate's checks (:mod:`~drake_codesign.control.sampled_checks`):
     the discrete conditions and the in-between level re-checked in numpy from V, K and the
     drift recomputed from the assumptions; rotor range and feedback bounds on the
     sample-time set; the delta box; held flights on the rigid body from the sample-time
     set's boundary (they stay in {V <= eta} and end in the sample-time set)."""
-    from drake_codesign.control.synthesis.rate_axes import law_parameters, rate_blocks
-    from drake_codesign.control.synthesis.sampled_rate import (
-        SampledBlockSolution,
-        check_sampled_block,
-        held_errors,
-        sampled_drift,
-    )
-
     c, a = problem.c, problem.a
     if a.hold_period is None or a.crackle is None:
         raise InputError(source, "assumptions.hold_period", "a sampled certificate needs it")
-    settings = _settings_of(problem, source, "notes")
+    limits = _limits_of(problem, source, "notes")
     try:
         levels = {k: float(v) for k, v in c.notes["sampled"]["levels"].items()}
-        blocks = rate_blocks(settings)
-        drift = sampled_drift(settings)
+        blocks = rate_blocks(limits)
+        drift = sampled_drift(limits)
     except (KeyError, TypeError, ValueError, AttributeError) as error:
         raise InputError(source, "notes.sampled", f"bad or missing: {error}") from None
     parts = {tuple(support): B for support, B in problem.blocks}
@@ -405,7 +424,7 @@ def _sampled_checks(problem: _Problem, options: VerifyOptions, source: str, rng,
         margins += [check["margin"], level - check["level"]]
         details.append(f"{b.name}: c {level:.4f} needs {check['level']:.4f}")
         sample_scale[list(b.indices)] = 1.0 / np.sqrt(level)
-    if law_parameters(settings) != problem.law:
+    if law_parameters(limits) != problem.law:
         margins.append(-1.0)
         details.append("notes.rate_law differs from the law the proof is computed for")
     proof = CheckResult(

@@ -2,7 +2,8 @@
 
 * :mod:`.settings`: :class:`~.settings.SynthesisSettings`, the presets, config loading.
 * :mod:`.engine`: Drake's native SOS (indeterminates, SOS constraints, the solver chosen
-  once with a fallback, step reports); :mod:`.multiplier_search` the shared 1-D searches.
+  once with a fallback, step reports); the shared 1-D searches are solver-free
+  (:mod:`~drake_codesign.control.multiplier_search`).
 * One synthesis per model (:data:`.assemble.SYNTHESES`): :mod:`.paper_program` (model
   ``taylor``, the paper's eq. (sosopt), with :mod:`.trig_bounds` its proven remainders);
   :mod:`.axes` (model ``axes``, one SOS program per block of the 8-state modes;

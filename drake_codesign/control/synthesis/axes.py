@@ -64,12 +64,12 @@ from pydrake.solvers import MathematicalProgram
 from pydrake.symbolic import Polynomial, Variables
 
 from drake_codesign.control import flat
-from drake_codesign.control.synthesis import engine
-from drake_codesign.control.synthesis.engine import StepReport, SynthesisError, describe_status
-from drake_codesign.control.synthesis.multiplier_search import (
+from drake_codesign.control.multiplier_search import (
     golden_section_argmax,
     refined_multipliers,
 )
+from drake_codesign.control.synthesis import engine
+from drake_codesign.control.synthesis.engine import StepReport, SynthesisError, describe_status
 from drake_codesign.control.synthesis.settings import SynthesisSettings
 from drake_codesign.control.synthesis.uncertain_model import (
     InconsistentLimitsError,
@@ -468,7 +468,7 @@ def search_multipliers(
     block, grid, solve, shrink, max_pole_radius, progress, score=position_extent
 ) -> dict | None:
     """The best candidate of one block over the multiplier ``grid``, then refined around the
-    best (:func:`~drake_codesign.control.synthesis.multiplier_search.refined_multipliers`).
+    best (:func:`~drake_codesign.control.multiplier_search.refined_multipliers`).
 
     Args:
         block: the block (an :class:`AxisBlock` or a rate block: what ``shrink`` and

@@ -45,6 +45,7 @@ import numpy as np
 from pydrake.solvers import MathematicalProgram, MathematicalProgramResult
 from pydrake.symbolic import Polynomial, Variables
 
+from drake_codesign.control.multiplier_search import refined_multipliers
 from drake_codesign.control.synthesis import engine
 from drake_codesign.control.synthesis.engine import (
     StepReport,
@@ -52,7 +53,6 @@ from drake_codesign.control.synthesis.engine import (
     choose_solvers,
     peak_memory_mib,
 )
-from drake_codesign.control.synthesis.multiplier_search import refined_multipliers
 from drake_codesign.control.synthesis.settings import SynthesisSettings
 from drake_codesign.control.synthesis.uncertain_model import UncertainLinearModel, build_model
 from drake_codesign.control.synthesis.vertex_check import ConditionCheck, check_conditions

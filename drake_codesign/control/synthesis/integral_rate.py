@@ -40,8 +40,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drake_codesign.control.synthesis.rate_axes import RateBlock
-from drake_codesign.control.synthesis.sampled_rate import SampledDrift, hold_map
+from drake_codesign.control.rate_blocks import RateBlock
+from drake_codesign.control.sampled_checks import SampledDrift, hold_map
 from drake_codesign.control.synthesis.wind_rate import (
     WindRateBlock,
     _chain,

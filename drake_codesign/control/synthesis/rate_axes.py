@@ -1,22 +1,12 @@
 """Flat-rate per-axis synthesis: one SOS program per block, stated through the engine.
 
-The blocks of :mod:`drake_codesign.control.flat_rate` (the rates are states, the torques
-the inputs)::
-
-    x: (e1, e4, e8, e9),  de1 = e4, de4 = gamma e8 + d, de8 = e9, de9 = v_y
-    y: (e2, e5, e7, e10), de2 = e5, de5 = -gamma e7 + d, de7 = e10, de10 = v_x
-    z: (e3, e6),          de3 = e6, de6 = k_t / m + d_z
-
-with gamma in [g - a, g + a], |d| <= wind + kappa T / m, |d_z| <= wind (with
-``settings.thrust_leak`` "split": gamma in [g - a - kappa/m, g + a + kappa/m] and |d| <=
-wind + kappa (a / (g - a)) / m, :func:`~drake_codesign.control.flat_rate.thrust_leak`).
-Each block gets a quadratic V_k = e' P e and a linear feedback K e; the set is
-{max(V_x, V_y, V_z) <= 1}.
+The x, y, z blocks (:func:`~drake_codesign.control.rate_blocks.rate_blocks`: the chains
+of :mod:`drake_codesign.control.flat_rate`, solver-free) each get a quadratic V_k = e' P e
+and a linear feedback K e; the set is {max(V_x, V_y, V_z) <= 1}.
 
 With ``settings.hold_period`` the blocks also carry the proven inter-sample allowance of
-the sample-and-hold (:mod:`drake_codesign.control.hold_allowance`): |d| grows by tilt *
-thrust_drift, |d_z| by thrust_drift, and the x/y chains get a second disturbance
-|w| <= ratio_drift in their last row (de9 = v_y + w). The allowance depends on the solved
+the sample-and-hold (:mod:`drake_codesign.control.hold_allowance`,
+:func:`~drake_codesign.control.rate_blocks.allowance_of`). The allowance depends on the solved
 (P, K) through their feedback rates, so :func:`synthesize_rate_axes` iterates: solve with
 an allowance, recompute it from the solution, keep the solution when the recomputed one
 is within what the blocks carried, else solve again with the larger one.
@@ -33,12 +23,12 @@ every d in the box; z -> -z maps d to -d, so (d_v, +-d_u) are the vertices), and
 pole radius r the form (z, y) -> r z'Qz + 2 z'(A Q + B Y) y + r y'Qy is SOS. The
 ellipsoid-in-slab conditions |K e| <= V and |e_i| <= limit on {V_k <= 1} are genuine
 matrix inequalities ([[V^2, Y], [Y', Q]] >= 0) and linear bounds on Q_ii. Every solution
-is re-checked with numpy on (P, K) (:func:`recheck`) before it is kept.
+is re-checked with numpy on (P, K)
+(:func:`~drake_codesign.control.rate_blocks.recheck`) before it is kept.
 """
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass, replace
 
@@ -46,17 +36,14 @@ import numpy as np
 from pydrake.solvers import MathematicalProgram
 from pydrake.symbolic import Polynomial, Variables
 
-from drake_codesign.control.flat_rate import (
-    RateLawParameters,
-    RotorBudget,
-    rotor_budget,
-    thrust_leak,
-)
-from drake_codesign.control.hold_allowance import (
-    BlockRates,
-    HoldAllowance,
-    HoldInfeasibleError,
-    hold_allowance,
+from drake_codesign.control.flat_rate import RotorBudget
+from drake_codesign.control.hold_allowance import BlockRates, HoldAllowance, HoldInfeasibleError
+from drake_codesign.control.rate_blocks import (
+    RateBlock,
+    allowance_of,
+    budget,
+    rate_blocks,
+    recheck,
 )
 from drake_codesign.control.synthesis import engine
 from drake_codesign.control.synthesis.axes import (
@@ -65,199 +52,12 @@ from drake_codesign.control.synthesis.axes import (
     solve_blocks,
 )
 from drake_codesign.control.synthesis.engine import StepReport, SynthesisError
-from drake_codesign.control.synthesis.multiplier_search import golden_section_argmax
 from drake_codesign.control.synthesis.settings import SynthesisSettings
-from drake_codesign.control.synthesis.uncertain_model import InconsistentLimitsError
 
 _TIGHTEN = 1e-5
 _LAMBDA_GRID = tuple(np.geomspace(0.05, 60.0, 16))
 _HOLD_ITERATIONS = 8  # allowance fixed-point rounds (synthesize_rate_axes)
 _HOLD_INFLATION = 1.1  # each round carries the recomputed allowance raised by this factor
-
-
-@dataclass(frozen=True)
-class RateBlock:
-    """One axis chain: de = (A + B K) e + d, the gain in an interval, |d| <= disturbance.
-
-    Attributes:
-        name: ``"x"``, ``"y"`` or ``"z"``.
-        indices: the block's components of e1..e10 (0-based), chain order
-            [position, velocity(, ratio, ratio rate)].
-        output: the controller output it drives (0 k_t, 1 v_x, 2 v_y).
-        gains: (2,) interval of the chain gain: velocity row of A (x/y, 1/s^2) or the input
-            gain (z, 1/kg).
-        disturbance: bound of the additive term in the velocity row, m/s^2.
-        feedback_limit: |K e| must stay below this on the block's ellipsoid (N or 1/s^2).
-        state_limits: (index in the block, bound) pairs: |e_i| <= bound on the ellipsoid.
-        input_disturbance: x/y: bound of the additive term in the last row (the hold's
-            ratio drift, 1/s^2); 0: none.
-    """
-
-    name: str
-    indices: tuple[int, ...]
-    output: int
-    gains: tuple[float, float]
-    disturbance: float
-    feedback_limit: float
-    state_limits: tuple[tuple[int, float], ...]
-    input_disturbance: float = 0.0
-
-    @property
-    def size(self) -> int:
-        """Number of states (4 for x/y, 2 for z)."""
-        return len(self.indices)
-
-    def vertex_matrices(self) -> list[tuple[np.ndarray, np.ndarray]]:
-        """(A (n, n), B (n, 1)) at each end of the gain interval."""
-        vertices = []
-        for gain in self.gains:
-            A = np.zeros((self.size, self.size))
-            B = np.zeros((self.size, 1))
-            A[0, 1] = 1.0
-            if self.size == 2:
-                B[1, 0] = gain
-            else:
-                A[1, 2] = gain
-                A[2, 3] = 1.0
-                B[3, 0] = 1.0
-            vertices.append((A, B))
-        return vertices
-
-    def disturbance_vertices(self) -> list[np.ndarray]:
-        """(n,) vertices of the disturbance box up to sign: velocity row d_v and, with an
-        input disturbance d_u, (d_v, +d_u) and (d_v, -d_u) in (velocity, last) rows."""
-        d = np.zeros(self.size)
-        d[1] = self.disturbance
-        if self.input_disturbance == 0.0 or self.size < 4:
-            return [d]
-        vertices = []
-        for sign in (1.0, -1.0):
-            v = d.copy()
-            v[3] = sign * self.input_disturbance
-            vertices.append(v)
-        return vertices
-
-
-def law_parameters(settings: SynthesisSettings) -> RateLawParameters:
-    """The rate law's constants for ``settings`` (rigid body from the settings, rotors and
-    yaw hold from :class:`~drake_codesign.control.flat_rate.RateLawParameters`' defaults,
-    which are :class:`~drake_codesign.systems.parameters.QuadrotorParameters`')."""
-    return RateLawParameters(mass=settings.mass, Ix=settings.Ix, Iy=settings.Iy, g=settings.g)
-
-
-def budget(settings: SynthesisSettings) -> RotorBudget:
-    """The rotor budget of ``settings`` (:func:`~drake_codesign.control.flat_rate.rotor_budget`).
-
-    Raises:
-        InconsistentLimitsError: no snap/jerk bound, or the rotors leave no feedback.
-    """
-    s = settings
-    if s.jerk is None or s.snap is None:
-        raise InconsistentLimitsError("flat-rate mode needs jerk and snap bounds")
-    result = rotor_budget(
-        s.acceleration, s.jerk, s.snap, s.angle_limit, s.rate_limit, s.thrust_deviation,
-        law_parameters(s),
-    )  # fmt: skip
-    if result.feedback_limit <= 0:
-        raise InconsistentLimitsError(
-            f"the rotors leave no torque for the feedback at these limits (feed-forward and "
-            f"rate terms need more than the {result.torque:.3g} N m every rotor can give at "
-            f"thrust {result.thrust_low:.3g}..{result.thrust_high:.3g} N)"
-        )
-    if result.thrust_high > s.input_upper[0]:
-        raise InconsistentLimitsError(
-            f"thrust on the set up to {result.thrust_high:.3g} N exceeds {s.input_upper[0]:g} N"
-        )
-    return result
-
-
-def xy_leak(settings: SynthesisSettings) -> tuple[float, float]:
-    """(disturbance m/s^2, gain widening 1/s^2) of the thrust leak in the x/y chains of
-    ``settings`` (:func:`~drake_codesign.control.flat_rate.thrust_leak`)."""
-    s = settings
-    return thrust_leak(s.acceleration, s.angle_limit, s.thrust_deviation, s.mass, s.g,
-                       s.thrust_leak)  # fmt: skip
-
-
-def rate_blocks(
-    settings: SynthesisSettings, allowance: HoldAllowance | None = None
-) -> tuple[RateBlock, RateBlock, RateBlock]:
-    """The x, y, z blocks of ``settings`` (module docstring), carrying ``allowance``."""
-    s = settings
-    rotors = budget(s)
-    leak, widening = xy_leak(s)
-    low, high = s.g - s.acceleration - widening, s.g + s.acceleration + widening
-    V = rotors.feedback_limit
-    limits = ((2, s.angle_limit), (3, s.rate_limit))
-    d_xy, d_z, d_u = s.wind + leak, s.wind, 0.0
-    if allowance is not None:
-        d_xy = max(d_xy, allowance.velocity_disturbance)
-        d_z = s.wind + allowance.thrust_drift
-        d_u = allowance.ratio_drift
-    x = RateBlock("x", (0, 3, 7, 8), 2, (low, high), d_xy, V, limits, d_u)
-    y = RateBlock("y", (1, 4, 6, 9), 1, (-high, -low), d_xy, V, limits, d_u)
-    z = RateBlock("z", (2, 5), 0, (1.0 / s.mass, 1.0 / s.mass), d_z, s.thrust_deviation, ())
-    return x, y, z
-
-
-def allowance_of(
-    settings: SynthesisSettings,
-    blocks: tuple[RateBlock, RateBlock, RateBlock],
-    P,
-    K,
-    rates: tuple[BlockRates, BlockRates, BlockRates] | None = None,
-) -> HoldAllowance:
-    """The hold allowance of solved blocks (P, K: one (n, n) and (n,) per block), or of
-    given ``rates`` (x, y, z).
-
-    Raises:
-        HoldInfeasibleError: the drift outgrows its bound at this hold period.
-    """
-    s = settings
-    if rates is None:
-        rates = tuple(BlockRates.of(b, p, k) for b, p, k in zip(blocks, P, K, strict=True))
-    x, y, z = rates
-    xy = BlockRates(*(max(a, b) for a, b in zip(
-        (x.feedback_rate, x.velocity_gain, x.input_gain),
-        (y.feedback_rate, y.velocity_gain, y.input_gain), strict=True)))  # fmt: skip
-    return hold_allowance(
-        hold_period=s.hold_period, crackle=s.crackle, acceleration=s.acceleration,
-        jerk=s.jerk, snap=s.snap, rate_limit=s.rate_limit,
-        thrust_deviation=s.thrust_deviation, wind=s.wind, law=law_parameters(s),
-        budget=budget(s), xy=xy, z=z, leak=xy_leak(s)[0],
-    )  # fmt: skip
-
-
-def vertex_gram(P, K, lam, A, B, d) -> np.ndarray:
-    """[[-(Acl'P + P Acl) - lam P, -P d], [-d'P, lam]], Acl = A + B K: (n+1, n+1)."""
-    closed = A + B @ K[None, :]
-    n = P.shape[0]
-    M = np.zeros((n + 1, n + 1))
-    M[:n, :n] = -(closed.T @ P + P @ closed) - lam * P
-    M[:n, n] = M[n, :n] = -P @ d
-    M[n, n] = lam
-    return M
-
-
-def recheck(block: RateBlock, P: np.ndarray, K: np.ndarray) -> float:
-    """Worst margin of every condition of (P, K), numpy only (>= 0: all hold).
-
-    Invariance at each gain vertex with its best multiplier (min-eig is concave in lam),
-    the feedback bound c - sqrt(K P^-1 K') and every state bound l - sqrt((P^-1)_ii).
-    """
-    if np.linalg.eigvalsh(P)[0] <= 0:
-        return -1.0
-    P_inv = np.linalg.inv(P)
-    margins = [block.feedback_limit - math.sqrt(max(K @ P_inv @ K, 0.0))]
-    margins += [bound - math.sqrt(P_inv[i, i]) for i, bound in block.state_limits]
-    for A, B in block.vertex_matrices():
-        for d in block.disturbance_vertices():
-
-            def min_eig(lam, A=A, B=B, d=d):
-                return np.linalg.eigvalsh(vertex_gram(P, K, lam, A, B, d))[0]
-
-            margins.append(min_eig(golden_section_argmax(min_eig, 0.0, 1e3, 100)))
-    return float(min(margins))
 
 
 def _shrunk_to_pass(block: RateBlock, P: np.ndarray, K: np.ndarray):

@@ -20,9 +20,10 @@ from drake_codesign.control.certificate import Certificate
 from drake_codesign.control.delta import group_bounds
 from drake_codesign.control.flat_rate import FLAT_RATE_VARIABLES
 from drake_codesign.control.polynomial import MaxOfPolynomials, SparsePolynomial
+from drake_codesign.control.rate_blocks import budget as rate_axes_budget
+from drake_codesign.control.rate_blocks import law_parameters
 from drake_codesign.control.synthesis.engine import step_notes
-from drake_codesign.control.synthesis.rate_axes import RateSynthesisResult, law_parameters
-from drake_codesign.control.synthesis.rate_axes import budget as rate_axes_budget
+from drake_codesign.control.synthesis.rate_axes import RateSynthesisResult
 
 _COMMON = (
     "proof for the true rigid-body dynamics (12 states, Newton-Euler, any yaw) under the "

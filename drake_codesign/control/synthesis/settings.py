@@ -28,6 +28,8 @@ import yaml
 from drake_codesign.control.certificate import Assumptions, current_name
 from drake_codesign.control.flat_rate import THRUST_LEAKS
 from drake_codesign.control.modes import MODE_NAMES, MODES
+from drake_codesign.control.rate_blocks import INPUT_UPPER
+from drake_codesign.control.sampled_checks import LEVEL_METHODS
 from drake_codesign.errors import InputError
 from drake_codesign.vehicle import DEFAULT_VEHICLE
 
@@ -40,8 +42,8 @@ REMOVED_MODELS = {
     "sector": "the paper's program, model taylor, is paper mode's proof for the true dynamics",
 }
 SOLVERS = ("auto", "Clarabel", "SCS", "CSDP")
-#: in_between_bound values (sampled_rate.LEVEL_METHODS; not imported: sampled_rate imports this).
-IN_BETWEEN_BOUNDS = ("triangle", "s-lemma")
+#: in_between_bound values.
+IN_BETWEEN_BOUNDS = LEVEL_METHODS
 #: settings only one model reads -> that model: with another model, such a setting given in
 #: the file or carried away from its default by the preset is refused (it would be ignored).
 MODEL_SETTINGS = {"v_degree": "taylor", "k_degree": "taylor", "in_between_bound": "sampled"}
@@ -117,7 +119,7 @@ class SynthesisSettings:
             ``"tilt"`` (a disturbance kappa T / m) or ``"split"`` (a disturbance kappa
             (a / (g - a)) / m and the chain gain widened by kappa / m); both are proofs.
         in_between_bound: model ``sampled``: how the in-between level c is bounded
-            (:func:`~drake_codesign.control.synthesis.sampled_rate.in_between_level`):
+            (:func:`~drake_codesign.control.sampled_checks.in_between_level`):
             ``"triangle"`` (||M||_P plus the drift box at the end of the hold) or
             ``"s-lemma"`` (the S-lemma bound with the drift box grown to each instant);
             both are proofs, the second is tighter.
@@ -135,7 +137,7 @@ class SynthesisSettings:
     jerk: float | None = None
     wind: float = 0.0
     input_lower: tuple[float, float, float] = (0.0, -1.0, -1.0)
-    input_upper: tuple[float, float, float] = (9.81, 1.0, 1.0)
+    input_upper: tuple[float, float, float] = INPUT_UPPER
     mass: float = DEFAULT_VEHICLE.mass
     Ix: float = DEFAULT_VEHICLE.Ix
     Iy: float = DEFAULT_VEHICLE.Iy
@@ -220,7 +222,7 @@ _FLAT_RATE_MAP1_CALM = SynthesisSettings(
 # segments, crackle 7 * 40 m/s^5, a 10 ms hold; the sampled synthesis has no pole bound.
 _HOLD = {"model": "sampled", "max_pole_radius": None, "hold_period": 0.01, "crackle": 280.0}
 # The tighter of the sound leak and in-between bounds (flat_rate.thrust_leak,
-# sampled_rate.in_between_level): calm map0 9.87 mm ("tilt", "triangle") -> 9.36 mm
+# sampled_checks.in_between_level): calm map0 9.87 mm ("tilt", "triangle") -> 9.36 mm
 # (s-lemma) -> 8.48 mm (both); map1 38.3 -> 33.0 -> 25.6 mm (docs/DESIGN.md).
 _TIGHT = {"thrust_leak": "split", "in_between_bound": "s-lemma"}
 

@@ -39,6 +39,7 @@ import numpy as np
 
 from drake_codesign.control.modes import MODES
 from drake_codesign.control.synthesis.settings import SynthesisSettings
+from drake_codesign.errors import InconsistentLimitsError
 
 N_ERRORS = 8
 N_INPUTS = 3
@@ -71,10 +72,6 @@ class UncertainLinearModel:
     def n_vertices(self) -> int:
         """Number of (model, disturbance) vertex pairs the conditions are imposed at."""
         return self.A.shape[0] * self.disturbances.shape[0]
-
-
-class InconsistentLimitsError(ValueError):
-    """The settings' limits leave no room for a controller (e.g. feed-forward > input bound)."""
 
 
 def build_model(settings: SynthesisSettings) -> UncertainLinearModel:

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drake_codesign.control.synthesis.multiplier_search import golden_section_argmax
+from drake_codesign.control.multiplier_search import golden_section_argmax
 from drake_codesign.control.synthesis.uncertain_model import UncertainLinearModel
 
 

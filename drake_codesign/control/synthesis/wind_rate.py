@@ -51,9 +51,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 from pydrake.solvers import MathematicalProgram
 
-from drake_codesign.control.synthesis import engine
-from drake_codesign.control.synthesis.rate_axes import RateBlock
-from drake_codesign.control.synthesis.sampled_rate import (
+from drake_codesign.control.rate_blocks import RateBlock
+from drake_codesign.control.sampled_checks import (
     SampledDrift,
     _lemma_margin,
     box_vertices,
@@ -62,6 +61,7 @@ from drake_codesign.control.synthesis.sampled_rate import (
     sampled_drift,
     taylor_box,
 )
+from drake_codesign.control.synthesis import engine
 
 _TIGHTEN = 1e-5
 #: 1 - lam of the S-lemma multiplier grid.
