@@ -10,7 +10,7 @@ certificate's V parts; the law that flies, the real mixer and plant derivative),
 control/synthesis/sampled_rate.py's formulas except where a number is compared with it:
 
 * ``arithmetic``: the one-hold map of each chain by scipy's matrix exponential of the
-  augmented [[A, B], [0, 0]] (against sampled_rate.hold_map), the sample-time contraction
+  augmented [[A, B], [0, 0]] (against sampled_checks.hold_map), the sample-time contraction
   ||M(h)||_P, the in-between level sup_s ||M(s)||_P^2 on a dense s grid (a lower bound of
   the true level, which must not exceed the stored c), and ||M(s)||_P at shorter holds
   (a period below hold_period is accepted by check_covers: is it proven?).

@@ -170,7 +170,7 @@ def _s_lemma_margin(P, M, w, lams) -> float:
 
 
 def test_sampled_one_hold_map_and_levels(sampled):
-    """The one-hold map (sampled_rate.hold_map's finite sums) equals scipy's expm of the
+    """The one-hold map (sampled_checks.hold_map's finite sums) equals scipy's expm of the
     augmented matrix; ||M(h)||_P < 1 at both gain ends; the stored in-between levels c are
     at least the dense (s grid of 100 points) sup_s ||M(s)||_P^2 of the undisturbed map."""
     module, audit = sampled

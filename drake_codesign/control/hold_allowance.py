@@ -14,7 +14,7 @@ against the law's at t) and ``w = (r''(t) - rho''(t)) - v(e(t))`` per axis (the 
 acceleration the held torque realizes against the law's at t). This module bounds both,
 for every t in the hold, on the certified set (design bounds |e7|, |e8| <= alpha, |e9|,
 |e10| <= beta, |k_t| <= kappa, per-axis |v| <= V, |w_z| <= Omega), so the blocks can carry
-them as bounded disturbances (:func:`~drake_codesign.control.synthesis.rate_axes.rate_blocks`).
+them as bounded disturbances (:func:`~drake_codesign.control.rate_blocks.rate_blocks`).
 
 **Assumption** (the certificate's ``assumptions.hold_period`` h and ``assumptions.crackle``
 C): the wrench is held for at most h s; on every hold interval (t_k, t_k + h) the
@@ -116,7 +116,7 @@ class BlockRates:
 
     @staticmethod
     def of(block, P: np.ndarray, K: np.ndarray) -> BlockRates:
-        """Of a :class:`~drake_codesign.control.synthesis.rate_axes.RateBlock` solved as (P, K)."""
+        """Of a :class:`~drake_codesign.control.rate_blocks.RateBlock` solved as (P, K)."""
         P_inv = np.linalg.inv(P)
         rate = 0.0
         for A, B in block.vertex_matrices():

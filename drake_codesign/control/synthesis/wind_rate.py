@@ -23,7 +23,7 @@ there; z: K G = -m, the thrust cancels the wind).
     r(s)  = (int_0^s e^{A t} dt) (A(gamma) - A(gamma0)) G     (zero at gamma0)
 
 with v(s) the effect of d and of om through the velocity row (|om(t)| <= R t: a d1 term
-R, :func:`~drake_codesign.control.synthesis.sampled_rate.taylor_box`). Every term is
+R, :func:`~drake_codesign.control.sampled_checks.taylor_box`). Every term is
 exact but v's box: the map is affine in gamma (A nilpotent), r w_k a segment (|w_k| <=
 W by the assumption), G om(h) a segment, v a box; the sample-time condition "xi_{k+1} in
 the ellipsoid for every xi_k in it" is convex in the disturbance, so the vertices of
