@@ -235,7 +235,7 @@ def held_errors(
     reference: tuple[np.ndarray, ...],
     crackle: np.ndarray,
     gains: np.ndarray,
-    law,
+    law: RateLawParameters,
     period: float,
     substeps: int = 20,
 ) -> np.ndarray:
