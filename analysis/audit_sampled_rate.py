@@ -10,7 +10,7 @@ certificate's V parts; the law that flies, the real mixer and plant derivative),
 control/synthesis/sampled_rate.py's formulas except where a number is compared with it:
 
 * ``arithmetic``: the one-hold map of each chain by scipy's matrix exponential of the
-  augmented [[A, B], [0, 0]] (against sampled_rate.hold_map), the sample-time contraction
+  augmented [[A, B], [0, 0]] (against sampled_checks.hold_map), the sample-time contraction
   ||M(h)||_P, the in-between level sup_s ||M(s)||_P^2 on a dense s grid (a lower bound of
   the true level, which must not exceed the stored c), and ||M(s)||_P at shorter holds
   (a period below hold_period is accepted by check_covers: is it proven?).
@@ -135,7 +135,7 @@ def p_norm(P, M) -> float:
 def arithmetic(audit: SampledAudit, grid: int = 2000) -> list[tuple]:
     """Per block and gain vertex: (block, gain, |hold_map - expm|, ||M(h)||_P,
     dense sup_s ||M(s)||_P^2, stored c, [||M(s)||_P at h/2, h/5, h/10])."""
-    from drake_codesign.control.synthesis.sampled_rate import hold_map
+    from drake_codesign.control.sampled_checks import hold_map
 
     rows = []
     for k in range(3):
