@@ -1,6 +1,6 @@
 """Does INTEGRAL action bring wind 0.5 into the 100 Hz flat-rate model? (issue 12, screening)
 
-The blocks of drake_codesign.control.synthesis.integral_rate: each axis' held law with a
+The blocks of research_models.integral_rate: each axis' held law with a
 discrete integral of its position error (z_{k+1} = z_k + h e1_k, u = K e + K_i z), the set
 centred on the closed loop's equilibrium under the current wind (position error 0 there),
 |w| <= W, |dw/dt| <= R. Gains by pole placement of the chain with the integral
@@ -8,7 +8,7 @@ centred on the closed loop's equilibrium under the current wind (position error 
 -p; z block: w z p). For each configuration it prints the equilibrium (G W: the tilt and
 the integral at rest), the room it leaves, and the slack sigma of the sample-time program
 on the feedback and design bounds (0: an invariant ellipsoid exists; > 0: none of this
-program at these gains, by how much their squares are short), best of 1 - lam in GRID at
+program at these gains, by how much their squares are short), best of 1 - lam in SCREENING_GRID at
 level 1.01, with the position extent (a screening number). ``--validate`` re-checks a
 feasible one (the program without slack at the screening's multiplier, its in-between
 level and wind_rate.recheck's numpy margins); only those numbers are validated. ``--search N``:
@@ -34,7 +34,6 @@ MAPS = {  # the screened mission limits: preset + the wind link's tighter bounds
 }  # fmt: skip
 BLOCKS = {"x": 0, "z": 2}
 START = {"x": (9.61, 0.59, 7.19, 0.99, 3.0), "z": (4.0, 1.0, 2.0)}
-GRID = (0.01, 0.03)  # 1 - lam
 RELAXATIONS = ("as is", "R = 0", "exact gain", "R = 0, exact gain")
 
 
@@ -52,14 +51,14 @@ def _poles(block: str, values) -> list[complex]:
 def _block(args, relaxation: str, values):
     """(settings, IntegralRateBlock) of one configuration."""
     import yaml
-
-    from drake_codesign.control.rate_blocks import rate_blocks
-    from drake_codesign.control.synthesis.integral_rate import (
+    from research_models.integral_rate import (
         IntegralRateBlock,
         integral_pole_gains,
     )
+    from research_models.wind_rate import middle_gain, wind_free_drift
+
+    from drake_codesign.control.rate_blocks import rate_blocks
     from drake_codesign.control.synthesis.settings import settings_from_mapping
-    from drake_codesign.control.synthesis.wind_rate import middle_gain, wind_free_drift
 
     mapping = dict(MAPS[args.map], wind=args.wind)
     mapping.update({k: yaml.safe_load(v) for k, _, v in (p.partition("=") for p in args.set)})
@@ -73,29 +72,18 @@ def _block(args, relaxation: str, values):
 
 
 def _solve_one(args, relaxation: str, values) -> dict:
-    """In this process: the slack program's best (sigma, extent) over GRID."""
-    import numpy as np
+    """In this process: the slack program's best (sigma, extent) (wind_rate.screen_shape)."""
+    from research_models.wind_rate import screen_shape
 
     from drake_codesign.control.synthesis import engine
-    from drake_codesign.control.synthesis.wind_rate import solve_shape
 
     settings, wb = _block(args, relaxation, values)
     solvers = engine.choose_solvers(args.solver)
-    found = []
-    for one_minus in GRID:
-        P, _, sigma = solve_shape(wb, 1.01, 1.0 - one_minus, settings, solvers, slack=True)
-        if P is not None and np.all(np.isfinite(P)) and np.linalg.eigvalsh(P)[0] > 0:
-            Q = np.linalg.inv(P)
-            extent = math.sqrt(1.01 * float(Q[0, 0]))
-            # what binds: each bounded quantity's square over its room's square (<= 1 + sigma)
-            shares = {"feedback": float(wb.K @ Q @ wb.K) / wb.feedback_room() ** 2}
-            shares.update({f"e[{i}]": 1.01 * float(Q[i, i]) / b**2 for i, b in wb.limits()})
-            found.append((sigma, extent, one_minus, shares))
-    if not found:
+    out = screen_shape(wb, settings, solvers)  # G_1 = 0: the extent is the ellipsoid's
+    if out is None:
         return {"error": "no solution on the multiplier grid"}
-    sigma, extent, one_minus, shares = min(found, key=lambda f: f[:3])
-    out = {"sigma": sigma, "extent": extent, "one_minus_lambda": one_minus,
-           "shares": {k: round(v, 3) for k, v in shares.items()}}  # fmt: skip
+    del out["Q"]
+    sigma, one_minus = out["sigma"], out["one_minus_lambda"]
     if args.validate and sigma <= 1e-6:  # the solver's tolerance; the re-check decides
         out["validated"] = _validate(wb, 1.0 - one_minus, settings, solvers)
     return out
@@ -106,8 +94,7 @@ def _validate(wb, lam: float, settings, solvers) -> dict | None:
     one multiplier: the full grid's smallest 1 - lam abort Clarabel here), its in-between
     level and the numpy re-check at that level; None when it fails."""
     import numpy as np
-
-    from drake_codesign.control.synthesis.wind_rate import (
+    from research_models.wind_rate import (
         WindRateSolution,
         level_of,
         recheck,

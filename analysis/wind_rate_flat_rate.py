@@ -1,6 +1,6 @@
 """Does a wind-RATE assumption bring wind 0.5 into the 100 Hz flat-rate model? (issue 12)
 
-The x block of drake_codesign.control.synthesis.wind_rate (the set centred on the closed
+The x block of research_models.wind_rate (the set centred on the closed
 loop's equilibrium under the current wind, |w| <= W, |dw/dt| <= R) at fixed gains K: the
 shipped wind-0.1 certificate's x gains, or a pole family (``--poles w1 z1 w2 z2``: two
 complex pairs, rad/s and damping). For a preset with overrides (``--set``) it prints the
@@ -31,7 +31,6 @@ from dataclasses import replace
 
 PRESET = "flat-rate-map0-wind01-100hz"
 RELAXATIONS = ("as is", "R = 0", "exact gain", "R = 0, exact gain", "no leak")
-GRID = (0.01, 0.03)  # 1 - lam
 
 
 def _overrides(pairs: list[str]) -> dict:
@@ -43,16 +42,16 @@ def _overrides(pairs: list[str]) -> dict:
 
 def _setup(args, relaxation: str, poles):
     import numpy as np
-
-    from drake_codesign.control.certificate import Certificate, shipped_certificates
-    from drake_codesign.control.rate_blocks import rate_blocks
-    from drake_codesign.control.synthesis.settings import settings_from_mapping
-    from drake_codesign.control.synthesis.wind_rate import (
+    from research_models.wind_rate import (
         WindRateBlock,
         middle_gain,
         pole_gains,
         wind_free_drift,
     )
+
+    from drake_codesign.control.certificate import Certificate, shipped_certificates
+    from drake_codesign.control.rate_blocks import rate_blocks
+    from drake_codesign.control.synthesis.settings import settings_from_mapping
 
     settings = settings_from_mapping({"preset": args.preset, **_overrides(args.set)}, "--set")
     block = rate_blocks(settings)[0]
@@ -78,24 +77,18 @@ def _setup(args, relaxation: str, poles):
 
 
 def _one(args, relaxation: str, poles) -> dict:
-    """One configuration in this process: sigma and extent at the best lam of GRID."""
-    import numpy as np
+    """One configuration in this process: sigma and extent at the best lam of
+    wind_rate.SCREENING_GRID (wind_rate.screen_shape)."""
+    from research_models.wind_rate import screen_shape, solve_gains
 
     from drake_codesign.control.synthesis import engine
-    from drake_codesign.control.synthesis.wind_rate import solve_gains, solve_shape
 
     settings, wb = _setup(args, relaxation, poles)
     solvers = engine.choose_solvers(args.solver)
-    best = None
-    for one_minus in GRID:
-        P, _, sigma = solve_shape(wb, 1.01, 1.0 - one_minus, settings, solvers, slack=True)
-        if P is None or not np.all(np.isfinite(P)) or np.linalg.eigvalsh(P)[0] <= 0:
-            continue
-        extent = math.sqrt(1.01 * float(np.linalg.inv(P)[0, 0])) + abs(float(wb.G[0])) * wb.wind
-        if best is None or (sigma, extent) < (best["sigma"], best["extent"]):
-            best = {"sigma": sigma, "extent": extent, "one_minus_lambda": one_minus}
+    best = screen_shape(wb, settings, solvers)
     if best is None:
         return {"error": "no solution on the multiplier grid"}
+    best = {k: best[k] for k in ("sigma", "extent", "one_minus_lambda")}
     if args.validate and best["sigma"] <= 1e-9:
         solution = solve_gains(wb, settings, solvers)
         best["validated"] = None if solution is None else {

@@ -1,4 +1,4 @@
-"""The integral-action model of the sampled blocks (control/synthesis/integral_rate.py,
+"""The integral-action model of the sampled blocks (analysis/research_models/integral_rate.py,
 issue 12 screening): the exact one-hold map with the discrete integrator against a
 fine-step simulation of the same linear block, and the constant-wind equilibrium at zero
 position error."""
@@ -7,16 +7,16 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
-from drake_codesign.control.rate_blocks import rate_blocks
-from drake_codesign.control.synthesis.integral_rate import (
+from research_models.integral_rate import (
     IntegralChain,
     IntegralRateBlock,
     integral_offset,
     integral_pole_gains,
 )
+from research_models.wind_rate import middle_gain, wind_free_drift
+
+from drake_codesign.control.rate_blocks import rate_blocks
 from drake_codesign.control.synthesis.settings import PRESETS
-from drake_codesign.control.synthesis.wind_rate import middle_gain, wind_free_drift
 
 SETTINGS = PRESETS["flat-rate-map0-wind01-100hz"]
 H = 0.01

@@ -1,22 +1,22 @@
-"""The wind-rate model of the sampled blocks (control/synthesis/wind_rate.py, issue 12):
+"""The wind-rate model of the sampled blocks (analysis/research_models/wind_rate.py, issue 12):
 the moving set's centre, the exact one-hold map and the disturbance vertices it uses."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy.linalg import expm
-
-from drake_codesign.control.rate_blocks import rate_blocks
-from drake_codesign.control.sampled_checks import box_vertices, hold_map
-from drake_codesign.control.synthesis.settings import PRESETS
-from drake_codesign.control.synthesis.wind_rate import (
+from research_models.wind_rate import (
     WindRateBlock,
     equilibrium_offset,
     middle_gain,
     pole_gains,
     wind_free_drift,
 )
+from scipy.linalg import expm
+
+from drake_codesign.control.rate_blocks import rate_blocks
+from drake_codesign.control.sampled_checks import box_vertices, hold_map
+from drake_codesign.control.synthesis.settings import PRESETS
 
 SETTINGS = PRESETS["flat-rate-map0-wind01-100hz"]
 

@@ -88,7 +88,8 @@ class Assumptions:
         crackle: with hold_period: per-axis bound of |d snap / dt| between samples, m/s^5;
             the snap may jump only at sample instants (not written when None).
         wind_rate: per-axis bound of the wind's rate |dw/dt|, m/s^3 (a certificate whose set
-            moves with the wind, :mod:`drake_codesign.control.synthesis.wind_rate`); None:
+            moves with the wind: the research model analysis/research_models/wind_rate.py,
+            which no shipped certificate uses yet); None:
             the wind is a bound only, it may change sign instantly (not written when None).
     """
 

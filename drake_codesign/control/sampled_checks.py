@@ -265,7 +265,7 @@ def in_between_level(
 
     ``vertices(s)`` (m, n): the vertices of a symmetric set (up to sign) holding the
     disturbance's effect at every s' <= s (None: the box of :func:`effect_box`; the
-    wind-rate blocks of :mod:`.wind_rate` give theirs).
+    research wind-rate blocks, analysis/research_models/wind_rate.py, give theirs).
     """
     if vertices is None:
 

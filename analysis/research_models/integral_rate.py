@@ -1,6 +1,6 @@
 """Sampled-data blocks with INTEGRAL action under a bounded-rate wind (issue 12, screening).
 
-The held law of :mod:`~drake_codesign.control.synthesis.wind_rate` has no integral
+The held law of :mod:`.wind_rate` has no integral
 action, so a constant wind w leaves the position error at G_1 w (about 6 w / lambda^2).
 Here each axis' law carries a discrete-time integral of its position error, updated at
 the samples and part of the held law::
@@ -42,7 +42,8 @@ import numpy as np
 
 from drake_codesign.control.rate_blocks import RateBlock
 from drake_codesign.control.sampled_checks import SampledDrift, hold_map
-from drake_codesign.control.synthesis.wind_rate import (
+
+from .wind_rate import (
     WindRateBlock,
     _chain,
     middle_gain,

@@ -32,8 +32,10 @@ sampled_rate in Q = P^-1 with K FIXED (so G and r are numbers):
 [[lam Q, 0, (M Q)'], [0, 1 - lam, w'], [M Q, w, Q]] >= 0, M = Ad + Bd K.
 ``analysis/wind_rate_flat_rate.py`` solves it for gains K of a pole family
 (:func:`pole_gains`) and searches the poles; at wind 0.5 and the simulator's wind rate
-it finds no set, so no certificate, preset or synthesis setting uses this module
-(docs/DESIGN.md, "A wind-RATE assumption").
+it finds no set, and ``analysis/wind_levers_flat_rate.py`` finds none with gains searched
+jointly with the set nor with the yaw share's what-if feedback limit, so no certificate,
+preset or synthesis setting uses this module: it lives beside its analysis scripts, out
+of the package (docs/DESIGN.md, "A wind-RATE assumption", "Two more levers").
 
 **Bounds.** The feedback at the sample K e_k = K xi_k + (K G) w_k: |K xi| <= V - |K G| W on
 the ellipsoid; the in-between set is {(e, w): |w| <= W, xi' P xi <= c} with c from
@@ -235,6 +237,35 @@ def solve_shape(wb: WindRateBlock, level: float, lam: float, settings, solvers, 
     Qv = result.GetSolution(Q)
     P = np.linalg.inv((Qv + Qv.T) / 2.0)
     return (P + P.T) / 2.0, status, float(result.GetSolution(sigma))
+
+
+#: 1 - lam of the screening scripts' slack programs (analysis/*_flat_rate.py).
+SCREENING_GRID = (0.01, 0.03)
+
+
+def screen_shape(wb: WindRateBlock, settings, solvers, level: float = 1.01) -> dict | None:
+    """The slack program of ``wb`` (:func:`solve_shape` with ``slack``) at each 1 - lam of
+    :data:`SCREENING_GRID`, the best by (sigma, extent): a screening result, not a check.
+
+    Returns None when no multiplier gives a positive definite P, else a dict: sigma;
+    extent (m, sqrt(level Q_11) + |G_1| W); one_minus_lambda; Q ((n, n) list); shares
+    (what binds: each bounded quantity's square over its room's square, <= 1 + sigma).
+    """
+    found = []
+    for one_minus in SCREENING_GRID:
+        P, _, sigma = solve_shape(wb, level, 1.0 - one_minus, settings, solvers, slack=True)
+        if P is None or not np.all(np.isfinite(P)) or np.linalg.eigvalsh(P)[0] <= 0:
+            continue
+        Q = np.linalg.inv(P)
+        extent = math.sqrt(level * Q[0, 0]) + abs(float(wb.G[0])) * wb.wind
+        shares = {"feedback": float(wb.K @ Q @ wb.K) / wb.feedback_room() ** 2}
+        shares.update({f"e[{i}]": level * float(Q[i, i]) / b**2 for i, b in wb.limits()})
+        found.append((sigma, extent, one_minus, Q.tolist(), shares))
+    if not found:
+        return None
+    sigma, extent, one_minus, Q, shares = min(found, key=lambda f: f[:3])
+    return {"sigma": sigma, "extent": extent, "one_minus_lambda": one_minus, "Q": Q,
+            "shares": {k: round(v, 3) for k, v in shares.items()}}  # fmt: skip
 
 
 def recheck(wb: WindRateBlock, P: np.ndarray, lam: float, level: float) -> float:
