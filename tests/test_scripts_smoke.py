@@ -110,3 +110,20 @@ def test_integral_flat_rate_script_runs(tmp_path):
     output = _run([script, "--set", "thrust_deviation=0.36", *poles], tmp_path)
     sigma = float(re.search(r"as is +sigma ([0-9.]+)", output).group(1))
     assert sigma > 10.0  # 28.0 measured: no ellipsoid of this program at wind 0.5
+
+
+@pytest.mark.slow
+def test_wind_levers_flat_rate_script_runs(tmp_path):
+    """The two levers at map0 wind 0.5 (docs/DESIGN.md, "Two more levers"): the yaw
+    what-if with f = sqrt 2 is the shipped budget (V 5.68), the yaw hold's cap is far
+    below the coupling it would have to beat, and from the wind-rate search's best poles
+    one alternation round leaves sigma near 2.07 (no ellipsoid of this program)."""
+    output = _run(
+        [str(ROOT / "analysis" / "wind_levers_flat_rate.py"), "--set", "angle_limit=0.15",
+         "thrust_deviation=0.36", "--yaw-factor", str(2**0.5), "--rounds", "1"],
+        tmp_path,
+    )  # fmt: skip
+    assert "0: 1.000" in output and "Omega 0.01 rad/s" in output
+    assert "V 5.68," in output and "K step (feedback)" in output
+    sigma = float(re.search(r"best: sigma ([0-9.]+)", output).group(1))
+    assert 2.0 < sigma < 2.2  # 2.075 measured
