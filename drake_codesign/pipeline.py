@@ -599,7 +599,8 @@ def wind_within(assumptions, declared: float, flown: WindExtremes) -> bool:
 
 def wind_failures(assumptions, declared: float, flown: WindExtremes) -> list[str]:
     """What breaks the wind link, one line each (empty: it holds): the declared bound
-    ``declared`` (m/s^2) or the flown winds' exact max |w| beyond ``assumptions.wind``, and,
+    ``declared`` (m/s^2) or the flown winds' exact max |w| beyond ``assumptions.wind`` (the
+    line names which of the two, with both numbers and the certificate's), and,
     for a certificate that assumes a wind rate (``assumptions.wind_rate``, m/s^3), the flown
     winds' exact max |dw/dt| beyond it (relative tolerance 1e-9). A certificate without it
     assumes a bound only."""
@@ -607,6 +608,17 @@ def wind_failures(assumptions, declared: float, flown: WindExtremes) -> list[str
     rate = assumptions.wind_rate
     if rate is not None and flown.max_rate > rate * (1.0 + 1e-9):
         failures.append(f"wind rate {flown.max_rate:.3g} m/s^3 beyond the certificate's {rate:g}")
-    if max(declared, flown.max) > assumptions.wind + 1e-12:
-        failures.append(f"wind {declared:g} m/s^2 beyond the certificate's {assumptions.wind:g}")
+    bound = assumptions.wind
+    declared_over, flown_over = declared > bound + 1e-12, flown.max > bound + 1e-12
+    if declared_over:
+        also = ", also beyond" if flown_over else ""
+        failures.append(
+            f"declared wind {declared:g} m/s^2 beyond the certificate's {bound:g} (flown max "
+            f"{flown.max:.6g}{also})"
+        )
+    elif flown_over:
+        failures.append(
+            f"flown wind max {flown.max:.6g} m/s^2 beyond the certificate's {bound:g} "
+            f"(declared {declared:g})"
+        )
     return failures

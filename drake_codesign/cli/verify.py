@@ -62,6 +62,28 @@ def claim_line(certificate: Certificate) -> str:
     )
 
 
+def vehicle_line(certificate: Certificate, source: str = "certificate") -> str:
+    """The vehicle the checks were made for: the certificate's own (its assumptions; a
+    flat-rate one's rotors from ``notes.rate_law`` and its thrust cap), never a default."""
+    a = certificate.assumptions
+    line = (
+        f"vehicle (the certificate's own): m {a.mass:g} kg, Ix {a.Ix:g}, Iy {a.Iy:g} kg m^2, "
+        f"g {a.g:g} m/s^2"
+    )
+    if MODES[certificate.mode].rigid_body:
+        from drake_codesign.control.flat_rate import law_from_certificate
+        from drake_codesign.control.verify_rate import thrust_limit
+
+        law = law_from_certificate(certificate, source)
+        line += (
+            f", Iz {law.Iz:g} kg m^2, rotors b {law.thrust_coefficient:g} N s^2, arm "
+            f"{law.arm_length:g} m, d {law.drag_coefficient:g} N m s^2, w_max "
+            f"{law.max_rotor_speed:.6g} rad/s (notes.rate_law), thrust cap "
+            f"{thrust_limit(certificate, source):g} N"
+        )
+    return line
+
+
 def run(args: argparse.Namespace) -> int:
     """Verifies ``args.certificate`` and prints the report on stdout."""
     certificate = Certificate.load(args.certificate)
@@ -75,6 +97,7 @@ def run(args: argparse.Namespace) -> int:
         f"{args.certificate}: mode {certificate.mode}, delta {certificate.delta:.4g}, "
         f"delta_position {certificate.delta_position:.4g} m"
     )
+    print(vehicle_line(certificate, args.certificate))
     for line in report.lines():
         print(line)
     print(claim_line(certificate))

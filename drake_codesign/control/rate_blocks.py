@@ -63,7 +63,12 @@ class RateLimits:
         thrust_leak: ``"tilt"`` or ``"split"``
             (:func:`~drake_codesign.control.flat_rate.thrust_leak`).
         hold_period: s, or None.  crackle: m/s^5, or None.
-        input_upper: (3,) upper input bounds; only the thrust f_t (N) is read.
+        input_upper: (3,) upper input bounds; only the thrust f_t (N) is read (the cap
+            the budget's thrust range must stay under).
+        law: the vehicle (rigid body, rotors) and yaw hold the budget is about, e.g. a
+            certificate's ``notes.rate_law``; None: :class:`RateLawParameters`' defaults
+            with this rigid body (what the synthesis builds). Its mass, Ix, Iy, g must be
+            the fields above.
     """
 
     acceleration: float
@@ -81,6 +86,7 @@ class RateLimits:
     hold_period: float | None = None
     crackle: float | None = None
     input_upper: tuple[float, float, float] = INPUT_UPPER
+    law: RateLawParameters | None = None
 
 
 @dataclass(frozen=True)
@@ -147,10 +153,21 @@ class RateBlock:
 
 
 def law_parameters(limits: RateLimits) -> RateLawParameters:
-    """The rate law's constants for ``limits`` (rigid body from ``limits``, rotors and
-    yaw hold from :class:`~drake_codesign.control.flat_rate.RateLawParameters`' defaults,
-    which are :class:`~drake_codesign.systems.parameters.QuadrotorParameters`')."""
-    return RateLawParameters(mass=limits.mass, Ix=limits.Ix, Iy=limits.Iy, g=limits.g)
+    """The rate law's constants for ``limits``: its ``law`` when it names one, else the rigid
+    body from ``limits`` with the rotors and yaw hold of
+    :class:`~drake_codesign.control.flat_rate.RateLawParameters`' defaults, which are
+    :class:`~drake_codesign.systems.parameters.QuadrotorParameters`' (settings of the
+    synthesis have no ``law``: the synthesis is for the default rotors).
+
+    Raises:
+        InconsistentLimitsError: ``limits.law``'s mass, Ix, Iy or g differ from ``limits``'.
+    """
+    law = getattr(limits, "law", None)
+    if law is None:
+        return RateLawParameters(mass=limits.mass, Ix=limits.Ix, Iy=limits.Iy, g=limits.g)
+    if (law.mass, law.Ix, law.Iy, law.g) != (limits.mass, limits.Ix, limits.Iy, limits.g):
+        raise InconsistentLimitsError("the rate law's mass, Ix, Iy, g differ from the limits'")
+    return law
 
 
 def budget(limits: RateLimits) -> RotorBudget:

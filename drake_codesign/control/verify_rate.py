@@ -53,6 +53,7 @@ from drake_codesign.control.flat_rate import (
 from drake_codesign.control.hold_allowance import HoldAllowance, HoldInfeasibleError
 from drake_codesign.control.polynomial import polynomial_parts
 from drake_codesign.control.rate_blocks import (
+    INPUT_UPPER,
     RateLimits,
     allowance_of,
     law_parameters,
@@ -65,7 +66,7 @@ from drake_codesign.control.sampled_checks import (
     sampled_drift,
 )
 from drake_codesign.control.verify import CheckResult, VerificationReport, VerifyOptions
-from drake_codesign.errors import InputError
+from drake_codesign.errors import InconsistentLimitsError, InputError
 from drake_codesign.systems.mixer import squared_rotor_speeds
 from drake_codesign.systems.parameters import QuadrotorParameters
 
@@ -324,7 +325,10 @@ def _hold_checks(problem: _Problem, options: VerifyOptions, source: str, rng, sa
         raise InputError(source, "notes.hold_allowance", f"bad or missing: {error}") from None
     say("hold allowance: numpy re-check of the blocks with it, and recomputed from V and K")
     gains = feedback_gains(c)
-    blocks = rate_blocks(limits, carried)
+    try:
+        blocks = rate_blocks(limits, carried)
+    except InconsistentLimitsError as error:
+        return (_budget_failure(limits, error),)
     parts = {tuple(support): B for support, B in problem.blocks}
     if any(tuple(b.indices) not in parts for b in blocks):  # each block's indices are sorted
         raise InputError(source, "V", "a hold certificate needs V = max(V_x, V_y, V_z)")
@@ -332,9 +336,6 @@ def _hold_checks(problem: _Problem, options: VerifyOptions, source: str, rng, sa
     K = [gains[b.output, list(b.indices)] for b in blocks]
     margins = [recheck(b, p, k) for b, p, k in zip(blocks, P, K, strict=True)]
     detail = f"carried {carried.ratio_drift:.3g} 1/s^2, {carried.thrust_drift:.3g} m/s^2"
-    if law_parameters(limits) != problem.law:
-        margins.append(-1.0)
-        detail += "; notes.rate_law differs from the law the allowance is computed for"
     try:
         required = allowance_of(limits, blocks, P, K)
         margins += [
@@ -374,9 +375,41 @@ def _hold_checks(problem: _Problem, options: VerifyOptions, source: str, rng, sa
     return proof, sampled
 
 
+def thrust_limit(certificate: Certificate, source: str = "certificate") -> float:
+    """The thrust cap (N) a flat-rate certificate's budget was sized under: its
+    ``notes.thrust_limit_N`` (the synthesis' ``input_upper[0]``), or, in a file that
+    predates that note, 2 m g of its own rigid body (the cap every such file was made with:
+    :data:`~drake_codesign.control.rate_blocks.INPUT_UPPER`'s 9.81 N is 2 m g at 0.5 kg).
+    ``assumptions.input_upper`` cannot say it: in this mode it holds the feedback bounds."""
+    a = certificate.assumptions
+    value = certificate.notes.get("thrust_limit_N", 2.0 * a.mass * a.g)
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        value = float("nan")
+    if not np.isfinite(value) or value <= 0:
+        raise InputError(source, "notes.thrust_limit_N", "expected a positive number of N")
+    return value
+
+
+def _budget_failure(limits: RateLimits, error: InconsistentLimitsError) -> CheckResult:
+    """The failed check of a certificate whose vehicle's rotors cannot give what its set
+    needs (the budget recomputed from its own ``notes.rate_law``)."""
+    law = law_parameters(limits)
+    return CheckResult(
+        "rotor budget of the certificate's own vehicle (notes.rate_law, analytic)",
+        1,
+        -1.0,
+        f"{error}; vehicle m {law.mass:g} kg, arm {law.arm_length:g} m, b "
+        f"{law.thrust_coefficient:g} N s^2, w_max {law.max_rotor_speed:.6g} rad/s, thrust cap "
+        f"{limits.input_upper[0]:g} N",
+    )
+
+
 def _limits_of(problem: _Problem, source: str, field: str) -> RateLimits:
     """The limits a hold certificate's assumptions and notes describe (the blocks'
-    :class:`~drake_codesign.control.rate_blocks.RateLimits`)."""
+    :class:`~drake_codesign.control.rate_blocks.RateLimits`), about its own vehicle: the
+    rate law ``notes.rate_law`` and the thrust cap :func:`thrust_limit`."""
     a, notes = problem.a, problem.c.notes
     leak = notes.get("thrust_leak", "tilt")
     if leak not in THRUST_LEAKS:
@@ -387,7 +420,8 @@ def _limits_of(problem: _Problem, source: str, field: str) -> RateLimits:
             Ix=a.Ix, Iy=a.Iy, g=a.g, angle_limit=float(notes["angle_limit"]),
             rate_limit=float(notes["rate_limit_per_s"]),
             thrust_deviation=float(notes["thrust_deviation_N"]), thrust_leak=leak,
-            hold_period=a.hold_period, crackle=a.crackle,
+            hold_period=a.hold_period, crackle=a.crackle, law=problem.law,
+            input_upper=(thrust_limit(problem.c, source), *INPUT_UPPER[1:]),
         )  # fmt: skip
     except (KeyError, TypeError, ValueError) as error:
         raise InputError(source, field, f"bad or missing: {error}") from None
@@ -407,6 +441,8 @@ def _sampled_checks(problem: _Problem, options: VerifyOptions, source: str, rng,
         levels = {k: float(v) for k, v in c.notes["sampled"]["levels"].items()}
         blocks = rate_blocks(limits)
         drift = sampled_drift(limits)
+    except InconsistentLimitsError as error:  # the vehicle's rotors do not fit the set
+        return VerificationReport((_budget_failure(limits, error),))
     except (KeyError, TypeError, ValueError, AttributeError) as error:
         raise InputError(source, "notes.sampled", f"bad or missing: {error}") from None
     parts = {tuple(support): B for support, B in problem.blocks}
@@ -424,9 +460,6 @@ def _sampled_checks(problem: _Problem, options: VerifyOptions, source: str, rng,
         margins += [check["margin"], level - check["level"]]
         details.append(f"{b.name}: c {level:.4f} needs {check['level']:.4f}")
         sample_scale[list(b.indices)] = 1.0 / np.sqrt(level)
-    if law_parameters(limits) != problem.law:
-        margins.append(-1.0)
-        details.append("notes.rate_law differs from the law the proof is computed for")
     proof = CheckResult(
         f"sampled-data proof (numpy): {a.hold_period:g} s one-hold map keeps the sample-time "
         "set, in-between level within c",

@@ -148,6 +148,7 @@ def certificate_from_rate_axes(result: RateSynthesisResult) -> Certificate:
             SOUNDNESS if result.allowance is None else hold_soundness(s.hold_period, s.crackle)
         ),
         "rate_law": law_parameters(s).to_json(),
+        "thrust_limit_N": float(s.input_upper[0]),
         "rotor_budget": result.budget.to_json(),
         "angle_limit": s.angle_limit,
         "rate_limit_per_s": s.rate_limit,
@@ -237,6 +238,7 @@ def certificate_from_sampled(result) -> Certificate:
             s.hold_period, s.crackle, [b.level for b in result.blocks], s.in_between_bound
         ),
         "rate_law": law_parameters(s).to_json(),
+        "thrust_limit_N": float(s.input_upper[0]),
         "rotor_budget": rotors.to_json(),
         "angle_limit": s.angle_limit,
         "rate_limit_per_s": s.rate_limit,

@@ -1,0 +1,94 @@
+"""Verdicts that mean exactly what was checked (the verdicts audit): each test failed on
+the code before its fix."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+from pathlib import Path
+
+from drake_codesign.cli.main import main
+from drake_codesign.control.certificate import Certificate, shipped_certificates
+from drake_codesign.pipeline import wind_failures
+from drake_codesign.wind_extremes import WindExtremes
+
+SAMPLED = "flat-rate-map0-calm-100hz"
+
+
+def _edited(tmp_path, name: str, edit) -> str:
+    """A copy of the shipped certificate ``name`` with ``edit(data)`` applied: its path."""
+    data = json.loads(Path(shipped_certificates()[name]).read_text())
+    edit(data)
+    path = tmp_path / f"{name}-edited.json"
+    path.write_text(json.dumps(data))
+    return str(path)
+
+
+def _verify(path: str, capsys) -> tuple[int, str]:
+    capsys.readouterr()
+    code = main(["-q", "verify", str(path)])
+    return code, capsys.readouterr().out
+
+
+def test_verify_checks_a_flat_rate_certificate_against_its_own_rotors(tmp_path, capsys):
+    """The budget was recomputed for the default rotors, so a certificate for stronger
+    rotors (w_max 1400 rad/s: more torque, the same proof holds) was NOT VERIFIED with
+    "notes.rate_law differs"; now it is re-checked for the rotors it states, and says so."""
+
+    def stronger(data):
+        data["notes"]["rate_law"]["max_rotor_speed"] = 1400.0
+
+    code, out = _verify(_edited(tmp_path, SAMPLED, stronger), capsys)
+    assert code == 0, out
+    assert "w_max 1400 rad/s (notes.rate_law)" in out
+    assert "differs" not in out
+
+
+def test_verify_checks_the_thrust_cap_the_certificate_states(tmp_path, capsys):
+    """A fixed 9.81 N cap was checked whatever the file said: a certificate whose thrust
+    range on its set (up to 5.5 N) exceeds its own 5 N cap was verified."""
+
+    def capped(data):
+        data["notes"]["thrust_limit_N"] = 5.0
+
+    code, out = _verify(_edited(tmp_path, SAMPLED, capped), capsys)
+    assert code == 1, out
+    assert "FAIL rotor budget of the certificate's own vehicle" in out
+    assert "thrust cap 5 N" in out and "NOT VERIFIED" in out
+
+
+def test_verify_of_weaker_rotors_fails_on_its_own_budget_not_on_a_mismatch(tmp_path, capsys):
+    """Rotors on a 1.5 m arm give less torque than the set needs: the recomputed budget's
+    feedback limit is below the certificate's, a FAIL of the proof re-check itself."""
+
+    def shorter(data):
+        data["notes"]["rate_law"]["arm_length"] = 1.5
+
+    code, out = _verify(_edited(tmp_path, SAMPLED, shorter), capsys)
+    assert code == 1 and "NOT VERIFIED" in out
+    assert "FAIL sampled-data proof" in out and "differs" not in out
+    assert "arm 1.5 m" in out
+
+
+def test_shipped_verify_names_the_vehicle_it_checked(capsys):
+    code, out = _verify(shipped_certificates()["paper"], capsys)
+    assert code == 0
+    assert "vehicle (the certificate's own): m 0.5 kg, Ix 0.2, Iy 0.2 kg m^2, g 9.81" in out
+
+
+def test_wind_link_names_the_flown_max_when_it_is_what_exceeds():
+    """The message named the declared bound ("wind 0.1 m/s^2 beyond the certificate's
+    0.1") when the declared bound was within and the flown max beyond."""
+    assumptions = replace(
+        Certificate.load(shipped_certificates()["flat-rate-map0-wind01-100hz"]).assumptions
+    )
+    flown = WindExtremes(0.1 + 1e-6, 0.0)
+    (line,) = wind_failures(assumptions, 0.1, flown)
+    assert line == "flown wind max 0.100001 m/s^2 beyond the certificate's 0.1 (declared 0.1)"
+    (line,) = wind_failures(assumptions, 0.3, WindExtremes(0.25, 0.0))
+    assert (
+        line == "declared wind 0.3 m/s^2 beyond the certificate's 0.1 (flown max 0.25, also beyond)"
+    )
+    (line,) = wind_failures(assumptions, 0.3, WindExtremes(0.05, 0.0))
+    assert line == "declared wind 0.3 m/s^2 beyond the certificate's 0.1 (flown max 0.05)"
+    assert wind_failures(assumptions, 0.1, WindExtremes(0.1, 0.0)) == []
