@@ -214,6 +214,23 @@ def yaw_rate_limit(certificate: Certificate) -> float | None:
     return float(law_from_certificate(certificate, "certificate").yaw_rate_limit)
 
 
+def check_flyable(
+    mission: Mission, certificate: Certificate, certificate_name: str, control_period: float
+) -> None:
+    """The cheap checks before any work: the segment grid (:func:`check_segment_grid`), a
+    sampled-data certificate's levels, and that the certificate is for the UAV flown.
+
+    Raises:
+        InputError: naming the mission or the certificate file and the key.
+    """
+    from drake_codesign.sim import check_parameters
+    from drake_codesign.systems.parameters import QuadrotorParameters
+
+    check_segment_grid(mission, certificate, control_period)
+    sample_levels(certificate, certificate_name)  # malformed notes.sampled: before any work
+    check_parameters(certificate, QuadrotorParameters(), certificate_name)  # the UAV flown
+
+
 def check_segment_grid(mission: Mission, certificate: Certificate, control_period: float) -> None:
     """Refuses a flat-rate flight whose segment breaks are off the control sample grid.
 
@@ -449,12 +466,7 @@ def run_codesign(
     Raises:
         InputError: the certificate does not cover the mission's limits.
     """
-    from drake_codesign.sim import check_parameters
-    from drake_codesign.systems.parameters import QuadrotorParameters
-
-    check_segment_grid(mission, certificate, control_period(options))
-    sample_levels(certificate, certificate_name)  # malformed notes.sampled: before any work
-    check_parameters(certificate, QuadrotorParameters(), certificate_name)  # the UAV flown
+    check_flyable(mission, certificate, certificate_name, control_period(options))
     margin, planned, planning_s = plan_for_certificate(
         mission, certificate, certificate_name, options.planner_options
     )

@@ -7,6 +7,8 @@ import json
 from dataclasses import replace
 from pathlib import Path
 
+import pytest
+
 from drake_codesign.cli.main import main
 from drake_codesign.control.certificate import Certificate, shipped_certificates
 from drake_codesign.pipeline import wind_failures
@@ -92,3 +94,56 @@ def test_wind_link_names_the_flown_max_when_it_is_what_exceeds():
     (line,) = wind_failures(assumptions, 0.3, WindExtremes(0.05, 0.0))
     assert line == "declared wind 0.3 m/s^2 beyond the certificate's 0.1 (flown max 0.05)"
     assert wind_failures(assumptions, 0.1, WindExtremes(0.1, 0.0)) == []
+
+
+def _scaled_gains(factor: float):
+    def edit(data):
+        for output in ("u_x", "u_y"):
+            for term in data["controller"][output]:
+                term[1] *= factor
+
+    return edit
+
+
+def test_run_refuses_a_hand_edited_certificate_verify_refutes(tmp_path, capsys):
+    """The shipped 100 Hz certificate with its u_x, u_y gains scaled by 0.7 (verify: FAIL
+    sampled-data proof) was flown to "chain ... -> PASS" under the claim "proof for the
+    rigid body under the rate law sampled and held" (report.json proof_covers_flight
+    true); now run re-checks a file that is not a shipped certificate and refuses it."""
+    path = _edited(tmp_path, SAMPLED, _scaled_gains(0.7))
+    out = tmp_path / "out"
+    capsys.readouterr()
+    code = main(["-q", "run", "fbl-reach-avoid", "--controller", path, "--no-html",
+                 "--out", str(out)])  # fmt: skip
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1, err
+    assert err.startswith(f"error: {path}: verify refutes the certificate: FAIL sampled-data")
+    assert not out.exists()
+
+
+def test_a_copy_of_a_shipped_certificate_is_not_rechecked(tmp_path, monkeypatch):
+    from drake_codesign.control import recheck
+
+    copy = Certificate.load(_edited(tmp_path, SAMPLED, lambda data: None))
+    assert recheck.is_shipped(copy)
+    assert not recheck.is_shipped(Certificate.load(_edited(tmp_path, SAMPLED, _scaled_gains(1.02))))
+    monkeypatch.setattr("drake_codesign.control.verify.verify_certificate", None)
+    recheck.refuse_refuted(copy, "copy.json")  # no verify call: it would raise TypeError
+
+
+@pytest.mark.parametrize(
+    ("place", "value"),
+    [("angle_limit", float("nan")), ("thrust_deviation_N", "0.1"), ("rate_limit_per_s", -1.0)],
+)
+def test_verify_refuses_a_bad_design_note_in_one_line(tmp_path, capsys, place, value):
+    """A NaN notes.angle_limit made the re-check's eigenvalue solver raise: a traceback
+    and exit 1, the code of a refuted certificate; a string was read as a number."""
+
+    def edit(data):
+        data["notes"][place] = value
+
+    path = _edited(tmp_path, SAMPLED, edit)
+    capsys.readouterr()
+    assert main(["verify", path]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith(f"error: {path}:notes.{place}: expected")

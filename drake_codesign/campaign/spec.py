@@ -20,7 +20,9 @@ Keys (only ``missions`` is required):
 - ``controller``: ``auto`` (default: as ``run``, the mission's ``controller`` key,
   else the shipped certificate with the smallest position bound covering the limits
   and the wind), a shipped certificate name, a certificate file (relative to the
-  campaign file), or ``synthesize``: one certificate per (mission preset, sweep
+  campaign file; one that is not a shipped certificate is re-checked with ``verify``
+  and refused when a check fails, :func:`~drake_codesign.control.recheck.refuse_refuted`),
+  or ``synthesize``: one certificate per (mission preset, sweep
   point), made by :func:`drake_codesign.control.synthesis.assemble.synthesize_certificate`.
 - ``synthesis``: only with ``controller: synthesize``: settings overriding the preset
   (the keys of a ``synthesize --config`` file, e.g. ``preset``, ``wind``,
@@ -53,6 +55,7 @@ from drake_codesign.control.certificate import (
     current_name,
     shipped_certificates,
 )
+from drake_codesign.control.recheck import refuse_refuted
 from drake_codesign.errors import InputError
 from drake_codesign.mission import (
     Limits,
@@ -365,7 +368,9 @@ def _read_controller(read: _Reader, value: Any, base_dir: Path) -> tuple[str, Ce
             f"expected auto, synthesize, a shipped certificate ({', '.join(shipped)}) or a "
             f"certificate file, got '{value}'",
         )
-    return value, Certificate.load(file)
+    certificate = Certificate.load(file)
+    refuse_refuted(certificate, str(file))  # a file edited by hand is not flown as proven
+    return value, certificate
 
 
 def synthesis_preset(mission: Mission, wind: float, overrides: dict[str, Any]) -> str:

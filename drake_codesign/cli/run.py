@@ -1,7 +1,8 @@
 """``drake-codesign run``: the whole co-design procedure on one mission.
 
 Exit codes: 0 the chain holds; 2 bad input (including a mission whose limits and wind
-no shipped certificate covers, unless ``--synthesize`` or ``--controller`` is given);
+no shipped certificate covers, unless ``--synthesize`` or ``--controller`` is given, and a
+``--controller`` file that is not a shipped certificate and fails a ``verify`` check);
 3 the plan falls short of the margin or synthesis failed; 4 the guarantee chain does not
 hold (e.g. a certificate flown beyond its wind, a UAV that left the certified set, or a
 rotor-level certificate's flight whose mixer clamped a rotor speed; outputs are written),
@@ -27,13 +28,14 @@ from drake_codesign.cluster import check_cluster_options
 from drake_codesign.control.certificate import Certificate, PlanFacts, shipped_certificates
 from drake_codesign.control.modes import MODES
 from drake_codesign.control.proof_scope import proof_scope
+from drake_codesign.control.recheck import refuse_refuted
 from drake_codesign.errors import ChainFailedError, InputError, NoSolutionError
 from drake_codesign.mission import Mission, load_mission
 from drake_codesign.outputs import staged_output
 from drake_codesign.pipeline import (
     CodesignResult,
     RunOptions,
-    check_segment_grid,
+    check_flyable,
     control_period,
     is_sampled_data,
     mission_certificate,
@@ -69,8 +71,10 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else Path("runs") / mission.name
     progress = ProgressLine(enabled=not args.quiet)
     chosen = None if args.synthesize else _certificate(args, mission)  # cheap: check first
-    if chosen is not None:  # a flat-rate law needs the segment breaks on its sample grid
-        check_segment_grid(mission, chosen[1], control_period(RunOptions()))
+    if chosen is not None:  # segment grid, levels, the UAV: cheap, before the re-check
+        check_flyable(mission, chosen[1], chosen[0], control_period(RunOptions()))
+    if args.controller:  # a file edited by hand is not flown as proven
+        refuse_refuted(chosen[1], chosen[0])
     with staged_output(out, owned=owned_by_run) as staging:
         name, certificate, synthesis_s = chosen or _certificate(args, mission)
         try:

@@ -282,4 +282,4 @@ def recheck(block: RateBlock, P: np.ndarray, K: np.ndarray) -> float:
                 return np.linalg.eigvalsh(vertex_gram(P, K, lam, A, B, d))[0]
 
             margins.append(min_eig(golden_section_argmax(min_eig, 0.0, 1e3, 100)))
-    return float(min(margins))
+    return float(np.min(margins))  # a NaN margin fails, never drops out

@@ -232,7 +232,7 @@ def recheck_sampled(block: RateBlock, P, K, drift: SampledDrift, level: float) -
                 return _lemma_margin(P, closed, w, lam)
 
             margins.append(f(golden_section_argmax(f, 0.0, 1.0, 80)))
-    return float(min(margins))
+    return float(np.min(margins))  # a NaN margin fails, never drops out
 
 
 def _p_norm(P_half, P_half_inv, M) -> float:

@@ -306,7 +306,7 @@ def verify_certificate(
     extent = np.abs(points).max(axis=0)
     checks = [
         CheckResult(
-            "invariance (dV/dt <= 0 on V = eta)",
+            "invariance, sampled (dV/dt <= 0 on V = eta)",
             len(boundary) * len(problem.accelerations) * len(problem.jerks) * len(problem.winds),
             float(-derivative.max()),
             f"{len(boundary)} boundary points incl. {options.n_adversarial} hill-climbed and "
@@ -315,7 +315,7 @@ def verify_certificate(
             f"{len(problem.winds)} winds; worst dV/dt {derivative.max():.3e}",
         ),
         CheckResult(
-            "input bounds on the set",
+            "input bounds on the set, sampled",
             len(points) * len(problem.accelerations) * len(problem.jerks),
             float(input_margin.min()),
             f"bounds {problem.lower.tolist()} .. {problem.upper.tolist()}",

@@ -34,6 +34,7 @@ Sampling can refute a certificate, not prove it.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 import numpy as np
@@ -351,7 +352,7 @@ def _hold_checks(problem: _Problem, options: VerifyOptions, source: str, rng, sa
         f"hold allowance (proof re-check, numpy): blocks invariant with the {a.hold_period:g} "
         "s hold's drift, recomputed allowance within the carried one",
         len(margins),
-        float(min(margins)),
+        float(np.min(margins)),  # np.min: a NaN margin fails, never drops out
         detail,
     )
     n = max(options.n_boundary // 4, 8)
@@ -360,10 +361,14 @@ def _hold_checks(problem: _Problem, options: VerifyOptions, source: str, rng, sa
     h = a.hold_period
     reference, crackle = _held_references(problem, a, n, rng)
     drift = held_drift(inside, reference, crackle, gains, problem.law, h)
-    margin = min(
-        float((carried.ratio_drift - drift["ratio"]).min()),
-        float((carried.thrust_drift - drift["thrust"]).min()),
-        float((carried.velocity_disturbance - drift["velocity"]).min()),
+    margin = float(
+        np.min(
+            [
+                (carried.ratio_drift - drift["ratio"]).min(),
+                (carried.thrust_drift - drift["thrust"]).min(),
+                (carried.velocity_disturbance - drift["velocity"]).min(),
+            ]
+        )
     )
     sampled = CheckResult(
         "held law on the rigid body (sampled): chain-input drift within the allowance",
@@ -406,6 +411,22 @@ def _budget_failure(limits: RateLimits, error: InconsistentLimitsError) -> Check
     )
 
 
+_DESIGN_NOTES = ("angle_limit", "rate_limit_per_s", "thrust_deviation_N")
+"""The design bounds a hold certificate's re-check rebuilds its blocks from."""
+
+
+def _positive_note(notes: dict, key: str, source: str, where: str = "notes") -> float:
+    """``notes[key]`` as a finite positive number; else InputError naming ``<where>.<key>``
+    (a NaN there made the re-check's eigenvalue solver fail with a traceback)."""
+    value = notes.get(key)
+    place = f"{where}.{key}"
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise InputError(source, place, f"expected a number, got {value!r}")
+    if not (math.isfinite(value) and value > 0):
+        raise InputError(source, place, f"expected a finite positive number, got {value}")
+    return float(value)
+
+
 def _limits_of(problem: _Problem, source: str, field: str) -> RateLimits:
     """The limits a hold certificate's assumptions and notes describe (the blocks'
     :class:`~drake_codesign.control.rate_blocks.RateLimits`), about its own vehicle: the
@@ -414,12 +435,13 @@ def _limits_of(problem: _Problem, source: str, field: str) -> RateLimits:
     leak = notes.get("thrust_leak", "tilt")
     if leak not in THRUST_LEAKS:
         raise InputError(source, "notes.thrust_leak", f"expected one of {THRUST_LEAKS}")
+    design = {key: _positive_note(notes, key, source) for key in _DESIGN_NOTES}
     try:
         return RateLimits(
             acceleration=a.acceleration, jerk=a.jerk, snap=a.snap, wind=a.wind, mass=a.mass,
-            Ix=a.Ix, Iy=a.Iy, g=a.g, angle_limit=float(notes["angle_limit"]),
-            rate_limit=float(notes["rate_limit_per_s"]),
-            thrust_deviation=float(notes["thrust_deviation_N"]), thrust_leak=leak,
+            Ix=a.Ix, Iy=a.Iy, g=a.g, angle_limit=design["angle_limit"],
+            rate_limit=design["rate_limit_per_s"],
+            thrust_deviation=design["thrust_deviation_N"], thrust_leak=leak,
             hold_period=a.hold_period, crackle=a.crackle, law=problem.law,
             input_upper=(thrust_limit(problem.c, source), *INPUT_UPPER[1:]),
         )  # fmt: skip
@@ -438,7 +460,8 @@ def _sampled_checks(problem: _Problem, options: VerifyOptions, source: str, rng,
         raise InputError(source, "assumptions.hold_period", "a sampled certificate needs it")
     limits = _limits_of(problem, source, "notes")
     try:
-        levels = {k: float(v) for k, v in c.notes["sampled"]["levels"].items()}
+        levels = c.notes["sampled"]["levels"]
+        levels = {k: _positive_note(levels, k, source, "notes.sampled.levels") for k in levels}
         blocks = rate_blocks(limits)
         drift = sampled_drift(limits)
     except InconsistentLimitsError as error:  # the vehicle's rotors do not fit the set
@@ -464,20 +487,20 @@ def _sampled_checks(problem: _Problem, options: VerifyOptions, source: str, rng,
         f"sampled-data proof (numpy): {a.hold_period:g} s one-hold map keeps the sample-time "
         "set, in-between level within c",
         len(margins),
-        float(min(margins)),
+        float(np.min(margins)),  # np.min: a NaN margin fails, never drops out
         "; ".join(details),
     )
     n = options.n_boundary
     samples = problem.boundary(n, rng) * sample_scale
     inside = problem.evaluate(samples, problem.references(n, rng))
     rotor = CheckResult(
-        "rotor speeds inside [0, w_max] on the sample-time set (no mixer clamp)",
+        "rotor speeds inside [0, w_max] on the sample-time set, sampled (no mixer clamp)",
         n,
         float(inside["rotor"].min()),
         "margin as a fraction of w_max^2",
     )
     feedback = CheckResult(
-        "feedback bounds on the sample-time set",
+        "feedback bounds on the sample-time set, sampled",
         n,
         float(inside["feedback"].min()),
         f"bounds {problem.lower.tolist()} .. {problem.upper.tolist()}",
@@ -511,7 +534,7 @@ def _sampled_checks(problem: _Problem, options: VerifyOptions, source: str, rng,
     held = CheckResult(
         "held law on the rigid body (sampled): stays in {V <= eta}, ends in the sample set",
         m * _HOLD_SUBSTEPS,
-        float(min(1.0 - between, 1.0 - end.max())),
+        float(np.min([1.0 - between, 1.0 - end.max()])),
         f"max V/eta between samples {between:.4f}, max c_k V_k at the next sample {end.max():.4f}",
     )
     return VerificationReport((proof, rotor, feedback, box, held))
@@ -558,7 +581,7 @@ def verify_flat_rate(
     feedback = np.concatenate([result["feedback"], inner["feedback"]])
     checks = (
         CheckResult(
-            "invariance on the rigid body (dV/dt <= 0 on V = eta)",
+            "invariance on the rigid body, sampled (dV/dt <= 0 on V = eta)",
             len(boundary) * len(problem.winds),
             float(-result["derivative"].max()),
             f"{len(boundary)} boundary samples (random yaw, |w_z| <= Omega, reference "
@@ -566,13 +589,13 @@ def verify_flat_rate(
             f"worst dV/dt {result['derivative'].max():.3e}",
         ),
         CheckResult(
-            "rotor speeds inside [0, w_max] on the set (no mixer clamp)",
+            "rotor speeds inside [0, w_max] on the set, sampled (no mixer clamp)",
             len(rotor),
             float(rotor.min()),
             "margin as a fraction of w_max^2",
         ),
         CheckResult(
-            "feedback bounds on the set",
+            "feedback bounds on the set, sampled",
             len(feedback),
             float(feedback.min()),
             f"bounds {problem.lower.tolist()} .. {problem.upper.tolist()}",
@@ -580,7 +603,7 @@ def verify_flat_rate(
         CheckResult(
             "delta box contains the set (sampled and exact extents)",
             len(points) + 8,
-            float(min((bounds - extent[:8]).min(), (bounds - exact[:8]).min())),
+            float(np.min([(bounds - extent[:8]).min(), (bounds - exact[:8]).min()])),
             f"extents {np.round(exact, 4).tolist()}",
         ),
     )
