@@ -147,3 +147,19 @@ def test_verify_refuses_a_bad_design_note_in_one_line(tmp_path, capsys, place, v
     assert main(["verify", path]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith(f"error: {path}:notes.{place}: expected")
+
+
+def test_verify_rechecks_a_continuous_flat_rate_proof_not_only_samples(tmp_path, capsys):
+    """flat-rate-map1-calm with its position gains (u_x on e2, u_y on e1) x 1.05 passed every
+    sampled check and was verified; the per-axis vertex conditions it claims fail."""
+
+    def edit(data):
+        for output in ("u_x", "u_y"):
+            data["controller"][output][0][1] *= 1.05
+
+    code, out = _verify(_edited(tmp_path, "flat-rate-map1-calm", edit), capsys)
+    assert code == 1 and "NOT VERIFIED" in out
+    failed = [line for line in out.splitlines() if line.startswith("FAIL")]
+    assert len(failed) == 1 and failed[0].startswith("FAIL per-axis proof (numpy re-check")
+    code, out = _verify(shipped_certificates()["flat-rate-map1-calm"], capsys)
+    assert code == 0 and "ok   per-axis proof (numpy re-check" in out

@@ -15,7 +15,11 @@ error map along the state and the reference), and checks:
 * rotor range: every squared rotor speed of the wrench (the mixer's exact solution) is
   inside [0, w_max^2] on the set, so the mixer never clamps there;
 * feedback bounds: [k_t, v_x, v_y] inside the certificate's input bounds;
-* delta: the sampled set and the ellipsoids' exact extents inside the delta boxes.
+* delta: the sampled set and the ellipsoids' exact extents inside the delta boxes;
+* a continuous-time certificate (no hold period): its per-axis proof re-checked in numpy,
+  the blocks rebuilt from its assumptions, design notes and own vehicle (rotor budget from
+  ``notes.rate_law``, thrust cap :func:`thrust_limit`) and each block's vertex conditions
+  (:func:`~drake_codesign.control.rate_blocks.recheck`) for the file's P and K.
 
 A certificate that proves the sample-and-hold (``assumptions.hold_period``,
 :mod:`drake_codesign.control.hold_allowance`) gets two more checks:
@@ -315,6 +319,44 @@ def _held_references(problem, a, n: int, rng) -> tuple[tuple, np.ndarray]:
     return reference, rng.choice([-1.0, 1.0], (n, 3)) * a.crackle
 
 
+def _block_matrices(problem: _Problem, blocks, source: str) -> tuple[list, list]:
+    """(P (n, n), K (n,)) of each of ``blocks`` from the certificate's V parts and gains.
+
+    Raises:
+        InputError: V is not max(V_x, V_y, V_z) on the blocks' variables.
+    """
+    gains = feedback_gains(problem.c)
+    parts = {tuple(support): B for support, B in problem.blocks}
+    if any(tuple(b.indices) not in parts for b in blocks):  # each block's indices are sorted
+        raise InputError(source, "V", "expected V = max(V_x, V_y, V_z) on the axis blocks")
+    P = [parts[tuple(b.indices)] for b in blocks]
+    K = [gains[b.output, list(b.indices)] for b in blocks]
+    return P, K
+
+
+def _axes_recheck(problem: _Problem, source: str) -> CheckResult:
+    """A continuous-time certificate's proof conditions re-checked in numpy: the blocks
+    rebuilt from its assumptions, design notes and own vehicle (the rotor budget), each
+    block's vertex conditions (:func:`~drake_codesign.control.rate_blocks.recheck`:
+    invariance with its best multiplier, the feedback and state limits on its ellipsoid)
+    for the file's P and K."""
+    limits = _limits_of(problem, source, "notes")
+    try:
+        blocks = rate_blocks(limits)
+    except InconsistentLimitsError as error:
+        return _budget_failure(limits, error)
+    P, K = _block_matrices(problem, blocks, source)
+    margins = [recheck(b, p, k) for b, p, k in zip(blocks, P, K, strict=True)]
+    return CheckResult(
+        "per-axis proof (numpy re-check of every block's vertex conditions, the rotor "
+        "budget of its own vehicle)",
+        len(margins),
+        float(np.min(margins)),
+        ", ".join(f"{b.name} {m:.3g}" for b, m in zip(blocks, margins, strict=True))
+        + f"; feedback limit {blocks[0].feedback_limit:.4g} 1/s^2",
+    )
+
+
 def _hold_checks(problem: _Problem, options: VerifyOptions, source: str, rng, say):
     """The two hold checks of the module docstring (a certificate with hold_period)."""
     c, a = problem.c, problem.a
@@ -325,16 +367,11 @@ def _hold_checks(problem: _Problem, options: VerifyOptions, source: str, rng, sa
     except (KeyError, TypeError, ValueError) as error:
         raise InputError(source, "notes.hold_allowance", f"bad or missing: {error}") from None
     say("hold allowance: numpy re-check of the blocks with it, and recomputed from V and K")
-    gains = feedback_gains(c)
     try:
         blocks = rate_blocks(limits, carried)
     except InconsistentLimitsError as error:
         return (_budget_failure(limits, error),)
-    parts = {tuple(support): B for support, B in problem.blocks}
-    if any(tuple(b.indices) not in parts for b in blocks):  # each block's indices are sorted
-        raise InputError(source, "V", "a hold certificate needs V = max(V_x, V_y, V_z)")
-    P = [parts[tuple(b.indices)] for b in blocks]
-    K = [gains[b.output, list(b.indices)] for b in blocks]
+    P, K = _block_matrices(problem, blocks, source)
     margins = [recheck(b, p, k) for b, p, k in zip(blocks, P, K, strict=True)]
     detail = f"carried {carried.ratio_drift:.3g} 1/s^2, {carried.thrust_drift:.3g} m/s^2"
     try:
@@ -360,7 +397,7 @@ def _hold_checks(problem: _Problem, options: VerifyOptions, source: str, rng, sa
     inside = problem.boundary(n, rng) * rng.uniform(0.0, 0.98, (n, 1))
     h = a.hold_period
     reference, crackle = _held_references(problem, a, n, rng)
-    drift = held_drift(inside, reference, crackle, gains, problem.law, h)
+    drift = held_drift(inside, reference, crackle, feedback_gains(c), problem.law, h)
     margin = float(
         np.min(
             [
@@ -609,6 +646,8 @@ def verify_flat_rate(
     )
     if problem.a.hold_period is not None:
         checks += _hold_checks(problem, options, source, rng, say)
+    else:
+        checks += (_axes_recheck(problem, source),)
     return VerificationReport(checks)
 
 
