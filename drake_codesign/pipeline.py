@@ -45,6 +45,7 @@ from drake_codesign.control.certificate import (
     shipped_certificates,
 )
 from drake_codesign.control.modes import MODES
+from drake_codesign.control.proof_scope import ProofScope, proof_scope
 from drake_codesign.control.sample_set import sample_levels
 from drake_codesign.errors import InputError
 from drake_codesign.mission import Mission
@@ -380,6 +381,19 @@ class CodesignResult:
         return tuple(
             ChainLink(label, checked, holds, "" if checked and holds else detail)
             for label, checked, holds, detail in links
+        )
+
+    @property
+    def proof_scope(self) -> ProofScope:
+        """What the certificate's proof covers of this flight (report.json
+        ``certificate.claim`` and ``proof_covers_flight``, run's summary line): the flown
+        stack and control period, and the wind link (:func:`~drake_codesign.control.
+        proof_scope.proof_scope`)."""
+        return proof_scope(
+            self.certificate,
+            self.simulation.dense_trace.sample_period,
+            self.simulation.model,
+            wind_within=self.wind_within_assumption,
         )
 
     @property

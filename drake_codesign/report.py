@@ -7,7 +7,6 @@ from importlib.metadata import PackageNotFoundError, version
 from typing import Any
 
 from drake_codesign import __version__
-from drake_codesign.control.proof_scope import proof_scope
 from drake_codesign.pipeline import CodesignResult, is_sampled_data, sampled_only, yaw_rate_limit
 
 
@@ -33,9 +32,7 @@ def build_report(result: CodesignResult) -> dict[str, Any]:
     certificate = result.certificate
     omega = yaw_rate_limit(certificate)  # flat-rate: the set assumes |w_z| <= Omega
     planning = result.plan.report_fields()
-    scope = proof_scope(
-        certificate, result.simulation.dense_trace.sample_period, result.simulation.model
-    )
+    scope = result.proof_scope
     report: dict[str, Any] = {
         "mission": result.mission.name,
         "delta": certificate.delta,

@@ -163,3 +163,24 @@ def test_verify_rechecks_a_continuous_flat_rate_proof_not_only_samples(tmp_path,
     assert len(failed) == 1 and failed[0].startswith("FAIL per-axis proof (numpy re-check")
     code, out = _verify(shipped_certificates()["flat-rate-map1-calm"], capsys)
     assert code == 0 and "ok   per-axis proof (numpy re-check" in out
+
+
+def test_a_proof_does_not_cover_a_flight_whose_wind_broke_its_assumption(tmp_path, capsys):
+    """report.json said proof_covers_flight true (the case-study table: "proven") for the
+    calm 100 Hz certificate flown in wind 0.05, whose proof assumes no wind."""
+    from drake_codesign.control.proof_scope import proof_scope
+
+    certificate = Certificate.load(shipped_certificates()[SAMPLED])
+    assert proof_scope(certificate, 0.01).covers_flight
+    assert not proof_scope(certificate, 0.01, wind_within=False).covers_flight
+    out = tmp_path / "out"
+    argv = ["-q", "run", "fbl-reach-avoid", "--controller", SAMPLED, "--wind", "0.05",
+            "--no-html", "--out", str(out)]  # fmt: skip
+    assert main(argv) == 4
+    report = json.loads((out / "report.json").read_text())
+    assert report["chain"]["links"]["wind"] == "FAIL"
+    assert report["certificate"]["proof_covers_flight"] is False
+    assert report["certificate"]["claim"].endswith(
+        "the flight's wind broke its assumption: not covered"
+    )
+    assert "not covered" in capsys.readouterr().out

@@ -27,7 +27,6 @@ from drake_codesign.cli.progress import ProgressLine
 from drake_codesign.cluster import check_cluster_options
 from drake_codesign.control.certificate import Certificate, PlanFacts, shipped_certificates
 from drake_codesign.control.modes import MODES
-from drake_codesign.control.proof_scope import proof_scope
 from drake_codesign.control.recheck import refuse_refuted
 from drake_codesign.errors import ChainFailedError, InputError, NoSolutionError
 from drake_codesign.mission import Mission, load_mission
@@ -258,7 +257,7 @@ def summary_table(result: CodesignResult) -> str:
     """The closing table: per UAV every error group against its bound, then the chain."""
     c = result.certificate
     period = result.simulation.dense_trace.sample_period  # the control period, s
-    claim = proof_scope(c, period, result.simulation.model).claim
+    claim = result.proof_scope.claim
     attitude_unit = MODES[c.mode].attitude_unit
     lines = [
         f"mission {result.mission.name}: certificate {result.certificate_name} "

@@ -42,9 +42,14 @@ class ProofScope:
     covers_flight: bool
 
 
-def proof_scope(certificate: Certificate, control_period: float, model: str = "full") -> ProofScope:
+def proof_scope(
+    certificate: Certificate, control_period: float, model: str = "full", wind_within: bool = True
+) -> ProofScope:
     """The scope of ``certificate``'s proof for a flight sampled every ``control_period`` s
-    on the ``model`` plant (``"full"``: rotor-level; ``"ideal"``: the 8-state model)."""
+    on the ``model`` plant (``"full"``: rotor-level; ``"ideal"``: the 8-state model);
+    ``wind_within``: the flight's wind stayed inside the certificate's assumption (the
+    chain's wind link). A proof whose model is the flown stack does not cover a flight
+    whose wind broke its assumption."""
     if not certificate.proof:
         return ProofScope("numerically checked, not a proof", False)
     sampled = f"flown sampled every {control_period:g} s, which is checked, not proven"
@@ -59,7 +64,7 @@ def proof_scope(certificate: Certificate, control_period: float, model: str = "f
         return ProofScope(
             f"proof for the rigid body under the continuous-time rate law; {sampled}", False
         )
-    return ProofScope(
-        f"proof for the rigid body under the rate law sampled and held for <= {held:g} s",
-        model == "full",
-    )
+    claim = f"proof for the rigid body under the rate law sampled and held for <= {held:g} s"
+    if model == "full" and not wind_within:
+        return ProofScope(f"{claim}; the flight's wind broke its assumption: not covered", False)
+    return ProofScope(claim, model == "full")
