@@ -184,3 +184,20 @@ def test_a_proof_does_not_cover_a_flight_whose_wind_broke_its_assumption(tmp_pat
         "the flight's wind broke its assumption: not covered"
     )
     assert "not covered" in capsys.readouterr().out
+
+
+def test_run_exits_3_when_the_plan_only_reaches_the_margin(tmp_path, monkeypatch, capsys):
+    """plan exits 3 unless its robustness EXCEEDS the margin (DESIGN.md: rho > delta); run
+    exited 3 only when it fell below, so a plan exactly at the margin went on to the chain."""
+    import drake_codesign.cli.run as run_command
+
+    real = run_command.run_codesign
+
+    def at_the_margin(*args, **kwargs):
+        result = real(*args, **kwargs)
+        return replace(result, margin=result.plan.robustness)
+
+    monkeypatch.setattr(run_command, "run_codesign", at_the_margin)
+    argv = ["-q", "run", "fbl-reach-avoid", "--no-html", "--out", str(tmp_path / "out")]
+    assert main(argv) == 3
+    assert "does not exceed the margin" in capsys.readouterr().err

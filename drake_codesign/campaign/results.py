@@ -51,7 +51,9 @@ class FlightRow:
         velocity_error (m/s), delta_velocity; attitude_error, delta_attitude (rad, or a ratio
             for flat certificates): the other error groups and their bounds.
         mixer_clamps, saturation_events: summed over the UAVs (-1: not measured).
-        chain_holds: every link of the guarantee chain held (False for a failed flight).
+        chain_holds: every checked link of the guarantee chain held (a link that is not
+            checked, e.g. ``rotors`` for an 8-state certificate, is not counted; False for
+            a failed flight).
         failed_links: the links that failed, ``;``-separated (wind, margin, tracking,
             inputs, rotors, spec: :attr:`drake_codesign.pipeline.CodesignResult.chain_links`;
             rotors only for a rotor-level certificate).

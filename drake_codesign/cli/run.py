@@ -95,11 +95,11 @@ def run(args: argparse.Namespace) -> int:
     print(summary_table(result))
     log.info("outputs in %s", out)
     shortfall = result.margin - result.plan.robustness
-    if shortfall > 0:
+    if not result.plan.robustness > result.margin:  # as plan's exit 3 (DESIGN: rho > delta)
         raise NoSolutionError(
-            f"{mission.name}: the best plan's robustness {result.plan.robustness:.4f} is "
-            f"{shortfall:.4f} below the margin {result.margin:.4f} the controller needs "
-            f"(outputs written to {out})"
+            f"{mission.name}: the best plan's robustness {result.plan.robustness:.4f} does not "
+            f"exceed the margin {result.margin:.4f} the controller needs (short by "
+            f"{shortfall:.4f}; outputs written to {out})"
         )
     if not result.chain_holds:
         raise ChainFailedError(
