@@ -201,3 +201,17 @@ def test_run_exits_3_when_the_plan_only_reaches_the_margin(tmp_path, monkeypatch
     argv = ["-q", "run", "fbl-reach-avoid", "--no-html", "--out", str(tmp_path / "out")]
     assert main(argv) == 3
     assert "does not exceed the margin" in capsys.readouterr().err
+
+
+def test_a_campaign_refuses_a_certificate_file_verify_refutes(tmp_path):
+    from drake_codesign.campaign.spec import load_campaign
+    from drake_codesign.errors import InputError
+
+    edited = _edited(tmp_path, SAMPLED, _scaled_gains(0.7))
+    campaign = tmp_path / "campaign.yaml"
+    campaign.write_text(f"missions: [fbl-reach-avoid]\ncontroller: {edited}\n")
+    with pytest.raises(InputError, match="verify refutes the certificate: FAIL sampled-data"):
+        load_campaign(campaign)
+    copy = _edited(tmp_path, "flat-map0", lambda data: None)  # a shipped one's content
+    campaign.write_text(f"missions: [fbl-reach-avoid]\ncontroller: {copy}\n")
+    assert load_campaign(campaign).certificate is not None
