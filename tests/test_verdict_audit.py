@@ -215,3 +215,36 @@ def test_a_campaign_refuses_a_certificate_file_verify_refutes(tmp_path):
     copy = _edited(tmp_path, "flat-map0", lambda data: None)  # a shipped one's content
     campaign.write_text(f"missions: [fbl-reach-avoid]\ncontroller: {copy}\n")
     assert load_campaign(campaign).certificate is not None
+
+
+def _quick_report(certificate):
+    from drake_codesign.control.verify import VerifyOptions, verify_certificate
+
+    quick = VerifyOptions(n_boundary=200, n_interior=50, n_adversarial=4, climb_steps=5,
+                          n_optimized=1, optimizer_iterations=5)  # fmt: skip
+    return {c.name: c for c in verify_certificate(certificate, quick).checks}
+
+
+@pytest.mark.parametrize(
+    "name", ["improved-map0-calm", "improved-map0-wind025", "improved-map1-calm"]
+)
+def test_verify_rechecks_a_shipped_improved_per_axis_proof(name):
+    from drake_codesign.control.verify_axes import NAME
+
+    check = _quick_report(Certificate.load(shipped_certificates()[name]))[NAME]
+    assert check.passed and check.evaluations == 3
+
+
+def test_verify_refutes_an_improved_certificate_whose_feed_forward_was_edited(tmp_path):
+    """improved-map0-calm with every u_x coefficient x 1.02 (its feed-forward 0.2
+    phi_ref_rate too, which the proof's blocks assume exact) passed every sampled check and
+    was verified."""
+    from drake_codesign.control.verify_axes import NAME
+
+    def edit(data):
+        for term in data["controller"]["u_x"]:
+            term[1] *= 1.02
+
+    checks = _quick_report(Certificate.load(_edited(tmp_path, "improved-map0-calm", edit)))
+    assert [name for name, check in checks.items() if not check.passed] == [NAME]
+    assert "u_x's feed-forward is not 0.2 phi_ref_rate" in checks[NAME].detail

@@ -112,5 +112,8 @@ def test_reported_margins_are_those_of_the_per_point_verifier():
     report = verify_certificate(certificate, SMALL)
     margins = [check.worst_margin for check in report.checks]
     expected = [3.529373263585449, 0.7855061957211883, 9.428568429475925e-10, 9.428568429475925e-10]
-    np.testing.assert_allclose(margins, expected, rtol=1e-12, atol=1e-16)
-    assert [check.evaluations for check in report.checks] == [711552, 116144, 854, 8]
+    # the sampled checks as before; then the numpy re-check of the per-axis proof (added
+    # later, no sampling: the angle limit of block x binds)
+    np.testing.assert_allclose(margins[:4], expected, rtol=1e-12, atol=1e-16)
+    assert [check.evaluations for check in report.checks] == [711552, 116144, 854, 8, 3]
+    assert report.checks[4].name.startswith("per-axis proof") and 0 < margins[4] < 1e-5

@@ -19,6 +19,9 @@ What is checked, with the true trigonometric error dynamics of
   is its boundary. Any other V fails this check: its set could be unbounded or in pieces
   that ray sampling cannot see.
 
+An improved-mode per-axis certificate also gets its proof's vertex conditions re-checked
+in numpy (:mod:`drake_codesign.control.verify_axes`).
+
 Sampling can refute a certificate, not prove it; a proof is the synthesis' conditions
 (``notes.soundness``). Exit codes of ``drake-codesign verify``: 0 verified, 1 a
 check failed, 2 unreadable certificate.
@@ -351,6 +354,10 @@ def verify_certificate(
                 f"extents {np.round(exact, 4).tolist()}",
             )
         )
+    from drake_codesign.control import verify_axes
+
+    if verify_axes.applies(certificate):  # the per-axis proof's conditions, in numpy
+        checks.append(verify_axes.axes_recheck(certificate, source))
     return VerificationReport(tuple(checks))
 
 
