@@ -248,3 +248,20 @@ def test_verify_refutes_an_improved_certificate_whose_feed_forward_was_edited(tm
     checks = _quick_report(Certificate.load(_edited(tmp_path, "improved-map0-calm", edit)))
     assert [name for name, check in checks.items() if not check.passed] == [NAME]
     assert "u_x's feed-forward is not 0.2 phi_ref_rate" in checks[NAME].detail
+
+
+def test_verify_refuses_a_nonlinear_flat_rate_controller(tmp_path, capsys):
+    """The re-checks read K off the controller at unit errors: a u_x term 5 e2^2 was read
+    as a changed gain, and flown as written."""
+
+    def edit(data):
+        data["controller"]["u_x"].append([[0, 2, 0, 0, 0, 0, 0, 0, 0, 0], 5.0])
+
+    path = _edited(tmp_path, "flat-rate-map0-calm", edit)
+    capsys.readouterr()
+    assert main(["verify", path]) == 2
+    err = capsys.readouterr().err
+    assert err == (
+        f"error: {path}:controller.u_x: a flat-rate controller is the linear feedback K e; "
+        "a term has degree 2\n"
+    )

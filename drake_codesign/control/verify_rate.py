@@ -96,6 +96,15 @@ class _Problem:
         self.a = certificate.assumptions
         if self.a.jerk is None or self.a.snap is None:
             raise InputError(source, "assumptions.snap", "flat-rate needs jerk and snap bounds")
+        for name in CONTROLLER_OUTPUTS:  # the law's feedback is K e: feedback_gains reads K
+            degrees = certificate.controller[name].exponents.sum(axis=1)
+            if np.any(degrees != 1):
+                raise InputError(
+                    source,
+                    f"controller.{name}",
+                    "a flat-rate controller is the linear feedback K e; a term has degree "
+                    f"{int(degrees[degrees != 1][0])}",
+                )
         self.law = law_from_certificate(certificate, source)
         self.rotors = rotor_parameters(self.law)
         self.parts = polynomial_parts(certificate.V)
