@@ -265,3 +265,24 @@ def test_verify_refuses_a_nonlinear_flat_rate_controller(tmp_path, capsys):
         f"error: {path}:controller.u_x: a flat-rate controller is the linear feedback K e; "
         "a term has degree 2\n"
     )
+
+
+def test_figure_titles_never_call_a_nan_inside_its_bound():
+    """Python's max(0.3, nan) is 0.3: a NaN V/eta was titled 'inside the certified set'."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from drake_codesign.viz.flight_figures import _lyapunov_panel
+
+    figure, ax = plt.subplots()
+    t = np.linspace(0.0, 1.0, 5)
+    colors = {"uav1": "C0", "uav2": "C1"}
+    _lyapunov_panel(ax, t, {"uav1": 0.3 * np.ones(5), "uav2": np.full(5, np.nan)}, 1.0, colors)
+    assert ax.get_title().endswith("not measured (NaN)")
+    ax.clear()
+    _lyapunov_panel(ax, t, {"uav1": 0.3 * np.ones(5), "uav2": 0.5 * np.ones(5)}, 1.0, colors)
+    assert ax.get_title() == "V / eta: max 0.5 vs 1 (at the samples): inside the certified set"
+    plt.close(figure)

@@ -88,10 +88,10 @@ def tracking_error_figure(sim, bounds, mission=None, certificate_name: str | Non
     if with_v:
         _lyapunov_panel(axes[3], t, sim.dense_lyapunov, eta, colors)
     for (group, what, unit, columns, delta), ax in zip(groups, axes[:3], strict=True):
-        worst_overall = 0.0
+        maxima = [0.0]
         for name, error in sim.dense_tracking_error.items():
             worst = np.abs(error[:, columns]).max(axis=1)
-            worst_overall = max(worst_overall, float(worst.max()))
+            maxima.append(float(worst.max()))
             label = f"{name}: max {worst.max():.3g}"
             if group == "position":
                 label += f", between samples <= {continuous[name]:.3g}"
@@ -104,13 +104,14 @@ def tracking_error_figure(sim, bounds, mission=None, certificate_name: str | Non
             gid="bound",
             label=f"certified bound {delta:.3g} {unit}",
         )
-        ax.set_ylim(0.0, 1.15 * max(delta, worst_overall))
+        worst_overall = float(np.max(maxima))  # NaN stays NaN (Python's max would drop it)
+        ax.set_ylim(0.0, 1.15 * float(np.nanmax([delta, worst_overall])))
         ax.set_ylabel(f"|{group} error| ({unit})")
         worst_text = f"max {worst_overall:.3g} {unit}"
         if group == "position":  # the chain checks the continuous-time bound
-            worst_overall = max(worst_overall, max(continuous.values()))
+            worst_overall = float(np.max([worst_overall, *continuous.values()]))
             worst_text += f" (between samples <= {worst_overall:.3g} {unit})"
-        verdict = "within its bound" if worst_overall <= delta else "EXCEEDS its bound"
+        verdict = _verdict(worst_overall, delta, "within its bound", "EXCEEDS its bound")
         ax.set_title(
             f"{group} ({what}): {worst_text} vs bound {delta:.3g} {unit}: {verdict}",
             fontsize=10,
@@ -126,21 +127,30 @@ def tracking_error_figure(sim, bounds, mission=None, certificate_name: str | Non
     return figure
 
 
+def _verdict(worst: float, bound: float, within: str, beyond: str) -> str:
+    """A panel title's verdict: ``within`` when ``worst`` <= ``bound``, ``beyond`` when
+    above it, and "not measured (NaN)" when ``worst`` is NaN (the chain fails it too)."""
+    if np.isnan(worst):
+        return "not measured (NaN)"
+    return within if worst <= bound else beyond
+
+
 def _lyapunov_panel(ax, t: np.ndarray, lyapunov: dict[str, np.ndarray], eta: float, colors):
     """V(z(t)) / eta per UAV against 1, the certified set's boundary (the chain's V link).
 
     Args:
         t: (m,) dense log times, s; lyapunov: drone -> (m,) V on that log; eta: the level.
     """
-    worst = 0.0
+    maxima = [0.0]
     for name, values in lyapunov.items():
         ratio = np.asarray(values) / eta
-        worst = max(worst, float(ratio.max()))
+        maxima.append(float(ratio.max()))
         ax.plot(t, ratio, linewidth=1.0, color=colors[name], label=f"{name}: max {ratio.max():.3g}")
+    worst = float(np.max(maxima))  # NaN stays NaN (Python's max would drop it)
     ax.axhline(1.0, color="k", linestyle="--", linewidth=1.2, gid="bound", label="V = eta")
-    ax.set_ylim(0.0, 1.15 * max(1.0, worst))
+    ax.set_ylim(0.0, 1.15 * float(np.nanmax([1.0, worst])))
     ax.set_ylabel("V / eta (-)")
-    verdict = "inside the certified set" if worst <= 1.0 else "LEAVES the certified set"
+    verdict = _verdict(worst, 1.0, "inside the certified set", "LEAVES the certified set")
     ax.set_title(f"V / eta: max {worst:.3g} vs 1 (at the samples): {verdict}", fontsize=10)
     ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     ax.grid(alpha=0.3)
