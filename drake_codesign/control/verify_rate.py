@@ -433,14 +433,9 @@ def thrust_limit(certificate: Certificate, source: str = "certificate") -> float
     :data:`~drake_codesign.control.rate_blocks.INPUT_UPPER`'s 9.81 N is 2 m g at 0.5 kg).
     ``assumptions.input_upper`` cannot say it: in this mode it holds the feedback bounds."""
     a = certificate.assumptions
-    value = certificate.notes.get("thrust_limit_N", 2.0 * a.mass * a.g)
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        value = float("nan")
-    if not np.isfinite(value) or value <= 0:
-        raise InputError(source, "notes.thrust_limit_N", "expected a positive number of N")
-    return value
+    if "thrust_limit_N" not in certificate.notes:
+        return 2.0 * a.mass * a.g
+    return _positive_note(certificate.notes, "thrust_limit_N", source)
 
 
 def _budget_failure(limits: RateLimits, error: InconsistentLimitsError) -> CheckResult:
@@ -458,7 +453,7 @@ def _budget_failure(limits: RateLimits, error: InconsistentLimitsError) -> Check
 
 
 _DESIGN_NOTES = ("angle_limit", "rate_limit_per_s", "thrust_deviation_N")
-"""The design bounds a hold certificate's re-check rebuilds its blocks from."""
+"""The design bounds a flat-rate certificate's re-check rebuilds its blocks from."""
 
 
 def _positive_note(notes: dict, key: str, source: str, where: str = "notes") -> float:
@@ -474,7 +469,7 @@ def _positive_note(notes: dict, key: str, source: str, where: str = "notes") -> 
 
 
 def _limits_of(problem: _Problem, source: str, field: str) -> RateLimits:
-    """The limits a hold certificate's assumptions and notes describe (the blocks'
+    """The limits a flat-rate certificate's assumptions and notes describe (the blocks'
     :class:`~drake_codesign.control.rate_blocks.RateLimits`), about its own vehicle: the
     rate law ``notes.rate_law`` and the thrust cap :func:`thrust_limit`."""
     a, notes = problem.a, problem.c.notes
