@@ -45,6 +45,7 @@ from drake_codesign.control.certificate import (
     shipped_certificates,
 )
 from drake_codesign.control.modes import MODES
+from drake_codesign.control.proof_scope import ProofScope, proof_scope
 from drake_codesign.control.sample_set import sample_levels
 from drake_codesign.errors import InputError
 from drake_codesign.mission import Mission
@@ -214,6 +215,23 @@ def yaw_rate_limit(certificate: Certificate) -> float | None:
     return float(law_from_certificate(certificate, "certificate").yaw_rate_limit)
 
 
+def check_flyable(
+    mission: Mission, certificate: Certificate, certificate_name: str, control_period: float
+) -> None:
+    """The cheap checks before any work: the segment grid (:func:`check_segment_grid`), a
+    sampled-data certificate's levels, and that the certificate is for the UAV flown.
+
+    Raises:
+        InputError: naming the mission or the certificate file and the key.
+    """
+    from drake_codesign.sim import check_parameters
+    from drake_codesign.systems.parameters import QuadrotorParameters
+
+    check_segment_grid(mission, certificate, control_period)
+    sample_levels(certificate, certificate_name)  # malformed notes.sampled: before any work
+    check_parameters(certificate, QuadrotorParameters(), certificate_name)  # the UAV flown
+
+
 def check_segment_grid(mission: Mission, certificate: Certificate, control_period: float) -> None:
     """Refuses a flat-rate flight whose segment breaks are off the control sample grid.
 
@@ -366,6 +384,19 @@ class CodesignResult:
         )
 
     @property
+    def proof_scope(self) -> ProofScope:
+        """What the certificate's proof covers of this flight (report.json
+        ``certificate.claim`` and ``proof_covers_flight``, run's summary line): the flown
+        stack and control period, and the wind link (:func:`~drake_codesign.control.
+        proof_scope.proof_scope`)."""
+        return proof_scope(
+            self.certificate,
+            self.simulation.dense_trace.sample_period,
+            self.simulation.model,
+            wind_within=self.wind_within_assumption,
+        )
+
+    @property
     def chain_holds(self) -> bool:
         """Every checked link of the guarantee chain held on this flight
         (:attr:`chain_links`)."""
@@ -449,12 +480,7 @@ def run_codesign(
     Raises:
         InputError: the certificate does not cover the mission's limits.
     """
-    from drake_codesign.sim import check_parameters
-    from drake_codesign.systems.parameters import QuadrotorParameters
-
-    check_segment_grid(mission, certificate, control_period(options))
-    sample_levels(certificate, certificate_name)  # malformed notes.sampled: before any work
-    check_parameters(certificate, QuadrotorParameters(), certificate_name)  # the UAV flown
+    check_flyable(mission, certificate, certificate_name, control_period(options))
     margin, planned, planning_s = plan_for_certificate(
         mission, certificate, certificate_name, options.planner_options
     )
@@ -599,7 +625,8 @@ def wind_within(assumptions, declared: float, flown: WindExtremes) -> bool:
 
 def wind_failures(assumptions, declared: float, flown: WindExtremes) -> list[str]:
     """What breaks the wind link, one line each (empty: it holds): the declared bound
-    ``declared`` (m/s^2) or the flown winds' exact max |w| beyond ``assumptions.wind``, and,
+    ``declared`` (m/s^2) or the flown winds' exact max |w| beyond ``assumptions.wind`` (the
+    line names which of the two, with both numbers and the certificate's), and,
     for a certificate that assumes a wind rate (``assumptions.wind_rate``, m/s^3), the flown
     winds' exact max |dw/dt| beyond it (relative tolerance 1e-9). A certificate without it
     assumes a bound only."""
@@ -607,6 +634,17 @@ def wind_failures(assumptions, declared: float, flown: WindExtremes) -> list[str
     rate = assumptions.wind_rate
     if rate is not None and flown.max_rate > rate * (1.0 + 1e-9):
         failures.append(f"wind rate {flown.max_rate:.3g} m/s^3 beyond the certificate's {rate:g}")
-    if max(declared, flown.max) > assumptions.wind + 1e-12:
-        failures.append(f"wind {declared:g} m/s^2 beyond the certificate's {assumptions.wind:g}")
+    bound = assumptions.wind
+    declared_over, flown_over = declared > bound + 1e-12, flown.max > bound + 1e-12
+    if declared_over:
+        also = ", also beyond" if flown_over else ""
+        failures.append(
+            f"declared wind {declared:g} m/s^2 beyond the certificate's {bound:g} (flown max "
+            f"{flown.max:.6g}{also})"
+        )
+    elif flown_over:
+        failures.append(
+            f"flown wind max {flown.max:.6g} m/s^2 beyond the certificate's {bound:g} "
+            f"(declared {declared:g})"
+        )
     return failures

@@ -19,6 +19,9 @@ What is checked, with the true trigonometric error dynamics of
   is its boundary. Any other V fails this check: its set could be unbounded or in pieces
   that ray sampling cannot see.
 
+An improved-mode per-axis certificate also gets its proof's vertex conditions re-checked
+in numpy (:mod:`drake_codesign.control.verify_axes`).
+
 Sampling can refute a certificate, not prove it; a proof is the synthesis' conditions
 (``notes.soundness``). Exit codes of ``drake-codesign verify``: 0 verified, 1 a
 check failed, 2 unreadable certificate.
@@ -306,7 +309,7 @@ def verify_certificate(
     extent = np.abs(points).max(axis=0)
     checks = [
         CheckResult(
-            "invariance (dV/dt <= 0 on V = eta)",
+            "invariance, sampled (dV/dt <= 0 on V = eta)",
             len(boundary) * len(problem.accelerations) * len(problem.jerks) * len(problem.winds),
             float(-derivative.max()),
             f"{len(boundary)} boundary points incl. {options.n_adversarial} hill-climbed and "
@@ -315,7 +318,7 @@ def verify_certificate(
             f"{len(problem.winds)} winds; worst dV/dt {derivative.max():.3e}",
         ),
         CheckResult(
-            "input bounds on the set",
+            "input bounds on the set, sampled",
             len(points) * len(problem.accelerations) * len(problem.jerks),
             float(input_margin.min()),
             f"bounds {problem.lower.tolist()} .. {problem.upper.tolist()}",
@@ -351,6 +354,10 @@ def verify_certificate(
                 f"extents {np.round(exact, 4).tolist()}",
             )
         )
+    from drake_codesign.control import verify_axes
+
+    if verify_axes.applies(certificate):  # the per-axis proof's conditions, in numpy
+        checks.append(verify_axes.axes_recheck(certificate, source))
     return VerificationReport(tuple(checks))
 
 

@@ -15,7 +15,11 @@ error map along the state and the reference), and checks:
 * rotor range: every squared rotor speed of the wrench (the mixer's exact solution) is
   inside [0, w_max^2] on the set, so the mixer never clamps there;
 * feedback bounds: [k_t, v_x, v_y] inside the certificate's input bounds;
-* delta: the sampled set and the ellipsoids' exact extents inside the delta boxes.
+* delta: the sampled set and the ellipsoids' exact extents inside the delta boxes;
+* a continuous-time certificate (no hold period): its per-axis proof re-checked in numpy,
+  the blocks rebuilt from its assumptions, design notes and own vehicle (rotor budget from
+  ``notes.rate_law``, thrust cap :func:`thrust_limit`) and each block's vertex conditions
+  (:func:`~drake_codesign.control.rate_blocks.recheck`) for the file's P and K.
 
 A certificate that proves the sample-and-hold (``assumptions.hold_period``,
 :mod:`drake_codesign.control.hold_allowance`) gets two more checks:
@@ -34,6 +38,7 @@ Sampling can refute a certificate, not prove it.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 import numpy as np
@@ -53,6 +58,7 @@ from drake_codesign.control.flat_rate import (
 from drake_codesign.control.hold_allowance import HoldAllowance, HoldInfeasibleError
 from drake_codesign.control.polynomial import polynomial_parts
 from drake_codesign.control.rate_blocks import (
+    INPUT_UPPER,
     RateLimits,
     allowance_of,
     law_parameters,
@@ -65,7 +71,7 @@ from drake_codesign.control.sampled_checks import (
     sampled_drift,
 )
 from drake_codesign.control.verify import CheckResult, VerificationReport, VerifyOptions
-from drake_codesign.errors import InputError
+from drake_codesign.errors import InconsistentLimitsError, InputError
 from drake_codesign.systems.mixer import squared_rotor_speeds
 from drake_codesign.systems.parameters import QuadrotorParameters
 
@@ -90,6 +96,15 @@ class _Problem:
         self.a = certificate.assumptions
         if self.a.jerk is None or self.a.snap is None:
             raise InputError(source, "assumptions.snap", "flat-rate needs jerk and snap bounds")
+        for name in CONTROLLER_OUTPUTS:  # the law's feedback is K e: feedback_gains reads K
+            degrees = certificate.controller[name].exponents.sum(axis=1)
+            if np.any(degrees != 1):
+                raise InputError(
+                    source,
+                    f"controller.{name}",
+                    "a flat-rate controller is the linear feedback K e; a term has degree "
+                    f"{int(degrees[degrees != 1][0])}",
+                )
         self.law = law_from_certificate(certificate, source)
         self.rotors = rotor_parameters(self.law)
         self.parts = polynomial_parts(certificate.V)
@@ -313,6 +328,44 @@ def _held_references(problem, a, n: int, rng) -> tuple[tuple, np.ndarray]:
     return reference, rng.choice([-1.0, 1.0], (n, 3)) * a.crackle
 
 
+def _block_matrices(problem: _Problem, blocks, source: str) -> tuple[list, list]:
+    """(P (n, n), K (n,)) of each of ``blocks`` from the certificate's V parts and gains.
+
+    Raises:
+        InputError: V is not max(V_x, V_y, V_z) on the blocks' variables.
+    """
+    gains = feedback_gains(problem.c)
+    parts = {tuple(support): B for support, B in problem.blocks}
+    if any(tuple(b.indices) not in parts for b in blocks):  # each block's indices are sorted
+        raise InputError(source, "V", "expected V = max(V_x, V_y, V_z) on the axis blocks")
+    P = [parts[tuple(b.indices)] for b in blocks]
+    K = [gains[b.output, list(b.indices)] for b in blocks]
+    return P, K
+
+
+def _axes_recheck(problem: _Problem, source: str) -> CheckResult:
+    """A continuous-time certificate's proof conditions re-checked in numpy: the blocks
+    rebuilt from its assumptions, design notes and own vehicle (the rotor budget), each
+    block's vertex conditions (:func:`~drake_codesign.control.rate_blocks.recheck`:
+    invariance with its best multiplier, the feedback and state limits on its ellipsoid)
+    for the file's P and K."""
+    limits = _limits_of(problem, source, "notes")
+    try:
+        blocks = rate_blocks(limits)
+    except InconsistentLimitsError as error:
+        return _budget_failure(limits, error)
+    P, K = _block_matrices(problem, blocks, source)
+    margins = [recheck(b, p, k) for b, p, k in zip(blocks, P, K, strict=True)]
+    return CheckResult(
+        "per-axis proof (numpy re-check of every block's vertex conditions, the rotor "
+        "budget of its own vehicle)",
+        len(margins),
+        float(np.min(margins)),
+        ", ".join(f"{b.name} {m:.3g}" for b, m in zip(blocks, margins, strict=True))
+        + f"; feedback limit {blocks[0].feedback_limit:.4g} 1/s^2",
+    )
+
+
 def _hold_checks(problem: _Problem, options: VerifyOptions, source: str, rng, say):
     """The two hold checks of the module docstring (a certificate with hold_period)."""
     c, a = problem.c, problem.a
@@ -323,18 +376,13 @@ def _hold_checks(problem: _Problem, options: VerifyOptions, source: str, rng, sa
     except (KeyError, TypeError, ValueError) as error:
         raise InputError(source, "notes.hold_allowance", f"bad or missing: {error}") from None
     say("hold allowance: numpy re-check of the blocks with it, and recomputed from V and K")
-    gains = feedback_gains(c)
-    blocks = rate_blocks(limits, carried)
-    parts = {tuple(support): B for support, B in problem.blocks}
-    if any(tuple(b.indices) not in parts for b in blocks):  # each block's indices are sorted
-        raise InputError(source, "V", "a hold certificate needs V = max(V_x, V_y, V_z)")
-    P = [parts[tuple(b.indices)] for b in blocks]
-    K = [gains[b.output, list(b.indices)] for b in blocks]
+    try:
+        blocks = rate_blocks(limits, carried)
+    except InconsistentLimitsError as error:
+        return (_budget_failure(limits, error),)
+    P, K = _block_matrices(problem, blocks, source)
     margins = [recheck(b, p, k) for b, p, k in zip(blocks, P, K, strict=True)]
     detail = f"carried {carried.ratio_drift:.3g} 1/s^2, {carried.thrust_drift:.3g} m/s^2"
-    if law_parameters(limits) != problem.law:
-        margins.append(-1.0)
-        detail += "; notes.rate_law differs from the law the allowance is computed for"
     try:
         required = allowance_of(limits, blocks, P, K)
         margins += [
@@ -350,7 +398,7 @@ def _hold_checks(problem: _Problem, options: VerifyOptions, source: str, rng, sa
         f"hold allowance (proof re-check, numpy): blocks invariant with the {a.hold_period:g} "
         "s hold's drift, recomputed allowance within the carried one",
         len(margins),
-        float(min(margins)),
+        float(np.min(margins)),  # np.min: a NaN margin fails, never drops out
         detail,
     )
     n = max(options.n_boundary // 4, 8)
@@ -358,11 +406,15 @@ def _hold_checks(problem: _Problem, options: VerifyOptions, source: str, rng, sa
     inside = problem.boundary(n, rng) * rng.uniform(0.0, 0.98, (n, 1))
     h = a.hold_period
     reference, crackle = _held_references(problem, a, n, rng)
-    drift = held_drift(inside, reference, crackle, gains, problem.law, h)
-    margin = min(
-        float((carried.ratio_drift - drift["ratio"]).min()),
-        float((carried.thrust_drift - drift["thrust"]).min()),
-        float((carried.velocity_disturbance - drift["velocity"]).min()),
+    drift = held_drift(inside, reference, crackle, feedback_gains(c), problem.law, h)
+    margin = float(
+        np.min(
+            [
+                (carried.ratio_drift - drift["ratio"]).min(),
+                (carried.thrust_drift - drift["thrust"]).min(),
+                (carried.velocity_disturbance - drift["velocity"]).min(),
+            ]
+        )
     )
     sampled = CheckResult(
         "held law on the rigid body (sampled): chain-input drift within the allowance",
@@ -374,20 +426,65 @@ def _hold_checks(problem: _Problem, options: VerifyOptions, source: str, rng, sa
     return proof, sampled
 
 
+def thrust_limit(certificate: Certificate, source: str = "certificate") -> float:
+    """The thrust cap (N) a flat-rate certificate's budget was sized under: its
+    ``notes.thrust_limit_N`` (the synthesis' ``input_upper[0]``), or, in a file that
+    predates that note, 2 m g of its own rigid body (the cap every such file was made with:
+    :data:`~drake_codesign.control.rate_blocks.INPUT_UPPER`'s 9.81 N is 2 m g at 0.5 kg).
+    ``assumptions.input_upper`` cannot say it: in this mode it holds the feedback bounds."""
+    a = certificate.assumptions
+    if "thrust_limit_N" not in certificate.notes:
+        return 2.0 * a.mass * a.g
+    return _positive_note(certificate.notes, "thrust_limit_N", source)
+
+
+def _budget_failure(limits: RateLimits, error: InconsistentLimitsError) -> CheckResult:
+    """The failed check of a certificate whose vehicle's rotors cannot give what its set
+    needs (the budget recomputed from its own ``notes.rate_law``)."""
+    law = law_parameters(limits)
+    return CheckResult(
+        "rotor budget of the certificate's own vehicle (notes.rate_law, analytic)",
+        1,
+        -1.0,
+        f"{error}; vehicle m {law.mass:g} kg, arm {law.arm_length:g} m, b "
+        f"{law.thrust_coefficient:g} N s^2, w_max {law.max_rotor_speed:.6g} rad/s, thrust cap "
+        f"{limits.input_upper[0]:g} N",
+    )
+
+
+_DESIGN_NOTES = ("angle_limit", "rate_limit_per_s", "thrust_deviation_N")
+"""The design bounds a flat-rate certificate's re-check rebuilds its blocks from."""
+
+
+def _positive_note(notes: dict, key: str, source: str, where: str = "notes") -> float:
+    """``notes[key]`` as a finite positive number; else InputError naming ``<where>.<key>``
+    (a NaN there made the re-check's eigenvalue solver fail with a traceback)."""
+    value = notes.get(key)
+    place = f"{where}.{key}"
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise InputError(source, place, f"expected a number, got {value!r}")
+    if not (math.isfinite(value) and value > 0):
+        raise InputError(source, place, f"expected a finite positive number, got {value}")
+    return float(value)
+
+
 def _limits_of(problem: _Problem, source: str, field: str) -> RateLimits:
-    """The limits a hold certificate's assumptions and notes describe (the blocks'
-    :class:`~drake_codesign.control.rate_blocks.RateLimits`)."""
+    """The limits a flat-rate certificate's assumptions and notes describe (the blocks'
+    :class:`~drake_codesign.control.rate_blocks.RateLimits`), about its own vehicle: the
+    rate law ``notes.rate_law`` and the thrust cap :func:`thrust_limit`."""
     a, notes = problem.a, problem.c.notes
     leak = notes.get("thrust_leak", "tilt")
     if leak not in THRUST_LEAKS:
         raise InputError(source, "notes.thrust_leak", f"expected one of {THRUST_LEAKS}")
+    design = {key: _positive_note(notes, key, source) for key in _DESIGN_NOTES}
     try:
         return RateLimits(
             acceleration=a.acceleration, jerk=a.jerk, snap=a.snap, wind=a.wind, mass=a.mass,
-            Ix=a.Ix, Iy=a.Iy, g=a.g, angle_limit=float(notes["angle_limit"]),
-            rate_limit=float(notes["rate_limit_per_s"]),
-            thrust_deviation=float(notes["thrust_deviation_N"]), thrust_leak=leak,
-            hold_period=a.hold_period, crackle=a.crackle,
+            Ix=a.Ix, Iy=a.Iy, g=a.g, angle_limit=design["angle_limit"],
+            rate_limit=design["rate_limit_per_s"],
+            thrust_deviation=design["thrust_deviation_N"], thrust_leak=leak,
+            hold_period=a.hold_period, crackle=a.crackle, law=problem.law,
+            input_upper=(thrust_limit(problem.c, source), *INPUT_UPPER[1:]),
         )  # fmt: skip
     except (KeyError, TypeError, ValueError) as error:
         raise InputError(source, field, f"bad or missing: {error}") from None
@@ -404,9 +501,12 @@ def _sampled_checks(problem: _Problem, options: VerifyOptions, source: str, rng,
         raise InputError(source, "assumptions.hold_period", "a sampled certificate needs it")
     limits = _limits_of(problem, source, "notes")
     try:
-        levels = {k: float(v) for k, v in c.notes["sampled"]["levels"].items()}
+        levels = c.notes["sampled"]["levels"]
+        levels = {k: _positive_note(levels, k, source, "notes.sampled.levels") for k in levels}
         blocks = rate_blocks(limits)
         drift = sampled_drift(limits)
+    except InconsistentLimitsError as error:  # the vehicle's rotors do not fit the set
+        return VerificationReport((_budget_failure(limits, error),))
     except (KeyError, TypeError, ValueError, AttributeError) as error:
         raise InputError(source, "notes.sampled", f"bad or missing: {error}") from None
     parts = {tuple(support): B for support, B in problem.blocks}
@@ -424,27 +524,24 @@ def _sampled_checks(problem: _Problem, options: VerifyOptions, source: str, rng,
         margins += [check["margin"], level - check["level"]]
         details.append(f"{b.name}: c {level:.4f} needs {check['level']:.4f}")
         sample_scale[list(b.indices)] = 1.0 / np.sqrt(level)
-    if law_parameters(limits) != problem.law:
-        margins.append(-1.0)
-        details.append("notes.rate_law differs from the law the proof is computed for")
     proof = CheckResult(
         f"sampled-data proof (numpy): {a.hold_period:g} s one-hold map keeps the sample-time "
         "set, in-between level within c",
         len(margins),
-        float(min(margins)),
+        float(np.min(margins)),  # np.min: a NaN margin fails, never drops out
         "; ".join(details),
     )
     n = options.n_boundary
     samples = problem.boundary(n, rng) * sample_scale
     inside = problem.evaluate(samples, problem.references(n, rng))
     rotor = CheckResult(
-        "rotor speeds inside [0, w_max] on the sample-time set (no mixer clamp)",
+        "rotor speeds inside [0, w_max] on the sample-time set, sampled (no mixer clamp)",
         n,
         float(inside["rotor"].min()),
         "margin as a fraction of w_max^2",
     )
     feedback = CheckResult(
-        "feedback bounds on the sample-time set",
+        "feedback bounds on the sample-time set, sampled",
         n,
         float(inside["feedback"].min()),
         f"bounds {problem.lower.tolist()} .. {problem.upper.tolist()}",
@@ -478,7 +575,7 @@ def _sampled_checks(problem: _Problem, options: VerifyOptions, source: str, rng,
     held = CheckResult(
         "held law on the rigid body (sampled): stays in {V <= eta}, ends in the sample set",
         m * _HOLD_SUBSTEPS,
-        float(min(1.0 - between, 1.0 - end.max())),
+        float(np.min([1.0 - between, 1.0 - end.max()])),
         f"max V/eta between samples {between:.4f}, max c_k V_k at the next sample {end.max():.4f}",
     )
     return VerificationReport((proof, rotor, feedback, box, held))
@@ -525,7 +622,7 @@ def verify_flat_rate(
     feedback = np.concatenate([result["feedback"], inner["feedback"]])
     checks = (
         CheckResult(
-            "invariance on the rigid body (dV/dt <= 0 on V = eta)",
+            "invariance on the rigid body, sampled (dV/dt <= 0 on V = eta)",
             len(boundary) * len(problem.winds),
             float(-result["derivative"].max()),
             f"{len(boundary)} boundary samples (random yaw, |w_z| <= Omega, reference "
@@ -533,13 +630,13 @@ def verify_flat_rate(
             f"worst dV/dt {result['derivative'].max():.3e}",
         ),
         CheckResult(
-            "rotor speeds inside [0, w_max] on the set (no mixer clamp)",
+            "rotor speeds inside [0, w_max] on the set, sampled (no mixer clamp)",
             len(rotor),
             float(rotor.min()),
             "margin as a fraction of w_max^2",
         ),
         CheckResult(
-            "feedback bounds on the set",
+            "feedback bounds on the set, sampled",
             len(feedback),
             float(feedback.min()),
             f"bounds {problem.lower.tolist()} .. {problem.upper.tolist()}",
@@ -547,12 +644,14 @@ def verify_flat_rate(
         CheckResult(
             "delta box contains the set (sampled and exact extents)",
             len(points) + 8,
-            float(min((bounds - extent[:8]).min(), (bounds - exact[:8]).min())),
+            float(np.min([(bounds - extent[:8]).min(), (bounds - exact[:8]).min()])),
             f"extents {np.round(exact, 4).tolist()}",
         ),
     )
     if problem.a.hold_period is not None:
         checks += _hold_checks(problem, options, source, rng, say)
+    else:
+        checks += (_axes_recheck(problem, source),)
     return VerificationReport(checks)
 
 

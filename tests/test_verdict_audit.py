@@ -1,0 +1,288 @@
+"""Verdicts that mean exactly what was checked (the verdicts audit): each test failed on
+the code before its fix."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+
+from drake_codesign.cli.main import main
+from drake_codesign.control.certificate import Certificate, shipped_certificates
+from drake_codesign.pipeline import wind_failures
+from drake_codesign.wind_extremes import WindExtremes
+
+SAMPLED = "flat-rate-map0-calm-100hz"
+
+
+def _edited(tmp_path, name: str, edit) -> str:
+    """A copy of the shipped certificate ``name`` with ``edit(data)`` applied: its path."""
+    data = json.loads(Path(shipped_certificates()[name]).read_text())
+    edit(data)
+    path = tmp_path / f"{name}-edited.json"
+    path.write_text(json.dumps(data))
+    return str(path)
+
+
+def _verify(path: str, capsys) -> tuple[int, str]:
+    capsys.readouterr()
+    code = main(["-q", "verify", str(path)])
+    return code, capsys.readouterr().out
+
+
+def test_verify_checks_a_flat_rate_certificate_against_its_own_rotors(tmp_path, capsys):
+    """The budget was recomputed for the default rotors, so a certificate for stronger
+    rotors (w_max 1400 rad/s: more torque, the same proof holds) was NOT VERIFIED with
+    "notes.rate_law differs"; now it is re-checked for the rotors it states, and says so."""
+
+    def stronger(data):
+        data["notes"]["rate_law"]["max_rotor_speed"] = 1400.0
+
+    code, out = _verify(_edited(tmp_path, SAMPLED, stronger), capsys)
+    assert code == 0, out
+    assert "w_max 1400 rad/s (notes.rate_law)" in out
+    assert "differs" not in out
+
+
+def test_verify_checks_the_thrust_cap_the_certificate_states(tmp_path, capsys):
+    """A fixed 9.81 N cap was checked whatever the file said: a certificate whose thrust
+    range on its set (up to 5.5 N) exceeds its own 5 N cap was verified."""
+
+    def capped(data):
+        data["notes"]["thrust_limit_N"] = 5.0
+
+    code, out = _verify(_edited(tmp_path, SAMPLED, capped), capsys)
+    assert code == 1, out
+    assert "FAIL rotor budget of the certificate's own vehicle" in out
+    assert "thrust cap 5 N" in out and "NOT VERIFIED" in out
+
+
+def test_verify_of_weaker_rotors_fails_on_its_own_budget_not_on_a_mismatch(tmp_path, capsys):
+    """Rotors on a 1.5 m arm give less torque than the set needs: the recomputed budget's
+    feedback limit is below the certificate's, a FAIL of the proof re-check itself."""
+
+    def shorter(data):
+        data["notes"]["rate_law"]["arm_length"] = 1.5
+
+    code, out = _verify(_edited(tmp_path, SAMPLED, shorter), capsys)
+    assert code == 1 and "NOT VERIFIED" in out
+    assert "FAIL sampled-data proof" in out and "differs" not in out
+    assert "arm 1.5 m" in out
+
+
+def test_shipped_verify_names_the_vehicle_it_checked(capsys):
+    code, out = _verify(shipped_certificates()["paper"], capsys)
+    assert code == 0
+    assert "vehicle (the certificate's own): m 0.5 kg, Ix 0.2, Iy 0.2 kg m^2, g 9.81" in out
+
+
+def test_wind_link_names_the_flown_max_when_it_is_what_exceeds():
+    """The message named the declared bound ("wind 0.1 m/s^2 beyond the certificate's
+    0.1") when the declared bound was within and the flown max beyond."""
+    assumptions = replace(
+        Certificate.load(shipped_certificates()["flat-rate-map0-wind01-100hz"]).assumptions
+    )
+    flown = WindExtremes(0.1 + 1e-6, 0.0)
+    (line,) = wind_failures(assumptions, 0.1, flown)
+    assert line == "flown wind max 0.100001 m/s^2 beyond the certificate's 0.1 (declared 0.1)"
+    (line,) = wind_failures(assumptions, 0.3, WindExtremes(0.25, 0.0))
+    assert (
+        line == "declared wind 0.3 m/s^2 beyond the certificate's 0.1 (flown max 0.25, also beyond)"
+    )
+    (line,) = wind_failures(assumptions, 0.3, WindExtremes(0.05, 0.0))
+    assert line == "declared wind 0.3 m/s^2 beyond the certificate's 0.1 (flown max 0.05)"
+    assert wind_failures(assumptions, 0.1, WindExtremes(0.1, 0.0)) == []
+
+
+def _scaled_gains(factor: float):
+    def edit(data):
+        for output in ("u_x", "u_y"):
+            for term in data["controller"][output]:
+                term[1] *= factor
+
+    return edit
+
+
+def test_run_refuses_a_hand_edited_certificate_verify_refutes(tmp_path, capsys):
+    """The shipped 100 Hz certificate with its u_x, u_y gains scaled by 0.7 (verify: FAIL
+    sampled-data proof) was flown to "chain ... -> PASS" under the claim "proof for the
+    rigid body under the rate law sampled and held" (report.json proof_covers_flight
+    true); now run re-checks a file that is not a shipped certificate and refuses it."""
+    path = _edited(tmp_path, SAMPLED, _scaled_gains(0.7))
+    out = tmp_path / "out"
+    capsys.readouterr()
+    code = main(["-q", "run", "fbl-reach-avoid", "--controller", path, "--no-html",
+                 "--out", str(out)])  # fmt: skip
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1, err
+    assert err.startswith(f"error: {path}: verify refutes the certificate: FAIL sampled-data")
+    assert not out.exists()
+
+
+def test_a_copy_of_a_shipped_certificate_is_not_rechecked(tmp_path, monkeypatch):
+    from drake_codesign.control import recheck
+
+    copy = Certificate.load(_edited(tmp_path, SAMPLED, lambda data: None))
+    assert recheck.is_shipped(copy)
+    assert not recheck.is_shipped(Certificate.load(_edited(tmp_path, SAMPLED, _scaled_gains(1.02))))
+    monkeypatch.setattr("drake_codesign.control.verify.verify_certificate", None)
+    recheck.refuse_refuted(copy, "copy.json")  # no verify call: it would raise TypeError
+
+
+@pytest.mark.parametrize(
+    ("place", "value"),
+    [("angle_limit", float("nan")), ("thrust_deviation_N", "0.1"), ("rate_limit_per_s", -1.0)],
+)
+def test_verify_refuses_a_bad_design_note_in_one_line(tmp_path, capsys, place, value):
+    """A NaN notes.angle_limit made the re-check's eigenvalue solver raise: a traceback
+    and exit 1, the code of a refuted certificate; a string was read as a number."""
+
+    def edit(data):
+        data["notes"][place] = value
+
+    path = _edited(tmp_path, SAMPLED, edit)
+    capsys.readouterr()
+    assert main(["verify", path]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith(f"error: {path}:notes.{place}: expected")
+
+
+def test_verify_rechecks_a_continuous_flat_rate_proof_not_only_samples(tmp_path, capsys):
+    """flat-rate-map1-calm with its position gains (u_x on e2, u_y on e1) x 1.05 passed every
+    sampled check and was verified; the per-axis vertex conditions it claims fail."""
+
+    def edit(data):
+        for output in ("u_x", "u_y"):
+            data["controller"][output][0][1] *= 1.05
+
+    code, out = _verify(_edited(tmp_path, "flat-rate-map1-calm", edit), capsys)
+    assert code == 1 and "NOT VERIFIED" in out
+    failed = [line for line in out.splitlines() if line.startswith("FAIL")]
+    assert len(failed) == 1 and failed[0].startswith("FAIL per-axis proof (numpy re-check")
+    code, out = _verify(shipped_certificates()["flat-rate-map1-calm"], capsys)
+    assert code == 0 and "ok   per-axis proof (numpy re-check" in out
+
+
+def test_a_proof_does_not_cover_a_flight_whose_wind_broke_its_assumption(tmp_path, capsys):
+    """report.json said proof_covers_flight true (the case-study table: "proven") for the
+    calm 100 Hz certificate flown in wind 0.05, whose proof assumes no wind."""
+    from drake_codesign.control.proof_scope import proof_scope
+
+    certificate = Certificate.load(shipped_certificates()[SAMPLED])
+    assert proof_scope(certificate, 0.01).covers_flight
+    assert not proof_scope(certificate, 0.01, wind_within=False).covers_flight
+    out = tmp_path / "out"
+    argv = ["-q", "run", "fbl-reach-avoid", "--controller", SAMPLED, "--wind", "0.05",
+            "--no-html", "--out", str(out)]  # fmt: skip
+    assert main(argv) == 4
+    report = json.loads((out / "report.json").read_text())
+    assert report["chain"]["links"]["wind"] == "FAIL"
+    assert report["certificate"]["proof_covers_flight"] is False
+    assert report["certificate"]["claim"].endswith(
+        "the flight's wind broke its assumption: not covered"
+    )
+    assert "not covered" in capsys.readouterr().out
+
+
+def test_run_exits_3_when_the_plan_only_reaches_the_margin(tmp_path, monkeypatch, capsys):
+    """plan exits 3 unless its robustness EXCEEDS the margin (DESIGN.md: rho > delta); run
+    exited 3 only when it fell below, so a plan exactly at the margin went on to the chain."""
+    import drake_codesign.cli.run as run_command
+
+    real = run_command.run_codesign
+
+    def at_the_margin(*args, **kwargs):
+        result = real(*args, **kwargs)
+        return replace(result, margin=result.plan.robustness)
+
+    monkeypatch.setattr(run_command, "run_codesign", at_the_margin)
+    argv = ["-q", "run", "fbl-reach-avoid", "--no-html", "--out", str(tmp_path / "out")]
+    assert main(argv) == 3
+    assert "does not exceed the margin" in capsys.readouterr().err
+
+
+def test_a_campaign_refuses_a_certificate_file_verify_refutes(tmp_path):
+    from drake_codesign.campaign.spec import load_campaign
+    from drake_codesign.errors import InputError
+
+    edited = _edited(tmp_path, SAMPLED, _scaled_gains(0.7))
+    campaign = tmp_path / "campaign.yaml"
+    campaign.write_text(f"missions: [fbl-reach-avoid]\ncontroller: {edited}\n")
+    with pytest.raises(InputError, match="verify refutes the certificate: FAIL sampled-data"):
+        load_campaign(campaign)
+    copy = _edited(tmp_path, "flat-map0", lambda data: None)  # a shipped one's content
+    campaign.write_text(f"missions: [fbl-reach-avoid]\ncontroller: {copy}\n")
+    assert load_campaign(campaign).certificate is not None
+
+
+def _quick_report(certificate):
+    from drake_codesign.control.verify import VerifyOptions, verify_certificate
+
+    quick = VerifyOptions(n_boundary=200, n_interior=50, n_adversarial=4, climb_steps=5,
+                          n_optimized=1, optimizer_iterations=5)  # fmt: skip
+    return {c.name: c for c in verify_certificate(certificate, quick).checks}
+
+
+@pytest.mark.parametrize(
+    "name", ["improved-map0-calm", "improved-map0-wind025", "improved-map1-calm"]
+)
+def test_verify_rechecks_a_shipped_improved_per_axis_proof(name):
+    from drake_codesign.control.verify_axes import NAME
+
+    check = _quick_report(Certificate.load(shipped_certificates()[name]))[NAME]
+    assert check.passed and check.evaluations == 3
+
+
+def test_verify_refutes_an_improved_certificate_whose_feed_forward_was_edited(tmp_path):
+    """improved-map0-calm with every u_x coefficient x 1.02 (its feed-forward 0.2
+    phi_ref_rate too, which the proof's blocks assume exact) passed every sampled check and
+    was verified."""
+    from drake_codesign.control.verify_axes import NAME
+
+    def edit(data):
+        for term in data["controller"]["u_x"]:
+            term[1] *= 1.02
+
+    checks = _quick_report(Certificate.load(_edited(tmp_path, "improved-map0-calm", edit)))
+    assert [name for name, check in checks.items() if not check.passed] == [NAME]
+    assert "u_x's feed-forward is not 0.2 phi_ref_rate" in checks[NAME].detail
+
+
+def test_verify_refuses_a_nonlinear_flat_rate_controller(tmp_path, capsys):
+    """The re-checks read K off the controller at unit errors: a u_x term 5 e2^2 was read
+    as a changed gain, and flown as written."""
+
+    def edit(data):
+        data["controller"]["u_x"].append([[0, 2, 0, 0, 0, 0, 0, 0, 0, 0], 5.0])
+
+    path = _edited(tmp_path, "flat-rate-map0-calm", edit)
+    capsys.readouterr()
+    assert main(["verify", path]) == 2
+    err = capsys.readouterr().err
+    assert err == (
+        f"error: {path}:controller.u_x: a flat-rate controller is the linear feedback K e; "
+        "a term has degree 2\n"
+    )
+
+
+def test_figure_titles_never_call_a_nan_inside_its_bound():
+    """Python's max(0.3, nan) is 0.3: a NaN V/eta was titled 'inside the certified set'."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from drake_codesign.viz.flight_figures import _lyapunov_panel
+
+    figure, ax = plt.subplots()
+    t = np.linspace(0.0, 1.0, 5)
+    colors = {"uav1": "C0", "uav2": "C1"}
+    _lyapunov_panel(ax, t, {"uav1": 0.3 * np.ones(5), "uav2": np.full(5, np.nan)}, 1.0, colors)
+    assert ax.get_title().endswith("not measured (NaN)")
+    ax.clear()
+    _lyapunov_panel(ax, t, {"uav1": 0.3 * np.ones(5), "uav2": 0.5 * np.ones(5)}, 1.0, colors)
+    assert ax.get_title() == "V / eta: max 0.5 vs 1 (at the samples): inside the certified set"
+    plt.close(figure)
