@@ -39,6 +39,7 @@ from yaml.constructor import SafeConstructor
 
 from drake_codesign import stl
 from drake_codesign.errors import InputError
+from drake_codesign.stl.exact import check_windows
 
 _LOG = logging.getLogger(__name__)
 
@@ -203,9 +204,16 @@ def _compose(text: str, source: str) -> tuple[Any, dict[str, int]]:
         root = yaml.compose(text, Loader=yaml.SafeLoader)
     except RecursionError:
         raise InputError(source, "", "YAML nested too deeply") from None
+    except yaml.reader.ReaderError as error:  # a character YAML does not allow (NUL...)
+        line = text.count("\n", 0, error.position) + 1
+        raise InputError(
+            source,
+            f"line {line}",
+            f"not valid YAML: character #x{error.character:04x}: {error.reason}",
+        ) from None
     except yaml.YAMLError as error:
         mark = getattr(error, "problem_mark", None)
-        problem = getattr(error, "problem", None) or str(error)
+        problem = getattr(error, "problem", None) or str(error).splitlines()[0]
         where = f"line {mark.line + 1}" if mark is not None else ""
         raise InputError(source, where, f"not valid YAML: {problem}") from None
     lines: dict[str, int] = {}
@@ -224,21 +232,30 @@ def _compose(text: str, source: str) -> tuple[Any, dict[str, int]]:
                 return convert_collection(node, path)
             finally:
                 ancestors.discard(id(node))
+        return construct(node, path)
+
+    def construct(node: yaml.Node, path: str) -> Any:
+        """A scalar's value; a tag no safe loader knows (``!!python/...``) is one line."""
         try:
             return constructor.construct_object(node, deep=True)
         except yaml.YAMLError as error:
-            raise InputError(source, path, f"bad value: {error} (line {lines[path]})") from None
+            problem = getattr(error, "problem", None) or str(error).splitlines()[0]
+            line = node.start_mark.line + 1
+            raise InputError(
+                source, path or "top level", f"bad value: {problem} (line {line})"
+            ) from None
 
     def convert_collection(node: yaml.CollectionNode, path: str) -> Any:
         if isinstance(node, yaml.MappingNode):
             data: dict[str, Any] = {}
             for key_node, value_node in node.value:
-                key = constructor.construct_object(key_node, deep=True)
+                key = construct(key_node, path)
                 if not isinstance(key, str):
+                    shown = _describe(key) if isinstance(key, bool) else repr(key)
                     raise InputError(
                         source,
                         path or "top level",
-                        f"keys must be names, got {key!r} (line {key_node.start_mark.line + 1})",
+                        f"keys must be names, got {shown} (line {key_node.start_mark.line + 1})",
                     )
                 child = f"{path}.{key}" if path else key
                 if key in data:
@@ -326,7 +343,7 @@ def read_name_and_description(read: _Reader, top: dict, source: str) -> tuple[st
     checked; shared by mission and campaign files."""
     name = top.get("name", Path(source).stem)
     if not isinstance(name, str) or not name:
-        raise read.fail("name", "expected a non-empty text")
+        raise read.fail("name", f"expected a non-empty text, got {_describe(name)}")
     if name in (".", "..") or any(c in name for c in "/\\\0"):
         raise read.fail(
             "name",
@@ -346,6 +363,8 @@ def _join(path: str, key: str) -> str:
 def _describe(value: Any) -> str:
     if value is None:
         return "nothing"
+    if isinstance(value, bool):  # a bare yes/no/on/off/true/false: YAML 1.1's booleans
+        return f"{str(value).lower()} (YAML reads a bare yes, no, on, off as true/false: quote it)"
     if isinstance(value, dict):
         return "a mapping"
     if isinstance(value, list):
@@ -419,6 +438,10 @@ def mission_from_data(data: Any, source: str, lines: Mapping[str, int] | None = 
     stl.validate(spec, [d.name for d in drones], regions, source=f"{source}:spec")
     _warn_outside_workspace(read, regions, workspace, spec)
     planner = _read_planner(read, top.get("planner", {}))
+    try:  # the planner evaluates the spec at its sample period: every window needs a sample
+        check_windows(spec, planner.sample_period, source)
+    except InputError as error:
+        raise read.fail("spec", f"{error.what} (planner.sample_period)") from None
     if planner.spline == "min-snap" and limits.snap is None:
         limits = Limits(limits.velocity, limits.acceleration, limits.jerk, DEFAULT_MIN_SNAP_SNAP)
     horizon = _read_horizon(read, top, stl.horizon(spec))
@@ -697,6 +720,8 @@ def load_mission(name_or_path: str | Path) -> Mission:
         path, source = builtins[key], builtins[key].name
     else:
         path, source = Path(name_or_path), key
+        if path.is_dir():
+            raise InputError(key, "", "is a folder, expected a mission YAML file")
         if not path.is_file():
             raise InputError(
                 key, "", f"no such file or built-in mission (built-ins: {', '.join(builtins)})"

@@ -106,7 +106,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
 
     verify = commands.add_parser("verify", help="independent re-check of a certificate")
-    verify.add_argument("certificate", metavar="CERT", help="controller certificate JSON")
+    verify.add_argument(
+        "certificate", metavar="CERT", help="controller certificate JSON path or shipped name"
+    )
 
     plan = commands.add_parser("plan", help="plan trajectories with a robustness margin")
     plan.add_argument("mission", help="mission YAML path or built-in mission name")

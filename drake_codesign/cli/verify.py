@@ -5,8 +5,9 @@ then whether the certificate claims a proof (``notes.proof``: a proof for the tr
 dynamics of the named model) or was checked numerically only; progress goes to stderr.
 The proof is the file's claim: verify re-checks it by sampling and does not re-derive it
 (the SOS multipliers are not in the file), so its verdict says so.
-Exit codes: 0 every check passed, 1 a check failed, 2 the file is not a readable
-certificate.
+Exit codes: 0 every check passed, 1 a check failed or could not be evaluated (a file
+whose numbers overflow or make a matrix singular, or whose limits leave its inputs no room),
+2 the file is not a readable certificate. ``CERT`` is a file or a shipped name.
 """
 
 from __future__ import annotations
@@ -15,9 +16,13 @@ import argparse
 import logging
 import time
 
+import numpy as np
+
+from drake_codesign.cli.certificates import resolve_certificate
 from drake_codesign.control.certificate import Certificate
 from drake_codesign.control.modes import MODES
 from drake_codesign.control.verify import verify_certificate
+from drake_codesign.errors import InconsistentLimitsError
 
 EXIT_NOT_VERIFIED = 1
 VERIFIED_PROOF = "verified (no check refuted it; the file claims a proof, not re-derived here)"
@@ -64,17 +69,25 @@ def claim_line(certificate: Certificate) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """Verifies ``args.certificate`` and prints the report on stdout."""
-    certificate = Certificate.load(args.certificate)
+    _, certificate = resolve_certificate(args.certificate, "CERT")
     started = time.perf_counter()
 
     def progress(line: str) -> None:
         _LOG.info("verify: %s (%.0f s)", line, time.perf_counter() - started)
 
-    report = verify_certificate(certificate, source=args.certificate, progress=progress)
-    print(
+    header = (
         f"{args.certificate}: mode {certificate.mode}, delta {certificate.delta:.4g}, "
         f"delta_position {certificate.delta_position:.4g} m"
     )
+    try:
+        report = verify_certificate(certificate, source=args.certificate, progress=progress)
+    except (ArithmeticError, np.linalg.LinAlgError, InconsistentLimitsError) as error:
+        # Not a verdict on a sound certificate: its numbers broke the arithmetic of a check
+        # (e.g. an eta of 1e308), so no check can vouch for it.
+        print(header)
+        print(f"NOT VERIFIED (a check could not be evaluated: {type(error).__name__}: {error})")
+        return EXIT_NOT_VERIFIED
+    print(header)
     for line in report.lines():
         print(line)
     print(claim_line(certificate))

@@ -25,6 +25,7 @@ from drake_codesign.control.polynomial import (
     MaxOfPolynomials,
     SparsePolynomial,
     lyapunov_from_json,
+    polynomial_parts,
 )
 from drake_codesign.errors import InputError
 from drake_codesign.outputs import write_text_atomically
@@ -361,9 +362,14 @@ def certificate_from_json(data: Any, source: str) -> Certificate:
 
     def lyapunov(terms: Any) -> SparsePolynomial | MaxOfPolynomials:
         try:
-            return lyapunov_from_json(terms, len(variables))
+            V = lyapunov_from_json(terms, len(variables))
         except ValueError as error:
             raise InputError(source, "V", str(error)) from None
+        for k, part in enumerate(polynomial_parts(V)):
+            if not len(part.coefficients):
+                where = f"V.max[{k}]" if isinstance(V, MaxOfPolynomials) else "V"
+                raise InputError(source, where, "a polynomial with no terms (V = 0)")
+        return V
 
     def number(key: str, value: Any, minimum: float | None = None) -> float:
         if (
@@ -393,6 +399,15 @@ def certificate_from_json(data: Any, source: str) -> Certificate:
         for key in ("delta", "delta_position", "delta_velocity", "delta_attitude")
     }
     assumptions = _assumptions_from_json(data["assumptions"], source, number)
+    if MODES[mode].feeds_forward and assumptions.jerk is None:
+        # Without a jerk bound, check_covers would accept any plan's jerk while verify
+        # samples only jerk 0: the file would claim more than verify checks.
+        raise InputError(
+            source,
+            "assumptions.jerk",
+            f"missing: mode {mode} feeds the reference's jerk forward, its claim needs a "
+            "jerk bound",
+        )
     notes = data.get("notes", {})
     if not isinstance(notes, dict):
         raise InputError(source, "notes", "expected an object")

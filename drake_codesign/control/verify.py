@@ -463,12 +463,22 @@ def _optimize(problem: _Problem, boundary, derivative, options: VerifyOptions, s
     def negative_rate(x: np.ndarray) -> float:
         return float(negative_rates(x[None])[0])
 
+    # A zero bound (acceleration or jerk 0) fixes its variables: scipy's minimize then drops
+    # them from the points it hands ``workers`` (``fun`` gets them back from its wrapper).
+    fixed = np.array([low is not None and low == high for low, high in bounds])
+
     def batch_map(fun, xs) -> list[np.ndarray]:
         """scipy's ``workers``: the finite-difference points of one gradient, evaluated as
         one batch of ``negative_rates`` (what ``fun``, the wrapped ``negative_rate``, would
         give point by point; the points and their order are scipy's)."""
         rows = np.array(list(xs), dtype=float)
-        return [np.atleast_1d(value) for value in negative_rates(rows)] if len(rows) else []
+        if not len(rows):
+            return []
+        if rows.shape[1] < len(bounds):  # put the fixed variables (all 0) back
+            full = np.zeros((len(rows), len(bounds)))
+            full[:, ~fixed] = rows
+            rows = full
+        return [np.atleast_1d(value) for value in negative_rates(rows)]
 
     found_points, found_values = [], []
     worst = np.argsort(derivative)[len(derivative) - options.n_optimized :]

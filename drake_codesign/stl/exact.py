@@ -92,6 +92,13 @@ def _intervals(phi: Formula) -> frozenset[tuple[float, float]]:
     return frozenset(found)
 
 
+def check_windows(phi: Formula, sample_period: float, source: str = "trace") -> None:
+    """Raises InputError (naming ``source``) when an interval of ``phi`` holds no sample
+    at ``sample_period`` (s), e.g. [0.01, 0.02] at 0.05 s."""
+    for a, b in sorted(_intervals(phi)):
+        window_offsets(a, b, sample_period, source)
+
+
 def check_inputs(
     phi: Formula,
     states: np.ndarray,
@@ -112,8 +119,7 @@ def check_inputs(
         raise ValueError("states has no samples")
     if not sample_period > 0:
         raise ValueError(f"sample_period must be > 0, got {sample_period}")
-    for a, b in _intervals(phi):
-        window_offsets(a, b, sample_period, source)  # raises for a window between samples
+    check_windows(phi, sample_period, source)  # raises for a window between samples
     drones, regions_named, self_distance, reads = _names(phi)
     if self_distance or not drones <= set(drone_names) or not regions_named <= set(regions):
         validate(phi, drone_names, regions)  # raises, naming the first bad atom
