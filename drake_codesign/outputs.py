@@ -85,9 +85,16 @@ def check_output_file(path: str | os.PathLike[str], option: str) -> None:
 
 
 def check_not_a_file(target: str | os.PathLike[str]) -> None:
-    """Raises InputError when the output folder ``target`` exists and is not a folder."""
-    if Path(target).exists() and not Path(target).is_dir():
+    """Raises InputError when the output folder ``target`` exists and is not a folder, or
+    lies below a file (``--out notes.txt/run``)."""
+    target = Path(target)
+    if target.exists() and not target.is_dir():
         raise InputError(str(target), "", "output path exists and is not a folder")
+    for parent in target.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise InputError(str(target), "", f"{str(parent)!r} is a file, not a folder")
+            return
 
 
 def check_owned(target: Path, owned: Callable[[str], bool]) -> None:
@@ -142,8 +149,8 @@ def staged_output(target: Path, owned: Callable[[str], bool] | None = None) -> I
     """
     target = Path(target)
     try:
-        target.parent.mkdir(parents=True, exist_ok=True)
         check_not_a_file(target)
+        target.parent.mkdir(parents=True, exist_ok=True)
         if owned is not None:
             check_owned(target, owned)
         staging = Path(tempfile.mkdtemp(prefix=f".{target.name}.partial-", dir=target.parent))

@@ -185,11 +185,33 @@ def _no_drake_info(record: logging.LogRecord) -> bool:
     return not (from_drake and record.levelno < logging.WARNING)
 
 
+_PATH_ARGUMENTS = {
+    "mission": "MISSION",
+    "certificate": "CERT",
+    "file": "FILE",
+    "out": "--out",
+    "controller": "--controller",
+    "config": "--config",
+    "trace": "--trace",
+    "scheduler": "--scheduler",
+}
+"""Arguments naming a file, folder, certificate or address (dest -> as the user typed it)."""
+
+
+def _refuse_empty(args: argparse.Namespace) -> None:
+    """Raises InputError for an empty file, folder or name argument (``--out ""`` would
+    otherwise mean the default folder, ``verify ""`` the current folder)."""
+    for dest, option in _PATH_ARGUMENTS.items():
+        if getattr(args, dest, None) == "":
+            raise InputError(option, "", "empty, expected a path or a name")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the console script; returns the exit code."""
     try:
         args = build_parser().parse_args(argv)
         args.quiet = getattr(args, "quiet", False)
+        _refuse_empty(args)
         configure_logging(quiet=args.quiet)
         command = importlib.import_module(f"drake_codesign.cli.{args.command}")
         code = command.run(args)
@@ -211,7 +233,27 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("error: interrupted", file=sys.stderr)
         code = 130
+    except Exception as error:
+        if not _interrupted(error):
+            raise
+        print("error: interrupted", file=sys.stderr)
+        code = 130
     return code
+
+
+def _interrupted(error: BaseException) -> bool:
+    """True for an exception a Ctrl-C turned into another: an import cut short ("ImportError:
+    initialization failed", caused by the KeyboardInterrupt) or a Python callback of Drake's
+    (SNOPT's cost) whose KeyboardInterrupt pydrake re-raises as a RuntimeError naming it."""
+    seen: set[int] = set()
+    while error is not None and id(error) not in seen:
+        seen.add(id(error))
+        if isinstance(error, KeyboardInterrupt):
+            return True
+        if isinstance(error, RuntimeError) and str(error).count("KeyboardInterrupt"):
+            return True
+        error = error.__cause__ or error.__context__
+    return False
 
 
 if __name__ == "__main__":
