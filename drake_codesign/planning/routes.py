@@ -98,6 +98,24 @@ def polyline_hits(points: np.ndarray, boxes: Sequence[KeepOut]) -> bool:
     )
 
 
+def _grid_spacing(extent: np.ndarray, live: np.ndarray) -> float:
+    """The cell size (m) giving about MAX_CELLS cells over the ``live`` axes of ``extent``.
+
+    An axis thinner than the cell gets two grid points whatever the spacing, so it is left
+    out of the volume (else a 1 um thin workspace made the other axes' cells 1e3 times too
+    small: billions of cells); with no such axis this is (volume / MAX_CELLS)^(1/dims).
+    """
+    wide = live.copy()
+    while wide.any():
+        dims = int(np.count_nonzero(wide))
+        spacing = (float(np.prod(extent[wide])) / MAX_CELLS) ** (1.0 / dims)
+        thin = wide & (extent < spacing)
+        if not thin.any():
+            return spacing
+        wide &= ~thin
+    return 1.0
+
+
 class RouteMap:
     """Grid graph of a workspace for shortest routes around keep-out boxes.
 
@@ -110,9 +128,7 @@ class RouteMap:
         self.upper = np.asarray(upper, dtype=float)
         extent = self.upper - self.lower
         live = extent > 1e-9
-        dims = int(np.count_nonzero(live))
-        volume = float(np.prod(extent[live])) if dims else 0.0
-        self.spacing = (volume / MAX_CELLS) ** (1.0 / dims) if dims else 1.0
+        self.spacing = _grid_spacing(extent, live)
         self.shape = tuple(
             int(max(1, math.ceil(e / self.spacing))) + 1 if ok else 1
             for e, ok in zip(extent, live, strict=True)
