@@ -90,13 +90,20 @@ def fly_share(
 ) -> FlownShare:  # fmt: skip
     """Initializes and advances every (fleet, simulator) pair through ``instants`` (s) in
     lockstep, checking for a diverged UAV at each (and stopping there); ``progress(t)`` after
-    each instant passed."""
+    each instant passed. A UAV pitching through 90 degrees, where Drake's roll-pitch-yaw
+    rates are singular (its "gimbal-lock" RuntimeError), stops the share there too."""
     for _, simulator in groups:
         simulator.Initialize()
     stopped_at = math.nan
     for t in instants:
-        for _, simulator in groups:
-            simulator.AdvanceTo(t)
+        try:
+            for _, simulator in groups:
+                simulator.AdvanceTo(t)
+        except RuntimeError as error:  # pitch through +-90 deg between two checks: a flip
+            if "gimbal-lock" not in str(error):
+                raise
+            stopped_at = t
+            break
         if any(_diverged_now(fleet, sim.get_context(), max_tilt) for fleet, sim in groups):
             stopped_at = t
             break

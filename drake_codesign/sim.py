@@ -467,6 +467,10 @@ def simulate(
     until = None if math.isnan(stopped_at) else stopped_at
     for group in flown:  # the first UAV in mission order with a bad sample, as in one Diagram
         _check_divergence(group, until)
+    if until is not None:  # stopped, yet no logged sample shows it: flipped within a step
+        raise SimulationDiverged(
+            _most_tilted(flown), until, "pitch reached 90 degrees (the UAV flipped)"
+        )
     wall_time = time.perf_counter() - started
     cpu_time = time.process_time() - cpu_started + children_cpu
     log.debug("simulated %d UAVs for %.1f s in %.2f s", len(names), duration, wall_time)
@@ -490,6 +494,17 @@ def _set_initial_states(fleet: Fleet, mission, context) -> None:
             set_rigid_body_state(plant, context, state[:])
         else:
             plant.GetMyMutableContextFromRoot(context).SetContinuousState(state[:])
+
+
+def _most_tilted(flown: list[FlownGroup]) -> str:
+    """The UAV whose last logged roll or pitch is the largest (rad)."""
+    tilts = {
+        name: float(np.nan_to_num(np.abs(logged["state8"][6:8, -1]), nan=np.inf).max())
+        for group in flown
+        for name, logged in group.logs.items()
+        if logged["state8"].shape[1]
+    }
+    return max(tilts, key=tilts.get) if tilts else "a UAV"
 
 
 def _check_divergence(group: FlownGroup, until: float | None) -> None:

@@ -270,3 +270,26 @@ def test_a_thin_or_huge_workspace_keeps_the_route_grid_small(lower, upper):
 
     grid = RouteMap(np.array(lower, dtype=float), np.array(upper, dtype=float))
     assert len(grid.centres) <= 8 * MAX_CELLS  # 2 points on each thin axis
+
+
+def test_a_certificate_without_mode_or_with_renamed_variables_is_refused(tmp_path, capsys):
+    """No ``mode`` means the paper's: an improved file without it was a traceback in ``run``
+    (an IndexError in the controller), as was a renamed variable."""
+    path = _certificate(tmp_path, "improved-map0-calm", _set("mode", _DELETE))
+    line = _error(capsys, ["run", "fbl-reach-avoid", "--controller", path])
+    assert line.startswith(f"error: {path}:variables: mode paper (no 'mode' key: the paper's)")
+    path = _certificate(tmp_path, "flat-map0", _set("variables.0", "x"))
+    line = _error(capsys, ["run", "fbl-reach-avoid", "--controller", path])
+    assert line.startswith(f"error: {path}:variables: mode flat expects e1, e2")
+
+
+def test_a_uav_flipping_through_gimbal_lock_fails_the_chain(tmp_path, capsys):
+    """A controller gain of 1e308 flips the UAV: was Drake's gimbal-lock RuntimeError, a
+    traceback; now exit 4 naming the UAV, and nothing written."""
+    path = _certificate(tmp_path, "improved-map0-calm", _set("controller.u_y.0.1", 1e308))
+    out = tmp_path / "out"
+    assert main(["-q", "run", "fbl-reach-avoid", "--no-html", "--controller", path,
+                 "--out", str(out)]) == 4  # fmt: skip
+    err = capsys.readouterr().err
+    assert "simulation:uav1 at t=" in err and "flipped" in err and err.count("\n") == 1
+    assert not out.exists()

@@ -353,6 +353,13 @@ def certificate_from_json(data: Any, source: str) -> Certificate:
         raise InputError(source, "variables", "expected a non-empty list of names")
     if len(set(variables)) != len(variables):
         raise InputError(source, "variables", "names must be unique")
+    if tuple(variables) != MODES[mode].variables:  # else run reads columns that are not there
+        implied = "" if "mode" in data else " (no 'mode' key: the paper's)"
+        raise InputError(
+            source,
+            "variables",
+            f"mode {mode}{implied} expects {', '.join(MODES[mode].variables)}",
+        )
 
     def polynomial(key: str, terms: Any) -> SparsePolynomial:
         try:
