@@ -112,6 +112,11 @@ def test_a_preset_of_another_mode_is_refused(tmp_path):
         ("preset: nope\n", "preset"),
         ("angle_limit: -1\n", "angle_limit"),
         ("colour: red\n", "colour"),
+        # were TypeError tracebacks (a list or mapping looked up in the presets or modes)
+        ("preset: [paper]\n", "preset"),
+        ("preset: {a: 1}\n", "preset"),
+        ("mode: [flat]\n", "mode"),
+        ("mode: {a: 1}\n", "mode"),
     ],
 )
 def test_bad_settings_are_one_line_errors(tmp_path, capsys, text, where):
@@ -123,6 +128,14 @@ def test_bad_settings_are_one_line_errors(tmp_path, capsys, text, where):
     assert not (tmp_path / "c.json").exists()
     with pytest.raises(InputError, match=where):
         load_settings(config)
+
+
+def test_settings_that_are_not_utf8_are_one_line(tmp_path, capsys):
+    """Was a UnicodeDecodeError traceback."""
+    config = tmp_path / "settings.yaml"
+    config.write_bytes(b"mode: \xff\xfe\n")
+    assert main(["synthesize", "--config", str(config), "--out", str(tmp_path / "c.json")]) == 2
+    assert capsys.readouterr().err == f"error: {config}:byte 6: not UTF-8 text\n"
 
 
 @pytest.mark.parametrize("model", ["axes"])

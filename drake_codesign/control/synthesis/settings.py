@@ -351,9 +351,11 @@ def load_settings(path: str | Path | None) -> SynthesisSettings:
         return PRESETS["paper"]
     source = str(path)
     try:
-        text = Path(path).read_text()
+        text = Path(path).read_text(encoding="utf-8")
     except OSError as error:
         raise InputError(source, "", f"cannot read settings: {error.strerror}") from None
+    except UnicodeDecodeError as error:
+        raise InputError(source, f"byte {error.start}", "not UTF-8 text") from None
     try:
         data = json.loads(text) if source.endswith(".json") else yaml.safe_load(text)
     except (json.JSONDecodeError, yaml.YAMLError) as error:
@@ -376,7 +378,7 @@ def settings_from_mapping(data: dict[str, Any], source: str) -> SynthesisSetting
     else:
         preset = current_name(data.pop("preset", "paper"))
     data.pop("preset", None)
-    if preset not in PRESETS:
+    if not isinstance(preset, str) or preset not in PRESETS:
         raise InputError(source, "preset", f"expected one of {sorted(PRESETS)}, got {preset!r}")
     if mode in MODES and PRESETS[preset].mode != mode:
         raise InputError(
@@ -404,7 +406,7 @@ def settings_from_mapping(data: dict[str, Any], source: str) -> SynthesisSetting
 
 def _validated(key: str, value: Any, source: str) -> Any:
     if key == "mode":
-        if value not in MODES:
+        if not isinstance(value, str) or value not in MODES:
             raise InputError(source, key, f"expected one of {MODE_NAMES}, got {value!r}")
         return value
     if key == "model" and isinstance(value, str) and value in REMOVED_MODELS:
