@@ -293,3 +293,16 @@ def test_a_uav_flipping_through_gimbal_lock_fails_the_chain(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "simulation:uav1 at t=" in err and "flipped" in err and err.count("\n") == 1
     assert not out.exists()
+
+
+def test_a_robustness_that_overflows_is_refused_not_printed_as_infinity(tmp_path, capsys):
+    """Was ``{"robustness": Infinity, ...}`` (not JSON) after a RuntimeWarning, exit 0."""
+    rows = "".join(f"{k * 0.5},{(-1) ** k * 1e308},0,1,1,1,1\n" for k in range(20))
+    trace = tmp_path / "big.csv"
+    trace.write_text("t,uav1.x,uav1.y,uav1.z,uav2.x,uav2.y,uav2.z\n" + rows)
+    spec = "always[0,8] dist(uav1, uav2) >= -1e308"
+    argv = ["check", "--mission", "reach-avoid", "--trace", str(trace), "--spec", spec, "--json"]
+    line = _error(capsys, argv)
+    assert line == f"error: {trace}: the robustness overflows a float: its values (or the " + (
+        "spec's thresholds) are too large"
+    )

@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
+
+import numpy as np
 
 from drake_codesign import stl
 from drake_codesign.errors import InputError
@@ -38,15 +41,23 @@ def run(args: argparse.Namespace) -> int:
                     args.trace, "line 1", f"no columns for drone {drone}, which the spec uses"
                 )
     horizon = stl.horizon(spec)
-    value = stl.robustness(
-        spec,
-        trace.states,
-        trace.drone_names,
-        mission.regions,
-        trace.sample_period,
-        source=args.trace,
-    )
-    weakest = _weakest_parts(spec, trace, mission, args.trace)
+    with np.errstate(over="ignore", invalid="ignore"):  # refused below when not finite
+        value = stl.robustness(
+            spec,
+            trace.states,
+            trace.drone_names,
+            mission.regions,
+            trace.sample_period,
+            source=args.trace,
+        )
+        weakest = _weakest_parts(spec, trace, mission, args.trace)
+    if not all(math.isfinite(v) for v in [value, *(v for v, _ in weakest)]):
+        # e.g. positions of 1e308 m against a threshold of -1e308: --json would print the
+        # invalid token Infinity, and no verdict on a trace like this means anything
+        raise InputError(
+            args.trace, "", "the robustness overflows a float: its values (or the spec's "
+            "thresholds) are too large",
+        )  # fmt: skip
     code = 0 if value > 0 else EXIT_VIOLATED
     if args.json:
         parts = [{"robustness": v, "part": str(part)} for v, part in weakest]
