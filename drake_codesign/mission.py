@@ -438,10 +438,6 @@ def mission_from_data(data: Any, source: str, lines: Mapping[str, int] | None = 
     stl.validate(spec, [d.name for d in drones], regions, source=f"{source}:spec")
     _warn_outside_workspace(read, regions, workspace, spec)
     planner = _read_planner(read, top.get("planner", {}))
-    try:  # the planner evaluates the spec at its sample period: every window needs a sample
-        check_windows(spec, planner.sample_period, source)
-    except InputError as error:
-        raise read.fail("spec", f"{error.what} (planner.sample_period)") from None
     if planner.spline == "min-snap" and limits.snap is None:
         limits = Limits(limits.velocity, limits.acceleration, limits.jerk, DEFAULT_MIN_SNAP_SNAP)
     horizon = _read_horizon(read, top, stl.horizon(spec))
@@ -451,6 +447,12 @@ def mission_from_data(data: Any, source: str, lines: Mapping[str, int] | None = 
             f"{horizon:g} s at a sample period of {planner.sample_period:g} s is more than "
             f"{MAX_SAMPLES} samples",
         )
+    # The planner evaluates the spec at its sample period: every window needs a sample
+    # (checked after the sample cap, which keeps every window end / period finite).
+    try:
+        check_windows(spec, planner.sample_period, source)
+    except InputError as error:
+        raise read.fail("spec", f"{error.what} (planner.sample_period)") from None
     return Mission(
         name=name,
         drones=drones,

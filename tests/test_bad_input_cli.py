@@ -306,3 +306,13 @@ def test_a_robustness_that_overflows_is_refused_not_printed_as_infinity(tmp_path
     assert line == f"error: {trace}: the robustness overflows a float: its values (or the " + (
         "spec's thresholds) are too large"
     )
+
+
+def test_a_window_end_beyond_the_sample_cap_is_the_cap_error_not_an_overflow(tmp_path, capsys):
+    """The off-grid window check divides window ends by the sample period: before the
+    sample cap, a 1e308 s window was an OverflowError traceback."""
+    path = tmp_path / "m.yaml"
+    path.write_text(_edit("eventually[0,3]", "eventually[0,1e308]"))
+    line = _error(capsys, ["check", "--mission", str(path), "--trace", TRACE])
+    assert line.endswith("m.yaml:spec: 1e+308 s at a sample period of 0.05 s is more than "
+                         "1000000 samples (line 6)")  # fmt: skip
