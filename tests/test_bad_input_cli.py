@@ -283,13 +283,19 @@ def test_a_certificate_without_mode_or_with_renamed_variables_is_refused(tmp_pat
     assert line.startswith(f"error: {path}:variables: mode flat expects e1, e2")
 
 
-def test_a_uav_flipping_through_gimbal_lock_fails_the_chain(tmp_path, capsys):
+def test_a_uav_flipping_through_gimbal_lock_fails_the_chain(tmp_path, capsys, monkeypatch):
     """A controller gain of 1e308 flips the UAV: was Drake's gimbal-lock RuntimeError, a
-    traceback; now exit 4 naming the UAV, and nothing written."""
+    traceback; now exit 4 naming the UAV, and nothing written. ``run`` refuses such a file
+    before planning (verify's checks cannot be evaluated on it: exit 2, one line); the flip
+    path is exercised with that re-check bypassed."""
     path = _certificate(tmp_path, "improved-map0-calm", _set("controller.u_y.0.1", 1e308))
     out = tmp_path / "out"
-    assert main(["-q", "run", "fbl-reach-avoid", "--no-html", "--controller", path,
-                 "--out", str(out)]) == 4  # fmt: skip
+    argv = ["-q", "run", "fbl-reach-avoid", "--no-html", "--controller", path, "--out", str(out)]
+    line = _error(capsys, argv)
+    assert line.startswith(f"error: {path}: a verify check could not be evaluated")
+    assert not out.exists()
+    monkeypatch.setattr("drake_codesign.cli.run.refuse_refuted", lambda *args: None)
+    assert main(argv) == 4
     err = capsys.readouterr().err
     assert "simulation:uav1 at t=" in err and "flipped" in err and err.count("\n") == 1
     assert not out.exists()

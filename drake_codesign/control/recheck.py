@@ -15,8 +15,10 @@ from __future__ import annotations
 import logging
 import time
 
+import numpy as np
+
 from drake_codesign.control.certificate import Certificate, shipped_certificates
-from drake_codesign.errors import InputError
+from drake_codesign.errors import InconsistentLimitsError, InputError
 
 log = logging.getLogger(__name__)
 
@@ -38,7 +40,9 @@ def refuse_refuted(certificate: Certificate, source: str) -> None:
     Raises:
         InputError: (``source``, the first failed check's name) a check of
             :func:`~drake_codesign.control.verify.verify_certificate` failed: the file's claim
-            is refuted (``drake-codesign verify FILE`` prints every check).
+            is refuted (``drake-codesign verify FILE`` prints every check), or a check
+            could not be evaluated on its numbers (e.g. a gain of 1e308): nothing vouches
+            for the file then either.
     """
     if is_shipped(certificate):
         return
@@ -46,7 +50,15 @@ def refuse_refuted(certificate: Certificate, source: str) -> None:
 
     started = time.perf_counter()
     log.debug("%s is not a shipped certificate: re-checking it with verify", source)
-    report = verify_certificate(certificate, source=source)
+    try:
+        report = verify_certificate(certificate, source=source)
+    except (ArithmeticError, np.linalg.LinAlgError, InconsistentLimitsError) as error:
+        raise InputError(
+            source,
+            "",
+            f"a verify check could not be evaluated on the certificate's numbers "
+            f"({type(error).__name__}: {error}); drake-codesign verify {source} shows which",
+        ) from None
     failed = [check for check in report.checks if not check.passed]
     if failed:
         raise InputError(
