@@ -6,7 +6,9 @@ and times ``Simulator.AdvanceTo`` alone, in this process's CPU time (on a shared
 steadier than wall time), median of --repeats runs interleaved so that every variant sees
 the same load, and gives each variant's time over the unchanged flight's:
 
-- ``base``: the flight as :func:`drake_codesign.sim.simulate` flies it.
+- ``base``: the flight as :func:`drake_codesign.sim.simulate` flies it with the compiled law
+  (``law="compiled"``; numba's fixed cost is paid before the first timed run).
+- ``python-law``: the flight computer samples the Python law instead (the same flight).
 - ``free-law``: every FlightComputer sample is a Python callback that returns at once (the
   held command and rotor speeds stay as they are): what the flight stack's arithmetic costs,
   hence the most a faster law (numba, C++) could save; the Drake callback remains.
@@ -56,14 +58,14 @@ def _advance_cpu_s(mission, plan, certificate, winds, duration: float, variant: 
     patches = []
     if variant == "free-law":
         patches.append(mock.patch.object(FlightComputer, "_sample", _return_at_once))
+        patches.append(mock.patch.object(FlightComputer, "_compiled_sample", _return_at_once))
     if variant == "no-logs":
         patches.append(mock.patch.object(diagram, "LOGGED_PORTS", ("command",)))
     for patch in patches:
         patch.start()
     try:
-        fleet = make_fleet_diagram(
-            plan, FlightStack(certificate), 0.01, None if variant == "calm" else winds
-        )
+        stack = FlightStack(certificate, compiled_law=variant != "python-law")
+        fleet = make_fleet_diagram(plan, stack, 0.01, None if variant == "calm" else winds)
     finally:
         for patch in reversed(patches):
             patch.stop()
@@ -96,13 +98,13 @@ def main() -> None:
         name, certificate = select_certificate(
             fbl_reach_avoid(2).limits, PlanFacts(spline="min-jerk")
         )
-    variants = ["base", "free-law", "no-logs"] + (["calm"] if args.wind > 0 else [])
+    variants = ["base", "python-law", "free-law", "no-logs"] + (["calm"] if args.wind > 0 else [])
     tour = np.array([[0, 0, 0], [0.6, 0, 0], [0.6, 0.6, -0.3], [0, 0.6, -0.3]])
     n_segments = int(np.ceil(args.duration / 2.0))
     print(f"controller {name} ({certificate.mode}), full model, {args.duration:g} s, wind "
           f"{args.wind:g} m/s^2, CPU time of AdvanceTo, median of {args.repeats}")  # fmt: skip
     print(f"{'UAVs':>5}{'base cpu s':>12}{'us/UAV-step':>13}"
-          + "".join(f"{v + '/base':>15}" for v in variants[1:]))  # fmt: skip
+          + "".join(f"{v + '/base':>17}" for v in variants[1:]))  # fmt: skip
     for size in args.sizes:
         mission = fbl_reach_avoid(size)
         plan = {
@@ -115,6 +117,7 @@ def main() -> None:
         if args.wind > 0:
             winds = random_winds(mission.drone_names, WindSettings(args.wind, 1), args.duration)
         cpu = {variant: [] for variant in variants}
+        _advance_cpu_s(mission, plan, certificate, winds, 0.02, "base")  # numba's fixed cost
         for _ in range(args.repeats):
             for variant in variants:
                 cpu[variant].append(
@@ -123,7 +126,7 @@ def main() -> None:
         base = statistics.median(cpu["base"])
         steps = size * args.duration / 0.01
         row = f"{size:>5}{base:>12.3f}{1e6 * base / steps:>13.1f}"
-        row += "".join(f"{statistics.median(cpu[v]) / base:>15.2f}" for v in variants[1:])
+        row += "".join(f"{statistics.median(cpu[v]) / base:>17.2f}" for v in variants[1:])
         print(row)
 
 

@@ -45,12 +45,13 @@ from __future__ import annotations
 
 import argparse
 import statistics
+import time
 
 import numpy as np
 
 from drake_codesign.control.certificate import Certificate, PlanFacts, select_certificate
 from drake_codesign.mission import fbl_reach_avoid
-from drake_codesign.sim import simulate
+from drake_codesign.sim import LAWS, simulate
 from drake_codesign.systems.reference import rest_to_rest_min_jerk
 
 
@@ -73,6 +74,11 @@ def main() -> None:
         help="also fly each fleet in this many processes (simulate(workers=N)): last column",
     )  # fmt: skip
     parser.add_argument(
+        "--law", choices=LAWS, default="compiled",
+        help="the flight computer's law (simulate's law; default compiled: numba's fixed cost "
+        "per process is paid by a short flight before the timed ones and printed)",
+    )  # fmt: skip
+    parser.add_argument(
         "--no-baseline", dest="baseline", action="store_false",
         help="do not fly the old configuration (Python plant) for the new/old column",
     )  # fmt: skip
@@ -88,8 +94,16 @@ def main() -> None:
     segment = 2.0
     n_segments = int(np.ceil(args.duration / segment))
     tour = np.array([[0, 0, 0], [0.6, 0, 0], [0.6, 0.6, -0.3], [0, 0.6, -0.3]])
-    print(f"controller {name} ({certificate.mode}), {args.duration:g} s, wind {args.wind:g} "
-          f"m/s^2, median of {args.repeats}")  # fmt: skip
+    law = f"{args.law} law"
+    if args.law == "compiled" and "full" in args.models:  # numba: import, compile or load
+        mission = fbl_reach_avoid(1)
+        drone = mission.drones[0]
+        short = {drone.name: rest_to_rest_min_jerk(drone.start + tour[:2], segment)}
+        started = time.perf_counter()
+        simulate(mission, short, certificate, args.wind, seed=1, duration=0.1, law="compiled")
+        law += f" (a first 0.1 s flight, untimed below: {time.perf_counter() - started:.2f} s)"
+    print(f"controller {name} ({certificate.mode}), {law}, {args.duration:g} s, wind "
+          f"{args.wind:g} m/s^2, median of {args.repeats}")  # fmt: skip
     print(f"{'model':<7}{'UAVs':>5}{'wall s':>9}{'x real time':>13}{'(cpu)':>7}{'vs 1 full':>11}"
           + (f"{'old x rt':>10}{'new/old':>9}{'(cpu)':>7}" if args.baseline else "")
           + (f"{'groups/one':>12}{'(cpu)':>7}" if args.one_diagram else "")
@@ -118,7 +132,7 @@ def main() -> None:
                 for variant, options in variants.items():
                     flown = simulate(
                         mission, plan, certificate, args.wind, seed=1, model=model,
-                        duration=args.duration, **options,
+                        duration=args.duration, law=args.law, **options,
                     )  # fmt: skip
                     walls[variant].append(flown.wall_time_s)
                     cpus[variant].append(flown.cpu_time_s)

@@ -95,6 +95,8 @@ class RunOptions:
             (:class:`drake_codesign.systems.parameters.ControlTiming`).
         attitude_gains: the rotor-level stack's rate loop
             (:class:`drake_codesign.systems.parameters.AttitudeLoopGains`); None: defaults.
+        law: how the flight computer samples its law (:data:`drake_codesign.sim.LAWS`): the
+            same flight either way, only its speed differs.
     """
 
     wind: float = 0.0
@@ -103,6 +105,7 @@ class RunOptions:
     model: str = "full"
     control_period: float | None = None
     attitude_gains: Any = None
+    law: str = "auto"
 
 
 @dataclass(frozen=True)
@@ -548,6 +551,7 @@ def fly_and_check(
         gains=options.attitude_gains,
         progress=progress,
         certificate_source=certificate_name,
+        law=options.law,
     )
     simulation_s = time.perf_counter() - started
     simulated, sampled = (

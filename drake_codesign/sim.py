@@ -72,6 +72,7 @@ from __future__ import annotations
 
 import logging
 import math
+import sys
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
@@ -114,6 +115,22 @@ _PARAMETER_TOLERANCE = 1e-9
 _STRIDE_TOLERANCE = 1e-6
 _TIME_TOLERANCE = 1e-9
 """s: a logged sample time at most this after a divergence check's instant is at it."""
+
+LAWS = ("auto", "compiled", "python")
+"""How :func:`simulate`'s flight computers sample their law (its ``law``)."""
+
+COMPILED_LAW_MIN_STEPS = 100_000
+"""UAV-steps (UAVs x inner samples) from which ``law="auto"`` flies the compiled law."""
+
+
+def compiled_law_pays(n_uavs: int, duration: float, timing: ControlTiming) -> bool:
+    """Whether ``law="auto"`` flies the compiled law: the flight is long enough
+    (:data:`COMPILED_LAW_MIN_STEPS`) to win back numba's fixed cost per process, or this
+    process has paid it already (numba imported, by an earlier compiled flight or anyone).
+    """
+    steps = n_uavs * duration / timing.attitude_period
+    return steps >= COMPILED_LAW_MIN_STEPS or "numba" in sys.modules
+
 
 FLEET_GROUP_SIZE = 1
 """UAVs per Diagram: a fleet flies as groups of this many closed loops (by default every UAV
@@ -375,6 +392,7 @@ def simulate(
     rigid_body: str = "drake",
     group_size: int = FLEET_GROUP_SIZE,
     workers: int = 1,
+    law: str = "auto",
 ) -> SimulationResult:
     """Flies every UAV of ``mission`` along its planned trajectory with the certificate controller.
 
@@ -403,6 +421,10 @@ def simulate(
             one, or more, this one and forked children (POSIX), each a share of the groups;
             the flight does not depend on it, only its wall time (on idle cores). Keep 1
             where the cores are busy already (a campaign's workers).
+        law: full model: how the flight computer samples its law (:data:`LAWS`): ``"python"``,
+            ``"compiled"`` (:mod:`drake_codesign.systems.compiled_law`) or ``"auto"``
+            (:func:`compiled_law_pays`); the flight does not depend on it (the same floats),
+            only its speed.
 
     Raises:
         InputError: a certificate for other UAV parameters, a missing, non-finite or
@@ -434,8 +456,13 @@ def simulate(
         check_position_trajectory(trajectories[name], duration, "plan", f"trajectories.{name}")
     wind_settings = WindSettings(bound=float(wind), seed=seed)
     winds = random_winds(names, wind_settings, duration) if wind > 0 else None
+    if law not in LAWS:
+        raise ValueError(f"law must be one of {', '.join(LAWS)}, got {law!r}")
+    compiled = law == "compiled" or (
+        law == "auto" and compiled_law_pays(len(names), duration, timing)
+    )
     stack = FlightStack(
-        certificate, model, parameters, gains or AttitudeLoopGains(), timing, rigid_body
+        certificate, model, parameters, gains or AttitudeLoopGains(), timing, rigid_body, compiled
     )
     period = log_period(sample_period, timing)
     stride = int(round(sample_period / period))

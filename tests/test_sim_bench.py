@@ -44,7 +44,8 @@ def test_ablate_sim_prints_a_ratio_per_variant(tmp_path):
         capture_output=True, text=True, timeout=120, check=True,
     )  # fmt: skip
     lines = completed.stdout.splitlines()
-    assert lines[1].split()[-3:] == ["free-law/base", "no-logs/base", "calm/base"]
+    assert lines[1].split()[-4:] == ["python-law/base", "free-law/base", "no-logs/base",
+                                     "calm/base"]  # fmt: skip
     rows = [line.split() for line in lines[2:]]
     assert [row[0] for row in rows] == ["1", "2"]
-    assert all(len(row) == 6 and all(float(v) > 0 for v in row[1:]) for row in rows)
+    assert all(len(row) == 7 and all(float(v) > 0 for v in row[1:]) for row in rows)

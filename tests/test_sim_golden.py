@@ -66,9 +66,10 @@ FLIGHTS = {
 }
 
 
-def fly(flight: GoldenFlight) -> dict[str, np.ndarray]:
+def fly(flight: GoldenFlight, law: str = "python") -> dict[str, np.ndarray]:
     """The flight's recorded arrays: trace states (drones, n, 9), extra columns (n,) by name,
-    commands (n, 3) and counters (per drone, in mission order)."""
+    commands (n, 3) and counters (per drone, in mission order), flown with the flight
+    computer's ``law`` (simulate's)."""
     mission = fbl_reach_avoid(flight.uavs)
     certificate = Certificate.load(shipped_certificates()[flight.certificate])
     tour = np.array([[0, 0, 0], [0.6, 0, 0], [0.6, 0.6, -0.3], [0, 0.6, -0.3]])
@@ -80,7 +81,7 @@ def fly(flight: GoldenFlight) -> dict[str, np.ndarray]:
     timing = ControlTiming(tracking_period=flight.tracking_period)
     result = simulate(
         mission, plan, certificate, flight.wind, seed=7, model=flight.model,
-        duration=DURATION, timing=timing,
+        duration=DURATION, timing=timing, law=law,
     )  # fmt: skip
     names = mission.drone_names
     arrays = {"states": result.trace.states}
@@ -97,9 +98,10 @@ def golden() -> dict[str, np.ndarray]:
         return {key: data[key] for key in data.files}
 
 
+@pytest.mark.parametrize("law", ["python", "compiled"])
 @pytest.mark.parametrize("flight", list(FLIGHTS))
-def test_flight_reproduces_the_recorded_one(golden, flight):
-    flown = fly(FLIGHTS[flight])
+def test_flight_reproduces_the_recorded_one(golden, flight, law):
+    flown = fly(FLIGHTS[flight], law)
     recorded = {key.split("/", 1)[1]: value for key, value in golden.items()
                 if key.startswith(f"{flight}/")}  # fmt: skip
     assert set(flown) == set(recorded)

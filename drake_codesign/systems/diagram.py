@@ -83,6 +83,9 @@ class FlightStack:
         gains: attitude-loop gains (full model only).
         timing: sample periods of the controller and the attitude loop.
         rigid_body: full model only: the plant's implementation, one of :data:`RIGID_BODIES`.
+        compiled_law: full model only: the flight computer samples the law with the compiled
+            kernels (:mod:`~drake_codesign.systems.compiled_law`; the same floats as the Python
+            law, faster per sample, after a fixed cost per process); False: the Python law.
     """
 
     certificate: Certificate
@@ -91,6 +94,7 @@ class FlightStack:
     gains: AttitudeLoopGains = AttitudeLoopGains()
     timing: ControlTiming = ControlTiming()
     rigid_body: str = "drake"
+    compiled_law: bool = True
 
 
 def _selection_matrix() -> np.ndarray:
@@ -151,7 +155,9 @@ def make_uav_closed_loop(
         add_state8_selector(builder, plant)
     controller = builder.AddNamedSystem(
         "flight_computer",
-        FlightComputer(stack.certificate, stack.parameters, stack.gains, stack.timing),
+        FlightComputer(
+            stack.certificate, stack.parameters, stack.gains, stack.timing, stack.compiled_law
+        ),
     )
     builder.Connect(reference.get_output_port(), controller.GetInputPort("reference"))
     builder.Connect(plant.GetOutputPort("state"), controller.GetInputPort("plant_state"))

@@ -18,6 +18,11 @@ sees the values from before the sample. An inner (attitude-loop) sample mixes
 the rotor speeds from the plant state and the command held from the previous
 outer sample; an outer (tracking) sample holds a new command computed from the
 plant state and the reference.
+
+The law's arithmetic runs either in Python (the reference implementation) or compiled
+(:mod:`.compiled_law`: one numba kernel call per sample that writes the held group in place;
+the same floats, about a quarter less CPU time per simulated step, after numba's fixed cost of
+about half a second per process: docs/RESEARCH.md, "Simulation speed").
 """
 
 from __future__ import annotations
@@ -75,6 +80,16 @@ def _count(held: np.ndarray, clipped: bool, clamped: bool) -> None:
         held[_CLAMPS] += 1.0
 
 
+def compiles(certificate: Certificate) -> bool:
+    """Whether :mod:`.compiled_law`'s kernels implement the certificate's mode (paper,
+    improved, flat and flat-rate do; for another the Python law flies)."""
+    return MODES[certificate.mode].rigid_body or certificate.mode in COMPILED_VARIABLES
+
+
+COMPILED_VARIABLES = ("paper", "improved", "flat")
+"""The 8-state modes whose controller variables :mod:`.compiled_law` computes."""
+
+
 class FlightComputer(LeafSystem):
     """Certificate controller, attitude loop and mixer of one UAV, sampled in one update.
 
@@ -109,6 +124,12 @@ class FlightComputer(LeafSystem):
             by one assignment per sample, instead of one Drake call per group (each about as
             costly as the attitude loop's arithmetic), cost less (measured, callgrind:
             docs/RESEARCH.md, "Simulation speed").
+
+    Args:
+        compiled: sample the law with :mod:`.compiled_law`'s kernels (one numba call per
+            sample, the same floats as the Python law; numba is imported when the first such
+            system is built) where they implement the certificate's mode (:func:`compiles`);
+            False: the Python law.
     """
 
     def __init__(
@@ -117,9 +138,18 @@ class FlightComputer(LeafSystem):
         parameters: QuadrotorParameters,
         gains: AttitudeLoopGains,
         timing: ControlTiming,
+        compiled: bool = True,
     ):
         super().__init__()
         self._parameters = parameters
+        self._compiled = compiled and compiles(certificate)
+        if self._compiled:  # imported here: numba's import costs a third of a second
+            from drake_codesign.systems import compiled_law
+
+            self._kernels = compiled_law
+            arrays = compiled_law.law_arrays(certificate, parameters, gains)
+            self._arrays = (arrays.factors, arrays.coefficients, arrays.constants)
+            self._n_variables = arrays.n_variables
         self._state_port = self.DeclareVectorInputPort("plant_state", 12)
         self._reference_port = self.DeclareVectorInputPort("reference", 12)
         if MODES[certificate.mode].rigid_body:  # the certified law from the plant state
@@ -129,20 +159,33 @@ class FlightComputer(LeafSystem):
             self._snap_port = self.DeclareVectorInputPort("snap", 3)
             self._declare_held(np.zeros(3), parameters)
             self.DeclarePeriodicDiscreteUpdateEvent(
-                timing.attitude_period, 0.0, self._sample_rate_law
+                timing.attitude_period,
+                0.0,
+                self._compiled_rate_law if self._compiled else self._sample_rate_law,
             )
             return
         self._law = ClippedController(certificate)
         self._gains = gains
         self._declare_held(np.array(self._law.hover_command), parameters)
+        compiled = self._compiled
         if timing.tracking_period == timing.attitude_period:
-            self.DeclarePeriodicDiscreteUpdateEvent(timing.attitude_period, 0.0, self._sample)
+            self.DeclarePeriodicDiscreteUpdateEvent(
+                timing.attitude_period, 0.0, self._compiled_sample if compiled else self._sample
+            )
         else:
             self.DeclarePeriodicDiscreteUpdateEvent(
-                timing.tracking_period, 0.0, self._sample_controller
+                timing.tracking_period,
+                0.0,
+                self._compiled_controller if compiled else self._sample_controller,
             )
-            self.DeclarePeriodicDiscreteUpdateEvent(timing.attitude_period, 0.0, self._sample_mixer)
-        self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
+            self.DeclarePeriodicDiscreteUpdateEvent(
+                timing.attitude_period,
+                0.0,
+                self._compiled_mixer if compiled else self._sample_mixer,
+            )
+        self.DeclareInitializationDiscreteUpdateEvent(
+            self._compiled_initialize if compiled else self._initialize
+        )
 
     def _declare_held(self, command: np.ndarray, parameters: QuadrotorParameters) -> None:
         """The held group (:data:`HELD_SIZE`: ``command`` (3,), hover speeds and their rotor
@@ -232,4 +275,56 @@ class FlightComputer(LeafSystem):
         held = discrete_state.get_mutable_value(self._held)
         held[_SPEEDS_AND_INPUTS] = speeds + drake_rotor_inputs(speeds)
         _count(held, False, clamped)
+        return _SUCCEEDED
+
+    # The same samples by the compiled kernels (compiled_law: the same floats).
+
+    def _compiled_sample(self, context, discrete_state) -> EventStatus:
+        """:meth:`_sample` in one kernel call (:func:`.compiled_law.sample`)."""
+        self._kernels.sample(
+            self._state_port.Eval(context),
+            self._reference_port.Eval(context),
+            discrete_state.get_mutable_value(self._held),
+            *self._arrays,
+            self._n_variables,
+        )
+        return _SUCCEEDED
+
+    def _compiled_command(self, context, discrete_state, count: bool) -> EventStatus:
+        """An outer sample alone (:func:`.compiled_law.sample_command`); a clip is counted if
+        ``count``."""
+        self._kernels.sample_command(
+            self._state_port.Eval(context),
+            self._reference_port.Eval(context),
+            discrete_state.get_mutable_value(self._held),
+            *self._arrays,
+            self._n_variables,
+            count,
+        )
+        return _SUCCEEDED
+
+    def _compiled_initialize(self, context, discrete_state) -> EventStatus:
+        return self._compiled_command(context, discrete_state, False)
+
+    def _compiled_controller(self, context, discrete_state) -> EventStatus:
+        return self._compiled_command(context, discrete_state, True)
+
+    def _compiled_mixer(self, context, discrete_state) -> EventStatus:
+        # The held command from the context, as _sample_mixer.
+        self._kernels.sample_speeds(
+            self._state_port.Eval(context),
+            context.get_discrete_state(self._held).value()[_COMMAND],
+            discrete_state.get_mutable_value(self._held),
+            self._arrays[2],
+        )
+        return _SUCCEEDED
+
+    def _compiled_rate_law(self, context, discrete_state) -> EventStatus:
+        self._kernels.sample_rate_law(
+            self._state_port.Eval(context),
+            self._reference_port.Eval(context),
+            self._snap_port.Eval(context),
+            discrete_state.get_mutable_value(self._held),
+            *self._arrays,
+        )
         return _SUCCEEDED

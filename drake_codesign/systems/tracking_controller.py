@@ -26,6 +26,20 @@ from drake_codesign.control.modes import MODES
 from drake_codesign.systems.counters import count_event
 
 
+def merged_monomials(polynomials) -> tuple[list[tuple[int, ...]], np.ndarray]:
+    """The monomials of all ``polynomials`` (SparsePolynomial s in the same variables) merged:
+    their exponents (one tuple (n_vars,) each, in order of first appearance) and the
+    coefficients (n_polynomials, n_monomials), 0.0 where a polynomial lacks the monomial."""
+    rows = {}
+    for column, polynomial in enumerate(polynomials):
+        for exponents, coefficient in zip(
+            polynomial.exponents, polynomial.coefficients, strict=True
+        ):
+            key = tuple(int(e) for e in exponents)
+            rows.setdefault(key, [0.0] * len(polynomials))[column] += float(coefficient)
+    return list(rows), np.array(list(rows.values()), dtype=float).reshape(-1, len(polynomials)).T
+
+
 class CompiledPolynomials:
     """Several polynomials in the same variables, evaluated together at one point.
 
@@ -47,13 +61,8 @@ class CompiledPolynomials:
     """
 
     def __init__(self, polynomials):
-        rows = {}
-        for column, polynomial in enumerate(polynomials):
-            for exponents, coefficient in zip(
-                polynomial.exponents, polynomial.coefficients, strict=True
-            ):
-                key = tuple(int(e) for e in exponents)
-                rows.setdefault(key, [0.0] * len(polynomials))[column] += float(coefficient)
+        monomials, table = merged_monomials(polynomials)
+        rows = dict(zip(monomials, table.T.tolist(), strict=True))
         lines = ["def evaluate(z):"]
         for i, exponents in enumerate(rows):
             factors = [f"z[{j}]" for j, e in enumerate(exponents) for _ in range(e)]
