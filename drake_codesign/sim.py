@@ -49,13 +49,19 @@ holds Drake's rotor inputs with the rotor speeds, as rows of its one held group,
 squares them and one assignment per sample writes them; a C++ ``Demultiplexer`` selects them
 for the plant), Drake's plant (with the wind drift and its sum when windy) and the one log; no
 state8 selector or accelerometer (the log and
-:func:`~drake_codesign.systems.diagram.logged_acceleration` give both). The flight computer's
-Python update is still over half of a step's instructions, half of them calls into Drake;
-16 UAVs at 20x in one process were measured at some hours and not at others (the machine's
-speed per second varied 2x), and at the slower speed would need that law compiled
-(measured: docs/RESEARCH.md).
-Its speed (analysis/bench_sim.py, analysis/ablate_sim.py: where a step goes) is measured
-in docs/RESEARCH.md, "Simulation speed".
+:func:`~drake_codesign.systems.diagram.logged_acceleration` give both). The flight computer
+samples its law compiled (``law``: :mod:`drake_codesign.systems.compiled_law`, one numba
+kernel call per sample, the same floats as the Python law): 0.70x the instructions of a calm
+step (122k against 175k per UAV and step, callgrind), 0.72x its CPU time, 5.7 us less per UAV
+and step (16 UAVs x 20 s, the same process, load 4), after a fixed cost per process (numba's
+import and the cached kernels' load: 0.24 s; 3 s to compile them when the cache is cold), so
+``law="auto"`` flies it from :data:`COMPILED_LAW_MIN_STEPS` UAV-steps on, or once numba is
+imported, and the Python law otherwise (``run``'s short flights). The update's body is now
+mostly its three calls into Drake (two port reads and the held group's view).
+analysis/bench_sim.py, 16 UAVs x 20 s: 42-44x real time per CPU second (the Python law's code
+31x), and about 3.1x faster than the code of the day issue 14 set 20x at 6.7x when both had
+a core in the same run (measured: docs/RESEARCH.md, "Simulation speed"; where a step goes:
+analysis/ablate_sim.py).
 
 Plant: the full model's rigid body is integrated by Drake's C++ ``QuadrotorPlant``
 with our wind, g and rotor numbering around it
@@ -119,7 +125,7 @@ _TIME_TOLERANCE = 1e-9
 LAWS = ("auto", "compiled", "python")
 """How :func:`simulate`'s flight computers sample their law (its ``law``)."""
 
-COMPILED_LAW_MIN_STEPS = 100_000
+COMPILED_LAW_MIN_STEPS = 50_000
 """UAV-steps (UAVs x inner samples) from which ``law="auto"`` flies the compiled law."""
 
 
