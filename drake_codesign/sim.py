@@ -49,13 +49,19 @@ holds Drake's rotor inputs with the rotor speeds, as rows of its one held group,
 squares them and one assignment per sample writes them; a C++ ``Demultiplexer`` selects them
 for the plant), Drake's plant (with the wind drift and its sum when windy) and the one log; no
 state8 selector or accelerometer (the log and
-:func:`~drake_codesign.systems.diagram.logged_acceleration` give both). The flight computer's
-Python update is still over half of a step's instructions, half of them calls into Drake;
-16 UAVs at 20x in one process were measured at some hours and not at others (the machine's
-speed per second varied 2x), and at the slower speed would need that law compiled
-(measured: docs/RESEARCH.md).
-Its speed (analysis/bench_sim.py, analysis/ablate_sim.py: where a step goes) is measured
-in docs/RESEARCH.md, "Simulation speed".
+:func:`~drake_codesign.systems.diagram.logged_acceleration` give both). The flight computer
+samples its law compiled (``law``: :mod:`drake_codesign.systems.compiled_law`, one numba
+kernel call per sample, the same floats as the Python law): 0.70x the instructions of a calm
+step (122k against 175k per UAV and step, callgrind), 0.72x its CPU time, 5.7 us less per UAV
+and step (16 UAVs x 20 s, the same process, load 4), after a fixed cost per process (numba's
+import and the cached kernels' load: 0.24 s; 3 s to compile them when the cache is cold), so
+``law="auto"`` flies it from :data:`COMPILED_LAW_MIN_STEPS` UAV-steps on, or once numba is
+imported, and the Python law otherwise (``run``'s short flights). The update's body is now
+mostly its three calls into Drake (two port reads and the held group's view).
+analysis/bench_sim.py, 16 UAVs x 20 s: 42-44x real time per CPU second (the Python law's code
+31x), and about 3.1x faster than the code of the day issue 14 set 20x at 6.7x when both had
+a core in the same run (measured: docs/RESEARCH.md, "Simulation speed"; where a step goes:
+analysis/ablate_sim.py).
 
 Plant: the full model's rigid body is integrated by Drake's C++ ``QuadrotorPlant``
 with our wind, g and rotor numbering around it
@@ -72,6 +78,7 @@ from __future__ import annotations
 
 import logging
 import math
+import sys
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
@@ -114,6 +121,22 @@ _PARAMETER_TOLERANCE = 1e-9
 _STRIDE_TOLERANCE = 1e-6
 _TIME_TOLERANCE = 1e-9
 """s: a logged sample time at most this after a divergence check's instant is at it."""
+
+LAWS = ("auto", "compiled", "python")
+"""How :func:`simulate`'s flight computers sample their law (its ``law``)."""
+
+COMPILED_LAW_MIN_STEPS = 50_000
+"""UAV-steps (UAVs x inner samples) from which ``law="auto"`` flies the compiled law."""
+
+
+def compiled_law_pays(n_uavs: int, duration: float, timing: ControlTiming) -> bool:
+    """Whether ``law="auto"`` flies the compiled law: the flight is long enough
+    (:data:`COMPILED_LAW_MIN_STEPS`) to win back numba's fixed cost per process, or this
+    process has paid it already (numba imported, by an earlier compiled flight or anyone).
+    """
+    steps = n_uavs * duration / timing.attitude_period
+    return steps >= COMPILED_LAW_MIN_STEPS or "numba" in sys.modules
+
 
 FLEET_GROUP_SIZE = 1
 """UAVs per Diagram: a fleet flies as groups of this many closed loops (by default every UAV
@@ -375,6 +398,7 @@ def simulate(
     rigid_body: str = "drake",
     group_size: int = FLEET_GROUP_SIZE,
     workers: int = 1,
+    law: str = "auto",
 ) -> SimulationResult:
     """Flies every UAV of ``mission`` along its planned trajectory with the certificate controller.
 
@@ -403,6 +427,10 @@ def simulate(
             one, or more, this one and forked children (POSIX), each a share of the groups;
             the flight does not depend on it, only its wall time (on idle cores). Keep 1
             where the cores are busy already (a campaign's workers).
+        law: full model: how the flight computer samples its law (:data:`LAWS`): ``"python"``,
+            ``"compiled"`` (:mod:`drake_codesign.systems.compiled_law`) or ``"auto"``
+            (:func:`compiled_law_pays`); the flight does not depend on it (the same floats),
+            only its speed.
 
     Raises:
         InputError: a certificate for other UAV parameters, a missing, non-finite or
@@ -434,8 +462,13 @@ def simulate(
         check_position_trajectory(trajectories[name], duration, "plan", f"trajectories.{name}")
     wind_settings = WindSettings(bound=float(wind), seed=seed)
     winds = random_winds(names, wind_settings, duration) if wind > 0 else None
+    if law not in LAWS:
+        raise ValueError(f"law must be one of {', '.join(LAWS)}, got {law!r}")
+    compiled = law == "compiled" or (
+        law == "auto" and compiled_law_pays(len(names), duration, timing)
+    )
     stack = FlightStack(
-        certificate, model, parameters, gains or AttitudeLoopGains(), timing, rigid_body
+        certificate, model, parameters, gains or AttitudeLoopGains(), timing, rigid_body, compiled
     )
     period = log_period(sample_period, timing)
     stride = int(round(sample_period / period))
