@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import textwrap
 
 import pytest
@@ -184,3 +185,24 @@ def test_start_velocity_above_a_sweep_velocity_is_refused(tmp_path):
     _write(tmp_path, "fast.yaml", HOP.replace("{start: [0.0, 0.0, 1.0]}", moving))
     with pytest.raises(InputError, match=r"sweep\[0\]: mission hop: uav1's start velocity"):
         parse_campaign("missions: [fast.yaml]\nsweep: [{velocity: 0.4}]", "c.yaml", tmp_path)
+
+
+def test_flights_fly_the_compiled_law_when_a_workers_share_pays_for_it(tmp_path, hop):
+    """A worker's share of UAV-steps at or above sim.COMPILED_LAW_MIN_STEPS: "compiled"
+    (numba's fixed cost paid once per worker); a small campaign leaves it to each flight."""
+    from drake_codesign.campaign.runner import flight_law
+    from drake_codesign.sim import COMPILED_LAW_MIN_STEPS
+
+    path = _write(tmp_path, "c.yaml", "missions: [hop.yaml]\nwind: [0.1]\nseeds: 300\n")
+    graph = build_graph(load_campaign(path))
+    steps_per_flight = 1 * graph.plans[graph.flights[0].plan].mission.horizon / 0.01
+    flights = list(graph.flights)
+    share = len(flights) * steps_per_flight
+    assert flight_law(graph, flights, 1) == (
+        "compiled" if share >= COMPILED_LAW_MIN_STEPS else "auto"
+    )
+    enough = math.ceil(COMPILED_LAW_MIN_STEPS / steps_per_flight)
+    assert enough <= len(flights)
+    assert flight_law(graph, flights[:enough], 1) == "compiled"
+    assert flight_law(graph, flights[:enough], 2) == "auto"
+    assert flight_law(graph, flights[: enough - 1], 1) == "auto"

@@ -99,9 +99,10 @@ def execute(
             plan_task, plan.mission, certificate, key=f"campaign-plan-{plan.id}", priority=10
         )
     pending = {}
+    law = flight_law(graph, flights, max(len(client.scheduler_info()["workers"]), 1))
     for flight in flights:
         future = client.submit(
-            flight_task, plan_futures[flight.plan], flight.wind, flight.seed, graph.model,
+            flight_task, plan_futures[flight.plan], flight.wind, flight.seed, graph.model, law,
             key=f"campaign-flight-{flight.id}",
         )  # fmt: skip
         pending[future.key] = (future, flight)
@@ -125,6 +126,30 @@ def execute(
             future.cancel()
         for future in synthesis_futures.values():
             future.cancel()
+
+
+def flight_law(graph: CampaignGraph, flights: list[FlightJob], workers: int) -> str:
+    """How the campaign's flights sample their flight computers' law (``sim.LAWS``).
+
+    The compiled law (the same floats, :mod:`drake_codesign.systems.compiled_law`) costs each
+    worker process numba's fixed cost once, so it is chosen when a worker's share of the
+    campaign's UAV-steps (UAVs x horizon / the default inner period, per flight) reaches
+    :data:`~drake_codesign.sim.COMPILED_LAW_MIN_STEPS`, the threshold ``law="auto"`` uses for
+    one flight; otherwise each flight decides (``"auto"``).
+
+    Args:
+        graph: the campaign's tasks.  flights: the flights to fly.  workers: worker
+            processes the flights are shared by (>= 1).
+    """
+    from drake_codesign.sim import COMPILED_LAW_MIN_STEPS
+    from drake_codesign.systems.parameters import ControlTiming
+
+    period = ControlTiming().attitude_period
+    steps = sum(
+        len(graph.plans[f.plan].mission.drones) * graph.plans[f.plan].mission.horizon / period
+        for f in flights
+    )
+    return "compiled" if steps / workers >= COMPILED_LAW_MIN_STEPS else "auto"
 
 
 def _warm_up_workers(client) -> None:

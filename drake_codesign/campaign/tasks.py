@@ -196,8 +196,12 @@ def _known_fields(planned: PlanOutcome) -> dict[str, float]:
         return {}
 
 
-def flight_task(planned: PlanOutcome, wind: float, seed: int, model: str = "full") -> FlightRow:
-    """Flies the plan in wind ``wind`` (m/s^2) with ``seed`` and checks the chain."""
+def flight_task(
+    planned: PlanOutcome, wind: float, seed: int, model: str = "full", law: str = "auto"
+) -> FlightRow:
+    """Flies the plan in wind ``wind`` (m/s^2) with ``seed`` and checks the chain; ``law``:
+    how the flight computer samples its law (``sim.LAWS``; the flight does not depend on it).
+    """
     from drake_codesign.pipeline import RunOptions, fly_and_check
 
     name = planned.certificate.name
@@ -212,7 +216,7 @@ def flight_task(planned: PlanOutcome, wind: float, seed: int, model: str = "full
             name,
             planned.margin,
             unpack_plan(planned.plan),
-            RunOptions(wind=float(wind), seed=int(seed), model=model),
+            RunOptions(wind=float(wind), seed=int(seed), model=model, law=law),
         )
         return result_row(result, wind, seed, time.perf_counter() - started, planned)
     except Exception as error:
