@@ -226,9 +226,10 @@ def _quick_report(certificate):
 
 
 @pytest.mark.parametrize(
-    "name", ["improved-map0-calm", "improved-map0-wind025", "improved-map1-calm"]
+    "name",
+    ["improved-map0-calm", "improved-map0-wind025", "improved-map1-calm", "flat-map0", "flat-map1"],
 )
-def test_verify_rechecks_a_shipped_improved_per_axis_proof(name):
+def test_verify_rechecks_a_shipped_8_state_per_axis_proof(name):
     from drake_codesign.control.verify_axes import NAME
 
     check = _quick_report(Certificate.load(shipped_certificates()[name]))[NAME]
@@ -248,6 +249,89 @@ def test_verify_refutes_an_improved_certificate_whose_feed_forward_was_edited(tm
     checks = _quick_report(Certificate.load(_edited(tmp_path, "improved-map0-calm", edit)))
     assert [name for name, check in checks.items() if not check.passed] == [NAME]
     assert "u_x's feed-forward is not 0.2 phi_ref_rate" in checks[NAME].detail
+
+
+FLAT_ROLL_GAIN_E7 = [0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 1, 0]
+"""The exponents of flat mode's u_x term ``Ix v_x[e7] roll_gain e7`` (v_x's gain on e7)."""
+
+
+def _scaled_term(output: str, exponents: list[int], factor: float):
+    def edit(data):
+        (term,) = [term for term in data["controller"][output] if term[0] == exponents]
+        term[1] *= factor
+
+    return edit
+
+
+@pytest.mark.parametrize("name", ["flat-map0", "flat-map1"])
+def test_verify_refutes_a_flat_certificate_whose_gain_was_edited(tmp_path, name):
+    """flat-map0 / flat-map1 with v_x's gain on e7 x 1.05 (one coefficient of u_x; the
+    controller keeps flat mode's form) passed every sampled check and was verified (also
+    with verify's default sample counts); the y block's vertex conditions fail (margin
+    -0.81 / -0.45). The smallest single-gain edits that break them: 0.13% (flat-map0),
+    4e-6 (flat-map1)."""
+    from drake_codesign.control.verify_axes import NAME
+
+    edited = _edited(tmp_path, name, _scaled_term("u_x", FLAT_ROLL_GAIN_E7, 1.05))
+    checks = _quick_report(Certificate.load(edited))
+    assert [name for name, check in checks.items() if not check.passed] == [NAME]
+    assert checks[NAME].detail.split(", ")[1].startswith("y -")
+
+
+def test_verify_refutes_a_flat_controller_not_of_the_linearizing_form(tmp_path):
+    """u_y's v_y gain on e8 x 1.05 without its coupling term in u_x (-Ix v_y coupling
+    cos2_theta), and u_x's feed-forward x 1.02: the blocks' exact chains assume both."""
+    from drake_codesign.control.verify_axes import NAME
+
+    cos2_e8 = [0, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0]
+    feed_forward = [0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 0, 0, 1, 0]  # roll_gain rate_y
+    for edit, why in [
+        (_scaled_term("u_y", cos2_e8, 1.05), "u_x's term e8 cos2_theta coupling is 5.09818, "),
+        (_scaled_term("u_x", feed_forward, 1.02), "u_x's feed-forward is not -0.2 rate_y "),
+    ]:
+        checks = _quick_report(Certificate.load(_edited(tmp_path, "flat-map0", edit)))
+        assert not checks[NAME].passed and checks[NAME].detail.startswith(why), checks[NAME]
+
+
+def test_verify_refutes_a_per_axis_certificate_with_a_gain_between_axes(tmp_path):
+    """The blocks have no feedback between axes, and the re-check read only each block's
+    own gains: improved-map0-calm with u_y (the x block's command) given a gain 1 N m/m on
+    e2 (the y axis) passed every check, the numpy re-check too (margin 3e-6), and was
+    verified. Flat mode's form of the same edit is refuted as well."""
+    from drake_codesign.control.modes import MODES
+    from drake_codesign.control.verify_axes import NAME
+
+    def cross_gain(data):
+        (term,) = [t for t in data["controller"]["u_y"] if t[0][:8] == [0, 1, 0, 0, 0, 0, 0, 0]]
+        term[1] = 1.0
+
+    check = _quick_report(Certificate.load(_edited(tmp_path, "improved-map0-calm", cross_gain)))
+    assert not check[NAME].passed and check[NAME].detail.startswith("u_y has a gain 1 on e2")
+    from drake_codesign.control.verify_axes import feedback
+
+    flat = Certificate.load(shipped_certificates()["flat-map1"])
+    K, _ = feedback(flat)
+    K[2, 1] = 0.5
+    flat = replace(flat, controller=MODES["flat"].controller_polynomials(K, flat.assumptions))
+    check = _quick_report(flat)
+    assert not check[NAME].passed and check[NAME].detail.startswith("u_y has a gain 0.5 on e2")
+
+
+def test_verify_refutes_a_per_axis_certificate_whose_v_is_not_one_part_per_block(tmp_path):
+    """A fourth part of V on (e1, e2) (a tighter ellipsoid across the x and y blocks) was
+    ignored by the re-check: the set it cuts off is not the product the proof is about."""
+    from drake_codesign.control.verify_axes import NAME
+
+    def extra_part(data):
+        n = len(data["variables"])
+        row = [1, 1] + [0] * (n - 2)
+        data["V"]["max"].append([[[2] + [0] * (n - 1), 1e3], [[0, 2] + [0] * (n - 2), 1e3],
+                                 [row, 10.0]])  # fmt: skip
+
+    check = _quick_report(Certificate.load(_edited(tmp_path, "flat-map1", extra_part)))[NAME]
+    assert not check.passed and check.detail == (
+        "V has a part on (e1, e2) that is not one block's ellipsoid"
+    )
 
 
 def test_verify_refuses_a_nonlinear_flat_rate_controller(tmp_path, capsys):

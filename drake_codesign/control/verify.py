@@ -19,8 +19,8 @@ What is checked, with the true trigonometric error dynamics of
   is its boundary. Any other V fails this check: its set could be unbounded or in pieces
   that ray sampling cannot see.
 
-An improved-mode per-axis certificate also gets its proof's vertex conditions re-checked
-in numpy (:mod:`drake_codesign.control.verify_axes`).
+An improved- or flat-mode per-axis certificate also gets its proof's vertex conditions
+re-checked in numpy (:mod:`drake_codesign.control.verify_axes`).
 
 Sampling can refute a certificate, not prove it; a proof is the synthesis' conditions
 (``notes.soundness``). Exit codes of ``drake-codesign verify``: 0 verified, 1 a
