@@ -334,6 +334,26 @@ def test_verify_refutes_a_per_axis_certificate_whose_v_is_not_one_part_per_block
     )
 
 
+def test_the_verdict_of_an_8_state_per_axis_proof_says_its_conditions_were_rechecked():
+    """verify printed "the file claims a proof, not re-derived here" and "the checks above
+    can refute the claim, not prove it" after re-checking the per-axis proof's stated
+    conditions in numpy: a pass confirms them (only they are re-checked, not the blocks'
+    derivation), a FAIL refutes the proof."""
+    from drake_codesign.cli import verify as verify_command
+
+    for name in ("flat-map0", "improved-map0-calm"):
+        certificate = Certificate.load(shipped_certificates()[name])
+        verdict = verify_command.verdict_line(certificate, True)
+        assert verdict == verify_command.VERIFIED_CONDITIONS
+        assert "(a FAIL refutes the proof, ok confirms those conditions)" in (
+            verify_command.claim_line(certificate)
+        )
+        assert verify_command.verdict_line(certificate, False) == "NOT VERIFIED"
+    for name in ("paper", "flat-rate-map0-calm"):  # paper: sampled only; flat-rate: unchanged
+        certificate = Certificate.load(shipped_certificates()[name])
+        assert verify_command.verdict_line(certificate, True) == verify_command.VERIFIED_PROOF
+
+
 def test_verify_refuses_a_nonlinear_flat_rate_controller(tmp_path, capsys):
     """The re-checks read K off the controller at unit errors: a u_x term 5 e2^2 was read
     as a changed gain, and flown as written."""

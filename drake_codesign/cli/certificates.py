@@ -78,7 +78,8 @@ def run(args: argparse.Namespace) -> int:
         "sN: |snap| <= N m/s^4); proof (8-state model): the rotor-level flight is checked by "
         "simulation; proof (rigid body): flat-rate, the rotor-level model, its 100 Hz "
         "sample-and-hold proven where the claim says '+ 0.01 s hold', else checked by "
-        "simulation; a proof is the file's claim (verify samples it, does not re-derive it); "
+        "simulation; a proof is the file's claim (verify samples it and re-checks a per-axis "
+        "proof's vertex conditions in numpy; it re-derives no SOS proof); "
         "use a name with --controller NAME"
     )
     return 0

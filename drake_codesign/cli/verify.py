@@ -4,7 +4,10 @@ Prints one line per check (what was checked, how many evaluations, the worst mar
 then whether the certificate claims a proof (``notes.proof``: a proof for the true
 dynamics of the named model) or was checked numerically only; progress goes to stderr.
 The proof is the file's claim: verify re-checks it by sampling and does not re-derive it
-(the SOS multipliers are not in the file), so its verdict says so.
+(the SOS multipliers are not in the file), so its verdict says so. An 8-state per-axis
+proof (improved and flat modes) is the exception: its stated vertex conditions are
+re-checked in numpy (:mod:`drake_codesign.control.verify_axes`), so its verdict says that
+the re-check confirmed them (or the FAIL line refutes the proof).
 Exit codes: 0 every check passed, 1 a check failed, 2 the file is not a readable
 certificate.
 """
@@ -15,6 +18,7 @@ import argparse
 import logging
 import time
 
+from drake_codesign.control import verify_axes
 from drake_codesign.control.certificate import Certificate
 from drake_codesign.control.modes import MODES
 from drake_codesign.control.verify import verify_certificate
@@ -24,12 +28,27 @@ VERIFIED_PROOF = "verified (no check refuted it; the file claims a proof, not re
 """The verdict for a certificate claiming a proof whose checks all passed: the sampling
 cannot tell a proven certificate from one edited after its proof (a controller gain
 changed by 2% passes it), so the verdict says whose claim the proof is."""
+VERIFIED_CONDITIONS = (
+    "verified (a numpy re-check confirms the per-axis proof's vertex conditions for the "
+    "file's V and K; no sampled check refuted it)"
+)
+"""The verdict for an 8-state per-axis proof (:func:`verify_axes.applies`) whose checks all
+passed: the conditions the proof states were re-checked, not only sampled."""
 VERIFIED_NUMERIC = "verified (numerically checked only)"
 _LOG = logging.getLogger("drake_codesign.verify")
 
 
 def claim_line(certificate: Certificate) -> str:
     """What the certificate claims: a proof or a numerically checked certificate."""
+    if certificate.proof and verify_axes.applies(certificate):
+        return (
+            "claim: a proof for the true dynamics of the 8-state model (notes.proof true): "
+            "its per-axis vertex conditions are re-checked in numpy above, on the blocks "
+            "rebuilt from the file's limits with P from V and K from the controller (a FAIL "
+            "refutes the proof, ok confirms those conditions); the blocks' coupling bounds "
+            "are the code's derivation (drake_codesign.control.synthesis.axes, "
+            "drake_codesign.control.flat), not re-derived by verify"
+        )
     if certificate.proof:
         hold = certificate.assumptions.hold_period
         if not MODES[certificate.mode].rigid_body:
@@ -60,6 +79,15 @@ def claim_line(certificate: Certificate) -> str:
         "claim: numerically checked only, not a proof (notes.proof false): the sampling "
         "above can refute it, not prove it"
     )
+
+
+def verdict_line(certificate: Certificate, passed: bool) -> str:
+    """The last line of the report: NOT VERIFIED, or what a pass means for this claim."""
+    if not passed:
+        return "NOT VERIFIED"
+    if not certificate.proof:
+        return VERIFIED_NUMERIC
+    return VERIFIED_CONDITIONS if verify_axes.applies(certificate) else VERIFIED_PROOF
 
 
 def vehicle_line(certificate: Certificate, source: str = "certificate") -> str:
@@ -101,8 +129,5 @@ def run(args: argparse.Namespace) -> int:
     for line in report.lines():
         print(line)
     print(claim_line(certificate))
-    if report.passed:
-        print(VERIFIED_PROOF if certificate.proof else VERIFIED_NUMERIC)
-    else:
-        print("NOT VERIFIED")
+    print(verdict_line(certificate, report.passed))
     return 0 if report.passed else EXIT_NOT_VERIFIED
