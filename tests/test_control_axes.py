@@ -9,6 +9,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from drake_codesign.control.axis_blocks import axis_blocks, recheck, tilt_loss_bound
 from drake_codesign.control.certificate import Certificate, certificate_from_json
 from drake_codesign.control.coordinates import error_derivative
 from drake_codesign.control.dynamics import (
@@ -17,13 +18,7 @@ from drake_codesign.control.dynamics import (
 )
 from drake_codesign.control.polynomial import MaxOfPolynomials
 from drake_codesign.control.synthesis.assemble import synthesize_certificate
-from drake_codesign.control.synthesis.axes import (
-    axis_blocks,
-    recheck,
-    search_axes,
-    synthesize_axes,
-    tilt_loss_bound,
-)
+from drake_codesign.control.synthesis.axes import search_axes, synthesize_axes
 from drake_codesign.control.synthesis.engine import SynthesisError
 from drake_codesign.control.synthesis.lqr_baseline import lqr_axes_baseline
 from drake_codesign.control.synthesis.settings import PRESETS

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from drake_codesign.control import flat
+from drake_codesign.control.axis_blocks import axis_blocks, flat_limits
 from drake_codesign.control.certificate import (
     Certificate,
     PlanFacts,
@@ -26,7 +27,6 @@ from drake_codesign.control.dynamics import state_derivative
 from drake_codesign.control.modes import MODES
 from drake_codesign.control.polynomial import MaxOfPolynomials, SparsePolynomial
 from drake_codesign.control.synthesis.assemble import synthesize_certificate
-from drake_codesign.control.synthesis.axes import axis_blocks, flat_limits
 from drake_codesign.control.synthesis.settings import PRESETS, settings_from_mapping
 from drake_codesign.control.verify import VerifyOptions, verify_certificate
 from drake_codesign.errors import InputError

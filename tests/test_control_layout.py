@@ -1,5 +1,6 @@
 """The layout docs/ARCHITECTURE.md states for control/: the solver-free side imports no
-module of the synthesis wing, and verifying a flat-rate certificate loads none."""
+module of the synthesis wing, and verifying a flat-rate, improved or flat certificate
+loads none."""
 
 from __future__ import annotations
 
@@ -14,6 +15,8 @@ SOLVER_FREE = (
     "drake_codesign.control.verify",
     "drake_codesign.control.verify_rate",
     "drake_codesign.control.rate_blocks",
+    "drake_codesign.control.axis_blocks",
+    "drake_codesign.control.verify_axes",
     "drake_codesign.control.sampled_checks",
     "drake_codesign.control.multiplier_search",
     "drake_codesign.control.proof_scope",
@@ -39,10 +42,14 @@ def test_the_solver_free_side_loads_no_synthesis_module():
     assert _run_fresh(code) == ["[]"]
 
 
-@pytest.mark.parametrize("name", ["flat-rate-map0-calm-100hz", "flat-rate-map0-calm"])
-def test_verifying_a_flat_rate_certificate_loads_no_synthesis_module(name):
-    """The sampled-data (100 Hz hold) and the continuous-time flat-rate checks, run to the
-    end (the report passes), load no module of the wing."""
+@pytest.mark.parametrize(
+    "name", ["flat-rate-map0-calm-100hz", "flat-rate-map0-calm", "improved-map0-calm", "flat-map0"]
+)
+def test_verifying_a_certificate_loads_no_synthesis_module(name):
+    """The sampled-data (100 Hz hold) and the continuous-time flat-rate checks, and the
+    8-state per-axis ones (improved, flat: their numpy re-check too), run to the end (the
+    report passes), load no module of the wing. Verifying an improved certificate loaded
+    synthesis/axes.py and settings.py for the blocks' model."""
     code = (
         "from drake_codesign.control.certificate import Certificate, shipped_certificates\n"
         "from drake_codesign.control.verify import VerifyOptions, verify_certificate\n"

@@ -1,13 +1,14 @@
 """Numpy re-check of an 8-state per-axis proof (``notes.synthesis_model: axes``, modes
 improved and flat).
 
-The proof (:mod:`drake_codesign.control.synthesis.axes`) is three linear blocks with one
+The proof (:mod:`drake_codesign.control.axis_blocks`, solved by
+:mod:`drake_codesign.control.synthesis.axes`) is three linear blocks with one
 uncertain gain and one bounded disturbance each, built from the limits alone; a quadratic
 V_k and a linear feedback K_k satisfy its vertex conditions. This module rebuilds the
 blocks from the certificate's assumptions and design notes (``angle_limit_rad``,
 ``thrust_deviation_N``), takes P_k from V's parts and K from the controller, and runs the
 synthesis' own numpy re-check
-(:func:`~drake_codesign.control.synthesis.axes.recheck`: invariance with the best
+(:func:`~drake_codesign.control.axis_blocks.recheck`: invariance with the best
 multiplier per gain vertex, the feedback and attitude limits on each ellipsoid). No solver.
 
 K is read off the controller by inverting the mode's own map from K to the controller
@@ -25,6 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from drake_codesign.control.axis_blocks import AxisLimits, axis_blocks, recheck
 from drake_codesign.control.certificate import CONTROLLER_OUTPUTS, Certificate
 from drake_codesign.control.modes import MODES
 from drake_codesign.control.polynomial import SparsePolynomial, polynomial_parts
@@ -133,9 +135,6 @@ def _off_block_gain(K: np.ndarray, blocks) -> str:
 
 def axes_recheck(certificate: Certificate, source: str = "certificate") -> CheckResult:
     """The re-check of the module docstring, as one check (>= 0: every condition holds)."""
-    from drake_codesign.control.synthesis.axes import axis_blocks, recheck
-    from drake_codesign.control.synthesis.settings import SynthesisSettings
-
     a, notes = certificate.assumptions, certificate.notes
     design = {}
     for key in ("angle_limit_rad", "thrust_deviation_N"):
@@ -143,14 +142,14 @@ def axes_recheck(certificate: Certificate, source: str = "certificate") -> Check
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
             raise InputError(source, f"notes.{key}", f"expected a positive number, got {value!r}")
         design[key] = float(value)
-    settings = SynthesisSettings(
-        mode=certificate.mode, model="axes", acceleration=a.acceleration, jerk=a.jerk,
-        wind=a.wind, input_lower=a.input_lower, input_upper=a.input_upper, mass=a.mass,
-        Ix=a.Ix, Iy=a.Iy, g=a.g, angle_limit=design["angle_limit_rad"],
+    limits = AxisLimits(
+        mode=certificate.mode, acceleration=a.acceleration, jerk=a.jerk, wind=a.wind,
+        input_lower=a.input_lower, input_upper=a.input_upper, mass=a.mass, Ix=a.Ix, Iy=a.Iy,
+        g=a.g, angle_limit=design["angle_limit_rad"],
         thrust_deviation=design["thrust_deviation_N"],
     )  # fmt: skip
     try:
-        blocks = axis_blocks(settings)
+        blocks = axis_blocks(limits)
     except InconsistentLimitsError as error:
         return CheckResult(NAME, 1, -1.0, f"the limits leave no blocks: {error}")
     gains, why = feedback(certificate)

@@ -16,12 +16,13 @@ from typing import Any
 
 import numpy as np
 
+from drake_codesign.control.axis_blocks import flat_limits
 from drake_codesign.control.certificate import Certificate
 from drake_codesign.control.delta import error_bounds, group_bounds
 from drake_codesign.control.flat import attitude_angle_bound
 from drake_codesign.control.modes import MODES
 from drake_codesign.control.polynomial import MaxOfPolynomials, SparsePolynomial
-from drake_codesign.control.synthesis.axes import AxesSynthesisResult, flat_limits, synthesize_axes
+from drake_codesign.control.synthesis.axes import AxesSynthesisResult, synthesize_axes
 from drake_codesign.control.synthesis.ellipsoid import SynthesisResult, synthesize
 from drake_codesign.control.synthesis.engine import step_notes
 from drake_codesign.control.synthesis.settings import SynthesisSettings

@@ -1,41 +1,9 @@
-"""Per-axis sound certificates: one ellipsoid per axis, the couplings as proven bounds.
+"""Per-axis sound certificates of the 8-state modes (improved, flat): one SOS program per
+axis block.
 
-Improved mode only (errors against the reference attitude, exact feed-forward). The
-certified set is the product ``{V_x <= 1} x {V_y <= 1} x {V_z <= 1}`` of three
-ellipsoids, i.e. ``{max(V_x, V_y, V_z) <= 1}``, in the axis blocks
-
-* x: (e1, e4, e8) driven by k_y (de8 = k_y / Iy, exact),
-* y: (e2, e5, e7) driven by k_x (de7 = k_x / Ix, exact),
-* z: (e3, e6) driven by the thrust feedback k_t.
-
-On the product set |e7|, |e8| <= alpha (``angle_limit``) and |k_t| <= kappa
-(``thrust_deviation``); every block's synthesis enforces its share of these, so they hold
-wherever the set holds. With the reference ranges of
-:func:`drake_codesign.control.synthesis.uncertain_model.reference_ranges` (gamma = f_ref/m in
-[gamma_lo, gamma_hi], |phi_ref|, |theta_ref| <= beta) the true angles Phi = phi_ref + e7,
-Theta = theta_ref + e8 stay within B = beta + alpha < pi/2, and the true trigonometric
-error dynamics (:func:`drake_codesign.control.dynamics.error_derivative`) are, exactly::
-
-    de4 = gamma cos(Phi) (sin(Theta) - sin(theta_ref))    = g_x e8,
-              g_x = gamma cos(Phi) cos(xi) in [gamma_lo cos(B)^2, gamma_hi]  (mean value)
-        + gamma sin(theta_ref) (cos(Phi) - cos(phi_ref))  |.| <= gamma_hi sin(beta) sin(B) alpha
-        + (k_t/m) cos(Phi) sin(Theta) + w_x               |.| <= kappa sin(B) / m + w
-    de5 = -gamma (sin(Phi) - sin(phi_ref))                = g_y e7,
-              g_y = -gamma cos(zeta) in [-gamma_hi, -gamma_lo cos(B)]
-        - (k_t/m) sin(Phi) + w_y                          |.| <= kappa sin(B) / m + w
-    de6 = (k_t/m) cos(Phi) cos(Theta)                     = rho k_t / m, rho in [cos(B)^2, 1]
-        + gamma (cos(Phi) cos(Theta) - cos(phi_ref) cos(theta_ref))   |.| <= gamma_hi c_z
-        + w_z                                             |.| <= w
-
-with c_z the maximum of |cos(Phi) cos(Theta) - cos(phi_ref) cos(theta_ref)| over the box,
-computed on a grid and raised by the grid's Lipschitz error (:func:`tilt_loss_bound`).
-Each block is then a linear system with one uncertain gain in an interval and one bounded
-additive disturbance, and a quadratic V_k is invariant for all of them if its condition
-holds at the two gain vertices and the disturbance vertex (the disturbance box is
-symmetric and V_k even). At a boundary point of the product set some V_k = 1 while every
-other block is inside its ellipsoid, which is where the coupling bounds were proven: the
-product set is forward invariant for the true dynamics. That is the proof; every block
-is re-checked with numpy (own multipliers) before it is accepted.
+The blocks, the proof they carry and their numpy re-check are solver-free, in
+:mod:`drake_codesign.control.axis_blocks` (:class:`AxisBlock`, :func:`axis_blocks`,
+:func:`recheck`); the certified set is the product of one ellipsoid per block.
 
 ``max_pole_radius`` bounds the closed-loop poles of every block: x and y act through
 the attitude loop, and all three are sampled by a 100 Hz controller in the Diagram.
@@ -63,18 +31,12 @@ import numpy as np
 from pydrake.solvers import MathematicalProgram
 from pydrake.symbolic import Polynomial, Variables
 
-from drake_codesign.control import flat
-from drake_codesign.control.multiplier_search import (
-    golden_section_argmax,
-    refined_multipliers,
-)
+from drake_codesign.control.axis_blocks import AxisBlock, axis_blocks, recheck
+from drake_codesign.control.multiplier_search import refined_multipliers
 from drake_codesign.control.synthesis import engine
 from drake_codesign.control.synthesis.engine import StepReport, SynthesisError, describe_status
 from drake_codesign.control.synthesis.settings import SynthesisSettings
-from drake_codesign.control.synthesis.uncertain_model import (
-    InconsistentLimitsError,
-    improved_feedback_limits,
-)
+from drake_codesign.errors import InconsistentLimitsError
 
 _TIGHTEN = 1e-5  # relative tightening of the input/attitude limits inside the solver
 _LAMBDA_GRID = tuple(np.geomspace(0.1, 60.0, 16))
@@ -82,177 +44,6 @@ _LAMBDA_GRID = tuple(np.geomspace(0.1, 60.0, 16))
 # boundary the numpy re-check tests, so they are solved tighter than the engine's 1e-7.
 _GAP_TOLERANCE = 1e-8
 _SHRINK = (1e-4, 1e-3)  # relative shrinks of a set that misses the re-check (_shrunk_to_pass)
-
-
-@dataclass(frozen=True)
-class AxisBlock:
-    """One axis: de = (A + B K) e + d, gain in an interval, |d| <= disturbance.
-
-    Attributes:
-        name: ``"x"``, ``"y"`` or ``"z"``.
-        indices: the error components (indices into e1..e8, 0-based) of the block, in the
-            order [position, velocity(, attitude)].
-        output: the controller output it drives (0 thrust, 1 u_x, 2 u_y).
-        gains: (2,) the interval of the uncertain gain (velocity row of A for x/y, input
-            gain for z), 1/s^2 for x/y and 1/kg for z.
-        disturbance: bound of the additive term in the velocity row, m/s^2.
-        feedback_limit: |K e| on the block's ellipsoid must stay below this (N or N m).
-        angle_limit: |attitude error| on the ellipsoid must stay below this, rad; None: z.
-        input_gain: x/y: de_attitude = input_gain k (1/Iy, 1/Ix, 1/(kg m^2); flat mode: 1, k
-            is then the ratio rate v, 1/s); z: unused (0).
-    """
-
-    name: str
-    indices: tuple[int, ...]
-    output: int
-    gains: tuple[float, float]
-    disturbance: float
-    feedback_limit: float
-    angle_limit: float | None
-    input_gain: float
-
-    @property
-    def size(self) -> int:
-        """Number of states of the block (3 for x/y, 2 for z)."""
-        return len(self.indices)
-
-    def vertex_matrices(self) -> list[tuple[np.ndarray, np.ndarray]]:
-        """(A, B) of the block at each end of the gain interval: A (n, n), B (n, 1)."""
-        vertices = []
-        for gain in self.gains:
-            A = np.zeros((self.size, self.size))
-            A[0, 1] = 1.0
-            B = np.zeros((self.size, 1))
-            if self.angle_limit is None:  # z: de6 = gain k_t
-                B[1, 0] = gain
-            else:
-                A[1, 2] = gain
-                B[2, 0] = self.input_gain
-            vertices.append((A, B))
-        return vertices
-
-    def disturbance_vector(self) -> np.ndarray:
-        """(n,) the disturbance vertex (velocity row; -d gives the same condition)."""
-        d = np.zeros(self.size)
-        d[1] = self.disturbance
-        return d
-
-
-def tilt_loss_bound(beta: float, alpha: float, n: int = 401) -> float:
-    """Rigorous max of |cos(Phi) cos(Theta) - cos(p) cos(q)| over |p|, |q| <= beta and
-    |Phi - p|, |Theta - q| <= alpha (beta + alpha < pi/2).
-
-    By symmetry p, q in [0, beta]. For fixed (p, q) the inner maximum is exact: cos(Phi)
-    ranges over [cos(p + alpha), c(p)] with c(p) = 1 if p <= alpha else cos(p - alpha)
-    (cos is even and decreasing on [0, pi/2]), so cos(Phi) cos(Theta) ranges over
-    [cos(p + alpha) cos(q + alpha), c(p) c(q)] (both factors positive). The outer maximum
-    is taken on an n x n grid and raised by the grid's Lipschitz error: the inner maximum
-    has partial derivatives of size at most 2 sin(beta + alpha) in p and q.
-    """
-    p = np.linspace(0.0, beta, n)
-    low = np.cos(p + alpha)
-    high = np.where(p <= alpha, 1.0, np.cos(p - alpha))
-    reference = np.outer(np.cos(p), np.cos(p))
-    worst = np.maximum(reference - np.outer(low, low), np.outer(high, high) - reference)
-    h = beta / (n - 1)
-    lipschitz_error = 2.0 * (2.0 * math.sin(beta + alpha)) * h / 2.0
-    return float(worst.max() + lipschitz_error)
-
-
-def axis_blocks(settings: SynthesisSettings) -> tuple[AxisBlock, AxisBlock, AxisBlock]:
-    """The x, y, z blocks for ``settings``: improved mode as in the module docstring
-    (:func:`improved_blocks`), flat mode as in :mod:`drake_codesign.control.flat`
-    (:func:`flat_blocks`)."""
-    blocks = {"improved": improved_blocks, "flat": flat_blocks}.get(settings.mode)
-    if blocks is None:
-        raise InconsistentLimitsError("the per-axis model needs mode 'improved' or 'flat'")
-    return blocks(settings)
-
-
-def improved_blocks(s: SynthesisSettings) -> tuple[AxisBlock, AxisBlock, AxisBlock]:
-    """Improved mode's x, y, z blocks (the module docstring)."""
-    alpha, kappa, m, w = s.angle_limit, s.thrust_deviation, s.mass, s.wind
-    ranges, (_, c_x, c_y) = improved_feedback_limits(s)
-    gamma_lo, gamma_hi, beta = ranges["gamma_lo"], ranges["gamma_hi"], ranges["beta"]
-    big = beta + alpha
-    leak = kappa * math.sin(big) / m
-    cos_big = math.cos(big)
-    x = AxisBlock(
-        "x",
-        (0, 3, 7),
-        2,
-        (gamma_lo * cos_big**2, gamma_hi),
-        w + gamma_hi * math.sin(beta) * math.sin(big) * alpha + leak,
-        c_y,
-        alpha,
-        1.0 / s.Iy,
-    )
-    y = AxisBlock(
-        "y", (1, 4, 6), 1, (-gamma_hi, -gamma_lo * cos_big), w + leak, c_x, alpha, 1.0 / s.Ix
-    )
-    z = AxisBlock(
-        "z",
-        (2, 5),
-        0,
-        (cos_big**2 / m, 1.0 / m),
-        w + gamma_hi * tilt_loss_bound(beta, alpha),
-        kappa,
-        None,
-        0.0,
-    )
-    return x, y, z
-
-
-def flat_limits(s: SynthesisSettings) -> dict[str, float]:
-    """Flat mode: the tilt bound T, the feedback limits and the thrust range on the set.
-
-    Returns a dict with ``tilt`` (T), ``limit_x``, ``limit_y`` (|v_x|, |v_y| limits, 1/s),
-    ``thrust_low``, ``thrust_high`` (N) and ``rate`` (the reference ratio-rate bound, 1/s).
-
-    Raises:
-        InconsistentLimitsError: the thrust range leaves the thrust bounds, or the
-            feed-forward alone can exceed the u_x/u_y bounds.
-    """
-    tilt = flat.tilt_ratio_bound(s.acceleration, s.g, s.angle_limit)
-    low, high = flat.thrust_range(s.mass, s.acceleration, s.g, s.thrust_deviation, tilt)
-    if low < max(s.input_lower[0], 0.0) or high > s.input_upper[0]:
-        raise InconsistentLimitsError(
-            f"thrust on the set [{low:.3g}, {high:.3g}] N leaves the thrust bounds "
-            f"[{s.input_lower[0]:g}, {s.input_upper[0]:g}]"
-        )
-    limit_x, limit_y = flat.feedback_limits(
-        s.acceleration, s.jerk or 0.0, s.g, tilt, s.input_lower, s.input_upper, s.Ix, s.Iy
-    )
-    if limit_x <= 0 or limit_y <= 0:
-        raise InconsistentLimitsError(
-            "the attitude feed-forward alone can exceed the u_x/u_y bounds at this jerk limit"
-        )
-    return {
-        "tilt": tilt,
-        "limit_x": limit_x,
-        "limit_y": limit_y,
-        "thrust_low": low,
-        "thrust_high": high,
-        "rate": flat.ratio_rate_bound(s.acceleration, s.jerk or 0.0, s.g),
-    }
-
-
-def flat_blocks(s: SynthesisSettings) -> tuple[AxisBlock, AxisBlock, AxisBlock]:
-    """The exact per-axis chains of flat mode (:mod:`drake_codesign.control.flat`).
-
-    x: de4 = gamma_v e8 + leak + w_x, de8 = v_y; y: de5 = -gamma_v e7 + leak + w_y,
-    de7 = v_x; z: de6 = k_t/m + w_z; gamma_v in [g - a, g + a], |leak| <= kappa T / m.
-    """
-    limits = flat_limits(s)
-    low, high = s.g - s.acceleration, s.g + s.acceleration
-    leak = s.thrust_deviation * limits["tilt"] / s.mass
-    x = AxisBlock("x", (0, 3, 7), 2, (low, high), s.wind + leak, limits["limit_y"],
-                  s.angle_limit, 1.0)  # fmt: skip
-    y = AxisBlock("y", (1, 4, 6), 1, (-high, -low), s.wind + leak, limits["limit_x"],
-                  s.angle_limit, 1.0)  # fmt: skip
-    z = AxisBlock("z", (2, 5), 0, (1.0 / s.mass, 1.0 / s.mass), s.wind, s.thrust_deviation,
-                  None, 0.0)  # fmt: skip
-    return x, y, z
 
 
 @dataclass(frozen=True)
@@ -284,39 +75,6 @@ class AxisSolution:
     def extents(self) -> np.ndarray:
         """(n,) max |e_i| over the block's ellipsoid."""
         return np.sqrt(np.diag(np.linalg.inv(self.P)))
-
-
-def vertex_gram(P: np.ndarray, K: np.ndarray, lam: float, A, B, d) -> np.ndarray:
-    """[[-(Acl'P + P Acl) - lam P, -P d], [-d'P, lam]], Acl = A + B K: (n+1, n+1)."""
-    closed = A + B @ K[None, :]
-    n = P.shape[0]
-    M = np.zeros((n + 1, n + 1))
-    M[:n, :n] = -(closed.T @ P + P @ closed) - lam * P
-    M[:n, n] = M[n, :n] = -P @ d
-    M[n, n] = lam
-    return M
-
-
-def recheck(block: AxisBlock, P: np.ndarray, K: np.ndarray) -> float:
-    """The worst margin of every condition of (P, K) with numpy alone (>= 0: all hold).
-
-    Invariance: per gain vertex the best multiplier (golden section; min-eig is concave in
-    lam). Input and attitude bounds: c - sqrt(K P^-1 K'), alpha - sqrt((P^-1)_aa).
-    """
-    d = block.disturbance_vector()
-    P_inv = np.linalg.inv(P)
-    margins = [block.feedback_limit - math.sqrt(max(K @ P_inv @ K, 0.0))]
-    if block.angle_limit is not None:
-        margins.append(block.angle_limit - math.sqrt(P_inv[2, 2]))
-    if np.linalg.eigvalsh(P)[0] <= 0:
-        return -1.0
-    for A, B in block.vertex_matrices():
-
-        def min_eig(lam, A=A, B=B):
-            return np.linalg.eigvalsh(vertex_gram(P, K, lam, A, B, d))[0]
-
-        margins.append(min_eig(golden_section_argmax(min_eig, 0.0, 1e3, 100)))
-    return float(min(margins))
 
 
 def pole_margin(block: AxisBlock, K: np.ndarray, radius: float | None) -> float:

@@ -89,12 +89,12 @@ def lqr_axes_baseline(
 
     Drake's LQR on the hover linearization is decoupled by axis (thrust: z; u_x: y, phi;
     u_y: x, theta); per block, its cost-to-go is scaled to the smallest level that passes
-    :func:`drake_codesign.control.synthesis.axes.recheck` (the same proof conditions the synthesis
+    :func:`drake_codesign.control.axis_blocks.recheck` (the same proof conditions the synthesis
     meets). Returns the largest position extent over the blocks, or None when some block
     has no passing level. In flat mode the blocks' inputs are the ratio rates, which at
     hover are the angle rates u_x/Ix, u_y/Iy: the LQR gains are scaled to them.
     """
-    from drake_codesign.control.synthesis.axes import axis_blocks, recheck
+    from drake_codesign.control.axis_blocks import axis_blocks, recheck
 
     K, S = hover_lqr(settings, state_weights, input_weights)
     if MODES[settings.mode].attitude_is_ratio:

@@ -18,25 +18,21 @@ by ``allowance`` per axis to absorb the neglected nonlinearity. It is not a proo
 the true dynamics (``model: hover`` certificates are checked numerically only); the
 paper program (``model: taylor``) is the proof.
 
-Improved mode has the per-axis model only (:mod:`drake_codesign.control.synthesis.axes`);
-its reference ranges are here (:func:`reference_ranges`, :func:`improved_feedback_limits`):
-gamma = f_ref/m = |a + g e_z| in [g - a_max, sqrt(2 a_max^2 + (g + a_max)^2)], the
-reference angles |phi_ref|, |theta_ref| <= beta = atan(a_max / (g - a_max)). The
-feed-forward rates are bounded by |dtheta_ref| <= sqrt(2) j_max / (g - a_max) and
-|dphi_ref| <= j_max / (g - a_max) + sqrt(2) a_max j_max / (g - a_max)^2 (Cauchy-Schwarz
-on the formulas of :func:`drake_codesign.control.dynamics.reference_attitude_rates`);
-they use part of the u_x, u_y range, the feedback gets the rest.
+Improved mode has the per-axis model only; its reference ranges
+(:func:`~drake_codesign.control.axis_blocks.reference_ranges`,
+:func:`~drake_codesign.control.axis_blocks.improved_feedback_limits`) are with its blocks in
+:mod:`drake_codesign.control.axis_blocks`.
 """
 
 from __future__ import annotations
 
 import itertools
-import math
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
+from drake_codesign.control.axis_blocks import symmetric_feedback_limit
 from drake_codesign.control.modes import MODES
 from drake_codesign.control.synthesis.settings import SynthesisSettings
 from drake_codesign.errors import InconsistentLimitsError
@@ -111,8 +107,8 @@ def _hover_model(s: SynthesisSettings) -> UncertainLinearModel:
     limits = np.array(
         [
             kappa,
-            _feedback_limit(s.input_lower[1], s.input_upper[1], 0.0),
-            _feedback_limit(s.input_lower[2], s.input_upper[2], 0.0),
+            symmetric_feedback_limit(s.input_lower[1], s.input_upper[1], 0.0),
+            symmetric_feedback_limit(s.input_lower[2], s.input_upper[2], 0.0),
         ]
     )
     notes = {
@@ -136,55 +132,3 @@ def _disturbance_vertices(lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
     vectors = np.zeros((len(corners), N_ERRORS))
     vectors[:, 3:6] = corners
     return vectors
-
-
-def _feedback_limit(lower: float, upper: float, feedforward_bound: float) -> float:
-    """Largest c with [-c, c] + [-ff, ff] inside [lower, upper]."""
-    return min(upper - feedforward_bound, -lower - feedforward_bound)
-
-
-def reference_ranges(s: SynthesisSettings) -> dict[str, float]:
-    """Bounds on the reference thrust per mass, reference angles and their rates."""
-    a, g = s.acceleration, s.g
-    j = s.jerk if s.jerk is not None else 0.0
-    low = g - a
-    return {
-        "gamma_lo": low,
-        "gamma_hi": math.sqrt(2.0 * a * a + (g + a) ** 2),
-        "beta": math.atan(a / low),
-        "phi_rate": j / low + math.sqrt(2.0) * a * j / low**2,
-        "theta_rate": math.sqrt(2.0) * j / low,
-    }
-
-
-def improved_feedback_limits(s: SynthesisSettings) -> tuple[dict[str, float], np.ndarray]:
-    """Improved mode: the reference ranges and the limits (3,) of |k_t|, |k_x|, |k_y| (N, N m,
-    N m) that keep the inputs, feed-forward included, within their bounds.
-
-    Raises:
-        InconsistentLimitsError: the reference tilt plus the angle limit reaches 90 degrees,
-            the reference thrust +- thrust_deviation leaves the thrust bounds, or the
-            attitude feed-forward alone can exceed the u_x/u_y bounds.
-    """
-    kappa, m = s.thrust_deviation, s.mass
-    ranges = reference_ranges(s)
-    gamma_lo, gamma_hi = ranges["gamma_lo"], ranges["gamma_hi"]
-    if ranges["beta"] + s.angle_limit >= math.pi / 2:
-        raise InconsistentLimitsError("reference tilt plus angle limit reaches 90 degrees")
-    if m * gamma_lo - kappa < s.input_lower[0] or m * gamma_hi + kappa > s.input_upper[0]:
-        raise InconsistentLimitsError(
-            f"reference thrust [{m * gamma_lo:.3g}, {m * gamma_hi:.3g}] N +- {kappa:g} N "
-            f"leaves the thrust bounds [{s.input_lower[0]:g}, {s.input_upper[0]:g}]"
-        )
-    limits = np.array(
-        [
-            kappa,
-            _feedback_limit(s.input_lower[1], s.input_upper[1], s.Ix * ranges["phi_rate"]),
-            _feedback_limit(s.input_lower[2], s.input_upper[2], s.Iy * ranges["theta_rate"]),
-        ]
-    )
-    if np.any(limits <= 0):
-        raise InconsistentLimitsError(
-            "the attitude feed-forward alone can exceed the u_x/u_y bounds at this jerk limit"
-        )
-    return ranges, limits
