@@ -46,7 +46,7 @@ def claim_line(certificate: Certificate) -> str:
             "its per-axis vertex conditions are re-checked in numpy above, on the blocks "
             "rebuilt from the file's limits with P from V and K from the controller (a FAIL "
             "refutes the proof, ok confirms those conditions); the blocks' coupling bounds "
-            "are the code's derivation (drake_codesign.control.synthesis.axes, "
+            "are the code's derivation (drake_codesign.control.axis_blocks, "
             "drake_codesign.control.flat), not re-derived by verify"
         )
     if certificate.proof:

@@ -33,6 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from drake_codesign.control.axis_blocks import vertex_gram
 from drake_codesign.control.flat_rate import (
     RateLawParameters,
     RotorBudget,
@@ -251,17 +252,6 @@ def allowance_of(
         thrust_deviation=s.thrust_deviation, wind=s.wind, law=law_parameters(s),
         budget=budget(s), xy=xy, z=z, leak=xy_leak(s)[0],
     )  # fmt: skip
-
-
-def vertex_gram(P, K, lam, A, B, d) -> np.ndarray:
-    """[[-(Acl'P + P Acl) - lam P, -P d], [-d'P, lam]], Acl = A + B K: (n+1, n+1)."""
-    closed = A + B @ K[None, :]
-    n = P.shape[0]
-    M = np.zeros((n + 1, n + 1))
-    M[:n, :n] = -(closed.T @ P + P @ closed) - lam * P
-    M[:n, n] = M[n, :n] = -P @ d
-    M[n, n] = lam
-    return M
 
 
 def recheck(block: RateBlock, P: np.ndarray, K: np.ndarray) -> float:
