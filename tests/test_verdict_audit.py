@@ -317,6 +317,24 @@ def test_verify_refutes_a_per_axis_certificate_with_a_gain_between_axes(tmp_path
     assert not check[NAME].passed and check[NAME].detail.startswith("u_y has a gain 0.5 on e2")
 
 
+@pytest.mark.parametrize(
+    ("name", "proof"),
+    [("flat-rate-map0-calm", "per-axis proof"), (SAMPLED, "sampled-data proof")],
+)
+def test_verify_refutes_a_flat_rate_certificate_with_a_gain_between_axes(tmp_path, name, proof):
+    """flat-rate-map0-calm and its 100 Hz sampled-data form with u_y (v_y, the x chain's
+    command) given a gain 5 on e2 (the y axis) passed every check, their numpy proof
+    re-checks too (each read only its blocks' own gains), and were verified."""
+
+    def cross_gain(data):
+        data["controller"]["u_y"].append([[0, 1] + [0] * 8, 5.0])
+
+    checks = _quick_report(Certificate.load(_edited(tmp_path, name, cross_gain)))
+    failed = [check for check in checks.values() if not check.passed]
+    assert [check.name.split(" (")[0] for check in failed] == [proof]
+    assert "u_y has a gain 5 on e2, which its axis block does not contain" in failed[0].detail
+
+
 def test_verify_refutes_a_per_axis_certificate_whose_v_is_not_one_part_per_block(tmp_path):
     """A fourth part of V on (e1, e2) (a tighter ellipsoid across the x and y blocks) was
     ignored by the re-check: the set it cuts off is not the product the proof is about."""

@@ -63,6 +63,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from drake_codesign.control import flat
+from drake_codesign.control.certificate import CONTROLLER_OUTPUTS
 from drake_codesign.control.multiplier_search import golden_section_argmax
 from drake_codesign.errors import InconsistentLimitsError
 
@@ -299,6 +300,20 @@ def recheck(block: AxisBlock, P: np.ndarray, K: np.ndarray) -> float:
 
         margins.append(min_eig(golden_section_argmax(min_eig, 0.0, 1e3, 100)))
     return float(min(margins))
+
+
+def off_block_gain(K: np.ndarray, blocks) -> str:
+    """Why the feedback K (3, n) has a gain the per-axis ``blocks`` (an :class:`AxisBlock` or a
+    rate block: ``output``, ``indices``) do not, one between axes, or "" when it has none."""
+    inside = np.zeros(K.shape, dtype=bool)
+    for b in blocks:
+        inside[b.output, list(b.indices)] = True
+    for row, i in zip(*np.nonzero((K != 0) & ~inside), strict=True):
+        return (
+            f"{CONTROLLER_OUTPUTS[row]} has a gain {K[row, i]:.6g} on e{i + 1}, which its "
+            "axis block does not contain (the proof's blocks have no feedback between axes)"
+        )
+    return ""
 
 
 def symmetric_feedback_limit(lower: float, upper: float, feedforward_bound: float) -> float:

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from drake_codesign.control.axis_blocks import AxisLimits, axis_blocks, recheck
+from drake_codesign.control.axis_blocks import AxisLimits, axis_blocks, off_block_gain, recheck
 from drake_codesign.control.certificate import CONTROLLER_OUTPUTS, Certificate
 from drake_codesign.control.modes import MODES
 from drake_codesign.control.polynomial import SparsePolynomial, polynomial_parts
@@ -120,19 +120,6 @@ def feedback(certificate: Certificate) -> tuple[np.ndarray | None, str]:
     return K, ""
 
 
-def _off_block_gain(K: np.ndarray, blocks) -> str:
-    """Why K has a gain the blocks do not (between axes), or ""."""
-    inside = np.zeros(K.shape, dtype=bool)
-    for b in blocks:
-        inside[b.output, list(b.indices)] = True
-    for row, i in zip(*np.nonzero((K != 0) & ~inside), strict=True):
-        return (
-            f"{CONTROLLER_OUTPUTS[row]} has a gain {K[row, i]:.6g} on e{i + 1}, which its "
-            "axis block does not contain (the proof's blocks have no feedback between axes)"
-        )
-    return ""
-
-
 def axes_recheck(certificate: Certificate, source: str = "certificate") -> CheckResult:
     """The re-check of the module docstring, as one check (>= 0: every condition holds)."""
     a, notes = certificate.assumptions, certificate.notes
@@ -155,7 +142,7 @@ def axes_recheck(certificate: Certificate, source: str = "certificate") -> Check
     gains, why = feedback(certificate)
     if gains is None:
         return CheckResult(NAME, 1, -1.0, why)
-    why = _off_block_gain(gains, blocks)
+    why = off_block_gain(gains, blocks)
     if why:
         return CheckResult(NAME, 1, -1.0, why)
     parts: dict[tuple[int, ...], list[np.ndarray]] = {}

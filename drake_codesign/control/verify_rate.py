@@ -43,6 +43,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from drake_codesign.control.axis_blocks import off_block_gain
 from drake_codesign.control.certificate import CONTROLLER_OUTPUTS, Certificate
 from drake_codesign.control.delta import GROUPS
 from drake_codesign.control.flat_rate import (
@@ -356,13 +357,15 @@ def _axes_recheck(problem: _Problem, source: str) -> CheckResult:
         return _budget_failure(limits, error)
     P, K = _block_matrices(problem, blocks, source)
     margins = [recheck(b, p, k) for b, p, k in zip(blocks, P, K, strict=True)]
+    between = off_block_gain(feedback_gains(problem.c), blocks)
     return CheckResult(
         "per-axis proof (numpy re-check of every block's vertex conditions, the rotor "
         "budget of its own vehicle)",
         len(margins),
-        float(np.min(margins)),
+        -1.0 if between else float(np.min(margins)),
         ", ".join(f"{b.name} {m:.3g}" for b, m in zip(blocks, margins, strict=True))
-        + f"; feedback limit {blocks[0].feedback_limit:.4g} 1/s^2",
+        + f"; feedback limit {blocks[0].feedback_limit:.4g} 1/s^2"
+        + (f"; {between}" if between else ""),
     )
 
 
@@ -383,6 +386,10 @@ def _hold_checks(problem: _Problem, options: VerifyOptions, source: str, rng, sa
     P, K = _block_matrices(problem, blocks, source)
     margins = [recheck(b, p, k) for b, p, k in zip(blocks, P, K, strict=True)]
     detail = f"carried {carried.ratio_drift:.3g} 1/s^2, {carried.thrust_drift:.3g} m/s^2"
+    between = off_block_gain(feedback_gains(c), blocks)
+    if between:
+        margins.append(-1.0)
+        detail += f"; {between}"
     try:
         required = allowance_of(limits, blocks, P, K)
         margins += [
@@ -515,6 +522,10 @@ def _sampled_checks(problem: _Problem, options: VerifyOptions, source: str, rng,
     say("sampled-data proof: one-hold conditions and in-between level, numpy")
     gains = feedback_gains(c)
     margins, details = [], []
+    between = off_block_gain(gains, blocks)
+    if between:
+        margins.append(-1.0)
+        details.append(between)
     sample_scale = np.ones(10)
     for b in blocks:
         level = levels[b.name]
