@@ -16,7 +16,8 @@ K is read off the controller by inverting the mode's own map from K to the contr
 in K): improved mode's ``K e`` terms; flat mode's ratio commands, ``k_t`` from the thrust's
 ``tilt_gain e_i`` terms, ``v_x`` from u_x's ``Ix roll_gain e_i``, ``v_y`` from u_y's ``Iy
 cos2_theta e_i`` (:mod:`drake_codesign.control.modes.flat`). The controller rebuilt from
-that K must then be the file's, term by term (relative 1e-12): a controller of another
+that K must then be the file's, term by term (within 1e-12, relative; absolute for a
+term the mode's controller does not have): a controller of another
 form (a changed feed-forward or coupling term, a term of another degree) is a FAIL, as
 are gains between axes the blocks do not have and a V that is not one quadratic part per
 block.
