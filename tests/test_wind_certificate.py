@@ -40,8 +40,10 @@ def test_run_picks_it_for_map0_in_wind_up_to_01_only():
 
 @pytest.mark.slow
 def test_verify_says_proof(capsys):
+    from drake_codesign.cli.verify import VERIFIED_PROOF
+
     assert main(["verify", str(shipped_certificates()[NAME])]) == 0
-    assert "verified (proof)" in capsys.readouterr().out
+    assert capsys.readouterr().out.splitlines()[-1] == VERIFIED_PROOF
 
 
 def test_windy_run_holds_every_bound_without_a_clamp(tmp_path):
