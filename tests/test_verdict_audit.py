@@ -226,9 +226,10 @@ def _quick_report(certificate):
 
 
 @pytest.mark.parametrize(
-    "name", ["improved-map0-calm", "improved-map0-wind025", "improved-map1-calm"]
+    "name",
+    ["improved-map0-calm", "improved-map0-wind025", "improved-map1-calm", "flat-map0", "flat-map1"],
 )
-def test_verify_rechecks_a_shipped_improved_per_axis_proof(name):
+def test_verify_rechecks_a_shipped_8_state_per_axis_proof(name):
     from drake_codesign.control.verify_axes import NAME
 
     check = _quick_report(Certificate.load(shipped_certificates()[name]))[NAME]
@@ -248,6 +249,127 @@ def test_verify_refutes_an_improved_certificate_whose_feed_forward_was_edited(tm
     checks = _quick_report(Certificate.load(_edited(tmp_path, "improved-map0-calm", edit)))
     assert [name for name, check in checks.items() if not check.passed] == [NAME]
     assert "u_x's feed-forward is not 0.2 phi_ref_rate" in checks[NAME].detail
+
+
+FLAT_ROLL_GAIN_E7 = [0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 1, 0]
+"""The exponents of flat mode's u_x term ``Ix v_x[e7] roll_gain e7`` (v_x's gain on e7)."""
+
+
+def _scaled_term(output: str, exponents: list[int], factor: float):
+    def edit(data):
+        (term,) = [term for term in data["controller"][output] if term[0] == exponents]
+        term[1] *= factor
+
+    return edit
+
+
+@pytest.mark.parametrize("name", ["flat-map0", "flat-map1"])
+def test_verify_refutes_a_flat_certificate_whose_gain_was_edited(tmp_path, name):
+    """flat-map0 / flat-map1 with v_x's gain on e7 x 1.05 (one coefficient of u_x; the
+    controller keeps flat mode's form) passed every sampled check and was verified (also
+    with verify's default sample counts); the y block's vertex conditions fail (margin
+    -0.81 / -0.45). The smallest single-gain edits that break them: 0.13% (flat-map0),
+    4e-6 (flat-map1)."""
+    from drake_codesign.control.verify_axes import NAME
+
+    edited = _edited(tmp_path, name, _scaled_term("u_x", FLAT_ROLL_GAIN_E7, 1.05))
+    checks = _quick_report(Certificate.load(edited))
+    assert [name for name, check in checks.items() if not check.passed] == [NAME]
+    assert checks[NAME].detail.split(", ")[1].startswith("y -")
+
+
+def test_verify_refutes_a_flat_controller_not_of_the_linearizing_form(tmp_path):
+    """u_y's v_y gain on e8 x 1.05 without its coupling term in u_x (-Ix v_y coupling
+    cos2_theta), and u_x's feed-forward x 1.02: the blocks' exact chains assume both."""
+    from drake_codesign.control.verify_axes import NAME
+
+    cos2_e8 = [0, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0]
+    feed_forward = [0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 0, 0, 1, 0]  # roll_gain rate_y
+    for edit, why in [
+        (_scaled_term("u_y", cos2_e8, 1.05), "u_x's term e8 cos2_theta coupling is 5.09818, "),
+        (_scaled_term("u_x", feed_forward, 1.02), "u_x's feed-forward is not -0.2 rate_y "),
+    ]:
+        checks = _quick_report(Certificate.load(_edited(tmp_path, "flat-map0", edit)))
+        assert not checks[NAME].passed and checks[NAME].detail.startswith(why), checks[NAME]
+
+
+def test_verify_refutes_a_per_axis_certificate_with_a_gain_between_axes(tmp_path):
+    """The blocks have no feedback between axes, and the re-check read only each block's
+    own gains: improved-map0-calm with u_y (the x block's command) given a gain 1 N m/m on
+    e2 (the y axis) passed every check, the numpy re-check too (margin 3e-6), and was
+    verified. Flat mode's form of the same edit is refuted as well."""
+    from drake_codesign.control.modes import MODES
+    from drake_codesign.control.verify_axes import NAME
+
+    def cross_gain(data):
+        (term,) = [t for t in data["controller"]["u_y"] if t[0][:8] == [0, 1, 0, 0, 0, 0, 0, 0]]
+        term[1] = 1.0
+
+    check = _quick_report(Certificate.load(_edited(tmp_path, "improved-map0-calm", cross_gain)))
+    assert not check[NAME].passed and check[NAME].detail.startswith("u_y has a gain 1 on e2")
+    from drake_codesign.control.verify_axes import feedback
+
+    flat = Certificate.load(shipped_certificates()["flat-map1"])
+    K, _ = feedback(flat)
+    K[2, 1] = 0.5
+    flat = replace(flat, controller=MODES["flat"].controller_polynomials(K, flat.assumptions))
+    check = _quick_report(flat)
+    assert not check[NAME].passed and check[NAME].detail.startswith("u_y has a gain 0.5 on e2")
+
+
+@pytest.mark.parametrize(
+    ("name", "proof"),
+    [("flat-rate-map0-calm", "per-axis proof"), (SAMPLED, "sampled-data proof")],
+)
+def test_verify_refutes_a_flat_rate_certificate_with_a_gain_between_axes(tmp_path, name, proof):
+    """flat-rate-map0-calm and its 100 Hz sampled-data form with u_y (v_y, the x chain's
+    command) given a gain 5 on e2 (the y axis) passed every check, their numpy proof
+    re-checks too (each read only its blocks' own gains), and were verified."""
+
+    def cross_gain(data):
+        data["controller"]["u_y"].append([[0, 1] + [0] * 8, 5.0])
+
+    checks = _quick_report(Certificate.load(_edited(tmp_path, name, cross_gain)))
+    failed = [check for check in checks.values() if not check.passed]
+    assert [check.name.split(" (")[0] for check in failed] == [proof]
+    assert "u_y has a gain 5 on e2, which its axis block does not contain" in failed[0].detail
+
+
+def test_verify_refutes_a_per_axis_certificate_whose_v_is_not_one_part_per_block(tmp_path):
+    """A fourth part of V on (e1, e2) (a tighter ellipsoid across the x and y blocks) was
+    ignored by the re-check: the set it cuts off is not the product the proof is about."""
+    from drake_codesign.control.verify_axes import NAME
+
+    def extra_part(data):
+        n = len(data["variables"])
+        row = [1, 1] + [0] * (n - 2)
+        data["V"]["max"].append([[[2] + [0] * (n - 1), 1e3], [[0, 2] + [0] * (n - 2), 1e3],
+                                 [row, 10.0]])  # fmt: skip
+
+    check = _quick_report(Certificate.load(_edited(tmp_path, "flat-map1", extra_part)))[NAME]
+    assert not check.passed and check.detail == (
+        "V has a part on (e1, e2) that is not one block's ellipsoid"
+    )
+
+
+def test_the_verdict_of_an_8_state_per_axis_proof_says_its_conditions_were_rechecked():
+    """verify printed "the file claims a proof, not re-derived here" and "the checks above
+    can refute the claim, not prove it" after re-checking the per-axis proof's stated
+    conditions in numpy: a pass confirms them (only they are re-checked, not the blocks'
+    derivation), a FAIL refutes the proof."""
+    from drake_codesign.cli import verify as verify_command
+
+    for name in ("flat-map0", "improved-map0-calm"):
+        certificate = Certificate.load(shipped_certificates()[name])
+        verdict = verify_command.verdict_line(certificate, True)
+        assert verdict == verify_command.VERIFIED_CONDITIONS
+        assert "(a FAIL refutes the proof, ok confirms those conditions)" in (
+            verify_command.claim_line(certificate)
+        )
+        assert verify_command.verdict_line(certificate, False) == "NOT VERIFIED"
+    for name in ("paper", "flat-rate-map0-calm"):  # paper: sampled only; flat-rate: unchanged
+        certificate = Certificate.load(shipped_certificates()[name])
+        assert verify_command.verdict_line(certificate, True) == verify_command.VERIFIED_PROOF
 
 
 def test_verify_refuses_a_nonlinear_flat_rate_controller(tmp_path, capsys):
