@@ -100,6 +100,18 @@ def test_recheck_refutes_a_scaled_gain():
     assert recheck(x.block, x.P, 0.2 * x.K) < 0
 
 
+@pytest.mark.parametrize(
+    "P",
+    [np.diag([1.0, 1.0, -1.0]), np.zeros((3, 3)), np.full((3, 3), np.nan)],
+    ids=["indefinite", "singular", "nan"],
+)
+def test_recheck_fails_a_matrix_that_is_no_ellipsoid(P):
+    """An edited V block (indefinite, singular, NaN) is a failed check (-1), not a
+    ValueError from sqrt of a negative (P^-1)_aa or a LinAlgError from inverting it."""
+    x_block = axis_blocks(SETTINGS)[0]
+    assert recheck(x_block, P, np.array([-1.0, -1.0, -1.0])) == -1.0
+
+
 def test_infeasible_limits_name_the_axis():
     with pytest.raises(SynthesisError, match="axis"):
         synthesize_axes(replace(SETTINGS, wind=0.6))

@@ -280,26 +280,52 @@ def vertex_gram(P: np.ndarray, K: np.ndarray, lam: float, A, B, d) -> np.ndarray
     return M
 
 
-def recheck(block: AxisBlock, P: np.ndarray, K: np.ndarray) -> float:
-    """The worst margin of every condition of (P, K) with numpy alone (>= 0: all hold).
+def ellipsoid_margin(
+    P: np.ndarray,
+    K: np.ndarray,
+    feedback_limit: float,
+    state_limits,
+    vertices,
+) -> float:
+    """The worst margin of a block's conditions on {e: e'P e <= 1}, numpy only (>= 0: all hold).
 
-    Invariance: per gain vertex the best multiplier (golden section; min-eig is concave in
-    lam). Input and attitude bounds: c - sqrt(K P^-1 K'), alpha - sqrt((P^-1)_aa).
+    Args:
+        P: (n, n) the ellipsoid's matrix; not finite and positive definite: -1 (no ellipsoid).
+        K: (n,) the block's feedback row.
+        feedback_limit: c of |K e| <= c on the ellipsoid (N, N m or 1/s^2).
+        state_limits: (index, bound) pairs: |e_i| <= bound on the ellipsoid.
+        vertices: (A (n, n), B (n, 1), d (n,)) triples: invariance is checked at each with its
+            best multiplier (golden section; the min eigenvalue of :func:`vertex_gram` is
+            concave in lam).
+
+    Returns:
+        min over c - sqrt(K P^-1 K'), bound - sqrt((P^-1)_ii) and each vertex's min
+        eigenvalue; NaN when one is NaN (a NaN margin fails, never drops out).
     """
-    d = block.disturbance_vector()
-    P_inv = np.linalg.inv(P)
-    margins = [block.feedback_limit - math.sqrt(max(K @ P_inv @ K, 0.0))]
-    if block.angle_limit is not None:
-        margins.append(block.angle_limit - math.sqrt(P_inv[2, 2]))
-    if np.linalg.eigvalsh(P)[0] <= 0:
+    if not np.isfinite(P).all() or not np.linalg.eigvalsh(P)[0] > 0:
         return -1.0
-    for A, B in block.vertex_matrices():
+    P_inv = np.linalg.inv(P)
+    margins = [feedback_limit - math.sqrt(max(K @ P_inv @ K, 0.0))]
+    margins += [bound - math.sqrt(P_inv[i, i]) for i, bound in state_limits]
+    for A, B, d in vertices:
 
-        def min_eig(lam, A=A, B=B):
+        def min_eig(lam, A=A, B=B, d=d):
             return np.linalg.eigvalsh(vertex_gram(P, K, lam, A, B, d))[0]
 
         margins.append(min_eig(golden_section_argmax(min_eig, 0.0, 1e3, 100)))
-    return float(min(margins))
+    return float(np.min(margins))
+
+
+def recheck(block: AxisBlock, P: np.ndarray, K: np.ndarray) -> float:
+    """The worst margin of every condition of (P, K) with numpy alone (>= 0: all hold).
+
+    :func:`ellipsoid_margin` with the block's input bound, its attitude bound
+    alpha - sqrt((P^-1)_aa) (x/y) and invariance at each gain vertex.
+    """
+    d = block.disturbance_vector()
+    limits = () if block.angle_limit is None else ((2, block.angle_limit),)
+    vertices = [(A, B, d) for A, B in block.vertex_matrices()]
+    return ellipsoid_margin(P, K, block.feedback_limit, limits, vertices)
 
 
 def off_block_gain(K: np.ndarray, blocks) -> str:

@@ -28,12 +28,11 @@ under the same names, so the synthesis passes its settings.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from drake_codesign.control.axis_blocks import vertex_gram
+from drake_codesign.control.axis_blocks import ellipsoid_margin
 from drake_codesign.control.flat_rate import (
     RateLawParameters,
     RotorBudget,
@@ -41,7 +40,6 @@ from drake_codesign.control.flat_rate import (
     thrust_leak,
 )
 from drake_codesign.control.hold_allowance import BlockRates, HoldAllowance, hold_allowance
-from drake_codesign.control.multiplier_search import golden_section_argmax
 from drake_codesign.errors import InconsistentLimitsError
 
 #: upper bounds of the inputs [f_t (N), u_x, u_y (N m)]: the team's fixed choice (f_t up
@@ -257,19 +255,8 @@ def allowance_of(
 def recheck(block: RateBlock, P: np.ndarray, K: np.ndarray) -> float:
     """Worst margin of every condition of (P, K), numpy only (>= 0: all hold).
 
-    Invariance at each gain vertex with its best multiplier (min-eig is concave in lam),
-    the feedback bound c - sqrt(K P^-1 K') and every state bound l - sqrt((P^-1)_ii).
+    :func:`~drake_codesign.control.axis_blocks.ellipsoid_margin` with the feedback bound,
+    every state bound and invariance at each (gain, disturbance) vertex.
     """
-    if np.linalg.eigvalsh(P)[0] <= 0:
-        return -1.0
-    P_inv = np.linalg.inv(P)
-    margins = [block.feedback_limit - math.sqrt(max(K @ P_inv @ K, 0.0))]
-    margins += [bound - math.sqrt(P_inv[i, i]) for i, bound in block.state_limits]
-    for A, B in block.vertex_matrices():
-        for d in block.disturbance_vertices():
-
-            def min_eig(lam, A=A, B=B, d=d):
-                return np.linalg.eigvalsh(vertex_gram(P, K, lam, A, B, d))[0]
-
-            margins.append(min_eig(golden_section_argmax(min_eig, 0.0, 1e3, 100)))
-    return float(np.min(margins))  # a NaN margin fails, never drops out
+    vertices = [(A, B, d) for A, B in block.vertex_matrices() for d in block.disturbance_vertices()]
+    return ellipsoid_margin(P, K, block.feedback_limit, block.state_limits, vertices)
