@@ -6,7 +6,11 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
+import subprocess
+import sys
 import textwrap
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -257,6 +261,41 @@ def test_a_ctrl_c_inside_drake_or_an_import_is_interrupted_not_a_traceback(capsy
     monkeypatch.setattr(missions, "run", lambda args: (_ for _ in ()).throw(other))
     with pytest.raises(RuntimeError, match="a bug"):
         main(["missions"])
+
+
+_SIGNAL_IN_EMBEDDED_CODE = """
+import ctypes, sys
+from drake_codesign.cli import main as cli, missions
+
+def run(args):
+    # what pybind11's py::exec does while pydrake initializes: Python run by PyRun_String;
+    # the SIGINT arrives while that code runs
+    run_string = ctypes.pythonapi.PyRun_String
+    run_string.restype = ctypes.py_object
+    run_string.argtypes = [ctypes.c_char_p, ctypes.c_int, ctypes.py_object, ctypes.py_object]
+    code = b"import os, signal\\nos.kill(os.getpid(), signal.SIGINT)\\nwhile True: pass"
+    run_string(code, 257, {}, {})  # 257: Py_file_input
+
+missions.run = run
+if __name__ == "__main__":
+    sys.exit(cli.main(["missions"]))
+"""
+
+
+def test_a_sigint_in_code_drake_runs_exits_130_under_python_m(tmp_path):
+    """``python -m`` ended killed by SIGINT (-2) after printing "error: interrupted": the
+    caught KeyboardInterrupt had set CPython's unhandled-interrupt flag inside PyRun_String."""
+    (tmp_path / "interrupted_cli.py").write_text(_SIGNAL_IN_EMBEDDED_CODE)
+    repo = str(Path(__file__).resolve().parents[1])
+    environment = dict(os.environ, PYTHONPATH=os.pathsep.join([repo, str(tmp_path)]))
+    completed = subprocess.run(
+        [sys.executable, "-m", "interrupted_cli"],
+        env=environment,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert (completed.returncode, completed.stderr) == (130, "error: interrupted\n")
 
 
 @pytest.mark.parametrize(

@@ -231,14 +231,29 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"error: {error}", file=sys.stderr)
         code = EXIT_CHAIN_FAILED
     except KeyboardInterrupt:
-        print("error: interrupted", file=sys.stderr)
-        code = 130
+        code = _handled_interrupt()
     except Exception as error:
         if not _interrupted(error):
             raise
-        print("error: interrupted", file=sys.stderr)
-        code = 130
+        code = _handled_interrupt()
     return code
+
+
+def _handled_interrupt() -> int:
+    """Prints the interrupted line and returns 130, the exit code of a Ctrl-C.
+
+    A Ctrl-C inside Python code that C++ ran through ``PyRun_String`` (pybind11's
+    ``py::exec`` while ``import pydrake`` initializes) sets CPython's "unhandled
+    KeyboardInterrupt" flag even when the exception is caught here; ``python -m`` then ends
+    the process by SIGINT (return code -2) instead of this 130. Running an empty statement
+    through the same C API clears that flag (CPython resets it before each such run).
+    """
+    print("error: interrupted", file=sys.stderr)
+    if sys.implementation.name == "cpython":
+        import ctypes
+
+        ctypes.pythonapi.PyRun_SimpleString(b"pass")
+    return 130
 
 
 def _interrupted(error: BaseException) -> bool:
