@@ -1,4 +1,4 @@
-"""Independent numeric re-check of a certificate: sampling only, no SOS solver.
+"""Independent numeric re-check of a certificate: sampling (and, per axis, numpy), no SOS solver.
 
 What is checked, with the true trigonometric error dynamics of
 :mod:`drake_codesign.control.dynamics` and the controller polynomials of the file:
@@ -23,8 +23,9 @@ An improved- or flat-mode per-axis certificate also gets its proof's vertex cond
 re-checked in numpy (:mod:`drake_codesign.control.verify_axes`).
 
 Sampling can refute a certificate, not prove it; a proof is the synthesis' conditions
-(``notes.soundness``). Exit codes of ``drake-codesign verify``: 0 verified, 1 a
-check failed, 2 unreadable certificate.
+(``notes.soundness``); the per-axis re-check confirms or refutes the proof's vertex
+conditions, not the bounds its blocks are built from. Exit codes of ``drake-codesign
+verify``: 0 verified, 1 a check failed, 2 unreadable certificate.
 """
 
 from __future__ import annotations

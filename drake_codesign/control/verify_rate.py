@@ -1,4 +1,5 @@
-"""Numeric re-check of a flat-rate certificate on the 12-state rigid body: sampling only.
+"""Numeric re-check of a flat-rate certificate: sampling on the 12-state rigid body, numpy
+re-checks of its per-axis proof.
 
 For points of the certified set {max(V_x, V_y, V_z) <= 1} (its boundary: one block on
 its ellipsoid, the others anywhere inside; the blocks' axes and eigenvectors; then a
@@ -33,7 +34,8 @@ A certificate that proves the sample-and-hold (``assumptions.hold_period``,
   (RK4 of the rigid body) and the drift of the chain inputs against the law's at each
   substep stays inside the allowance.
 
-Sampling can refute a certificate, not prove it.
+Sampling can refute a certificate, not prove it; the numpy re-checks confirm or refute the
+proof's stated vertex conditions, not the bounds the blocks are built from.
 """
 
 from __future__ import annotations
