@@ -51,17 +51,13 @@ for the plant), Drake's plant (with the wind drift and its sum when windy) and t
 state8 selector or accelerometer (the log and
 :func:`~drake_codesign.systems.diagram.logged_acceleration` give both). The flight computer
 samples its law compiled (``law``: :mod:`drake_codesign.systems.compiled_law`, one numba
-kernel call per sample, the same floats as the Python law): 0.70x the instructions of a calm
-step (122k against 175k per UAV and step, callgrind), 0.72x its CPU time, 5.7 us less per UAV
-and step (16 UAVs x 20 s, the same process, load 4), after a fixed cost per process (numba's
-import and the cached kernels' load: 0.24 s; 3 s to compile them when the cache is cold), so
-``law="auto"`` flies it from :data:`COMPILED_LAW_MIN_STEPS` UAV-steps on, or once numba is
-imported, and the Python law otherwise (``run``'s short flights). The update's body is now
-mostly its three calls into Drake (two port reads and the held group's view).
-analysis/bench_sim.py, 16 UAVs x 20 s: 42-44x real time per CPU second (the Python law's code
-31x), and about 3.1x faster than the code of the day issue 14 set 20x at 6.7x when both had
-a core in the same run (measured: docs/RESEARCH.md, "Simulation speed"; where a step goes:
-analysis/ablate_sim.py).
+kernel call per sample, the same floats as the Python law) or in Python. The compiled law
+costs less CPU time per step but numba costs a fixed time per process (its import and the
+cached kernels' load; compiling them when the cache is cold), so ``law="auto"`` flies it from
+:data:`COMPILED_LAW_MIN_STEPS` UAV-steps on, or once numba is imported, and the Python law
+otherwise (``run``'s short flights). What a step costs and where it goes
+(analysis/bench_sim.py, analysis/ablate_sim.py) is measured in docs/RESEARCH.md,
+"Simulation speed".
 
 Plant: the full model's rigid body is integrated by Drake's C++ ``QuadrotorPlant``
 with our wind, g and rotor numbering around it

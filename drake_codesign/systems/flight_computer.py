@@ -21,8 +21,8 @@ plant state and the reference.
 
 The law's arithmetic runs either in Python (the reference implementation) or compiled
 (:mod:`.compiled_law`: one numba kernel call per sample that writes the held group in place;
-the same floats, about a quarter less CPU time per simulated step, after numba's fixed cost of
-about half a second per process: docs/RESEARCH.md, "Simulation speed").
+the same floats, less CPU time per simulated step after numba's fixed cost per process:
+measured in docs/RESEARCH.md, "Simulation speed").
 """
 
 from __future__ import annotations
