@@ -263,6 +263,20 @@ def test_a_ctrl_c_inside_drake_or_an_import_is_interrupted_not_a_traceback(capsy
         main(["missions"])
 
 
+def _run_module(folder: Path, source: str, *args: str) -> subprocess.CompletedProcess:
+    """Runs ``source`` as ``python -m`` of a module in ``folder`` (this checkout importable)."""
+    (folder / "cli_under_test.py").write_text(source)
+    repo = str(Path(__file__).resolve().parents[1])
+    environment = dict(os.environ, PYTHONPATH=os.pathsep.join([repo, str(folder)]))
+    return subprocess.run(
+        [sys.executable, "-m", "cli_under_test", *args],
+        env=environment,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+
+
 _SIGNAL_IN_EMBEDDED_CODE = """
 import ctypes, sys
 from drake_codesign.cli import main as cli, missions
@@ -285,17 +299,31 @@ if __name__ == "__main__":
 def test_a_sigint_in_code_drake_runs_exits_130_under_python_m(tmp_path):
     """``python -m`` ended killed by SIGINT (-2) after printing "error: interrupted": the
     caught KeyboardInterrupt had set CPython's unhandled-interrupt flag inside PyRun_String."""
-    (tmp_path / "interrupted_cli.py").write_text(_SIGNAL_IN_EMBEDDED_CODE)
-    repo = str(Path(__file__).resolve().parents[1])
-    environment = dict(os.environ, PYTHONPATH=os.pathsep.join([repo, str(tmp_path)]))
-    completed = subprocess.run(
-        [sys.executable, "-m", "interrupted_cli"],
-        env=environment,
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    completed = _run_module(tmp_path, _SIGNAL_IN_EMBEDDED_CODE)
     assert (completed.returncode, completed.stderr) == (130, "error: interrupted\n")
+
+
+_SIGNAL_IN_TEARDOWN = """
+import os, signal, sys, time
+from drake_codesign.cli import main as cli
+
+class SignalsInTeardown:
+    def __del__(self):  # runs as the interpreter tears this module down, after main
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(0.2)
+
+keeper = SignalsInTeardown()
+if __name__ == "__main__":
+    sys.exit(getattr(cli, sys.argv[1])(["missions"]))
+"""
+
+
+@pytest.mark.parametrize(("entry", "returncode"), [("main", -2), ("console", 0)])
+def test_a_sigint_after_the_command_keeps_its_exit_code(tmp_path, entry, returncode):
+    """A Ctrl-C during the interpreter's teardown killed the process by SIGINT (-2), the
+    console script's old behaviour (it called ``main``); ``console`` exits with main's code."""
+    completed = _run_module(tmp_path, _SIGNAL_IN_TEARDOWN, entry)
+    assert completed.returncode == returncode
 
 
 @pytest.mark.parametrize(

@@ -7,8 +7,8 @@ Each command lives in its own module ``drake_codesign.cli.<command>`` with a
 Exit codes (README, docs/DESIGN.md): 0 done; 1 ``check`` found the spec VIOLATED or
 ``verify`` rejects the certificate; 2 bad input, one line ``error: <file>:<where>:
 <what>`` (argparse errors add the usage line first); 3 no solution at the asked margin
-or synthesis failed; 4 the guarantee chain does not hold on the flight. 3 and 4 are
-raised after the outputs are written.
+or synthesis failed; 4 the guarantee chain does not hold on the flight; 130 interrupted
+(Ctrl-C). 3 and 4 are raised after the outputs are written.
 """
 
 from __future__ import annotations
@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import logging
+import signal
 import sys
 from collections.abc import Sequence
 
@@ -271,5 +272,18 @@ def _interrupted(error: BaseException) -> bool:
     return False
 
 
+def console(argv: Sequence[str] | None = None) -> int:
+    """The console script's entry point (and ``python -m``'s): :func:`main`, then Ctrl-C ignored.
+
+    Once :func:`main` has returned, the command's work is done (its outputs written) and its
+    exit code decided. The interpreter's teardown after it (pydrake's and numba's modules
+    take a noticeable time) runs with SIGINT's default action restored, so a Ctrl-C then
+    killed the process by SIGINT (return code -2) instead of exiting with that code.
+    """
+    code = main(argv)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    return code
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(console())
