@@ -149,6 +149,22 @@ def test_verify_refuses_a_bad_design_note_in_one_line(tmp_path, capsys, place, v
     assert err.count("\n") == 1 and err.startswith(f"error: {path}:notes.{place}: expected")
 
 
+@pytest.mark.parametrize("place", ["angle_limit_rad", "thrust_deviation_N"])
+def test_verify_refuses_an_infinite_design_note_of_a_per_axis_proof(tmp_path, capsys, place):
+    """The 8-state re-check read its notes with a check of its own that let inf through: a
+    FAIL (exit 1, "reference tilt plus angle limit reaches 90 degrees") for a file whose
+    design bound is no number; it is bad input, as for flat-rate's notes."""
+
+    def edit(data):
+        data["notes"][place] = float("inf")
+
+    path = _edited(tmp_path, "improved-map0-calm", edit)
+    capsys.readouterr()
+    assert main(["-q", "verify", path]) == 2
+    err = capsys.readouterr().err
+    assert err == f"error: {path}:notes.{place}: expected a finite positive number, got inf\n"
+
+
 def test_verify_rechecks_a_continuous_flat_rate_proof_not_only_samples(tmp_path, capsys):
     """flat-rate-map1-calm with its position gains (u_x on e2, u_y on e1) x 1.05 passed every
     sampled check and was verified; the per-axis vertex conditions it claims fail."""

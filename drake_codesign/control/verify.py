@@ -31,6 +31,7 @@ verify``: 0 verified, 1 a check failed, 2 unreadable certificate.
 from __future__ import annotations
 
 import itertools
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -269,7 +270,7 @@ def verify_certificate(
     directions = [rng.standard_normal((options.n_boundary, 8)), np.eye(8), -np.eye(8)]
     quadratic = problem.homogeneous_quadratic
     if quadratic:
-        blocks = [_support_block(_quadratic_matrix(part)) for part in problem.parts]
+        blocks = [support_block(quadratic_matrix(part)) for part in problem.parts]
         smallest = min(float(np.linalg.eigvalsh(block)[0]) for _, block in blocks)
         covered = set().union(*(set(support.tolist()) for support, _ in blocks))
         if smallest <= 0 or covered != set(range(8)):  # {V <= eta} is unbounded
@@ -362,7 +363,20 @@ def verify_certificate(
     return VerificationReport(tuple(checks))
 
 
-def _quadratic_matrix(part: SparsePolynomial) -> np.ndarray:
+def positive_note(notes: dict, key: str, source: str, where: str = "notes") -> float:
+    """``notes[key]`` as a finite positive number (a design bound the re-checks rebuild their
+    blocks from); else InputError naming ``<where>.<key>`` (a NaN there made a re-check's
+    eigenvalue solver fail with a traceback)."""
+    value = notes.get(key)
+    place = f"{where}.{key}"
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise InputError(source, place, f"expected a number, got {value!r}")
+    if not (math.isfinite(value) and value > 0):
+        raise InputError(source, place, f"expected a finite positive number, got {value}")
+    return float(value)
+
+
+def quadratic_matrix(part: SparsePolynomial) -> np.ndarray:
     """The (8, 8) symmetric P of a homogeneous quadratic e' P e."""
     P = np.zeros((8, 8))
     for row, coefficient in zip(part.exponents, part.coefficients, strict=True):
@@ -375,7 +389,7 @@ def _quadratic_matrix(part: SparsePolynomial) -> np.ndarray:
     return P
 
 
-def _support_block(P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def support_block(P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The variables a quadratic form depends on and its matrix restricted to them."""
     support = np.flatnonzero(np.abs(P).max(axis=1) > 0)
     return support, P[np.ix_(support, support)]

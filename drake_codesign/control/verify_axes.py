@@ -31,8 +31,13 @@ from drake_codesign.control.axis_blocks import AxisLimits, axis_blocks, off_bloc
 from drake_codesign.control.certificate import CONTROLLER_OUTPUTS, Certificate
 from drake_codesign.control.modes import MODES
 from drake_codesign.control.polynomial import SparsePolynomial, polynomial_parts
-from drake_codesign.control.verify import CheckResult, _quadratic_matrix, _support_block
-from drake_codesign.errors import InconsistentLimitsError, InputError
+from drake_codesign.control.verify import (
+    CheckResult,
+    positive_note,
+    quadratic_matrix,
+    support_block,
+)
+from drake_codesign.errors import InconsistentLimitsError
 
 NAME = "per-axis proof (numpy re-check of every block's vertex conditions)"
 _RTOL = 1e-12
@@ -124,12 +129,9 @@ def feedback(certificate: Certificate) -> tuple[np.ndarray | None, str]:
 def axes_recheck(certificate: Certificate, source: str = "certificate") -> CheckResult:
     """The re-check of the module docstring, as one check (>= 0: every condition holds)."""
     a, notes = certificate.assumptions, certificate.notes
-    design = {}
-    for key in ("angle_limit_rad", "thrust_deviation_N"):
-        value = notes.get(key)
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
-            raise InputError(source, f"notes.{key}", f"expected a positive number, got {value!r}")
-        design[key] = float(value)
+    design = {
+        key: positive_note(notes, key, source) for key in ("angle_limit_rad", "thrust_deviation_N")
+    }
     limits = AxisLimits(
         mode=certificate.mode, acceleration=a.acceleration, jerk=a.jerk, wind=a.wind,
         input_lower=a.input_lower, input_upper=a.input_upper, mass=a.mass, Ix=a.Ix, Iy=a.Iy,
@@ -148,7 +150,7 @@ def axes_recheck(certificate: Certificate, source: str = "certificate") -> Check
         return CheckResult(NAME, 1, -1.0, why)
     parts: dict[tuple[int, ...], list[np.ndarray]] = {}
     for part in polynomial_parts(certificate.V):
-        support, block = _support_block(_quadratic_matrix(part))
+        support, block = support_block(quadratic_matrix(part))
         parts.setdefault(tuple(support.tolist()), []).append(block / certificate.eta)
     expected = {tuple(b.indices) for b in blocks}
     for support, found in parts.items():

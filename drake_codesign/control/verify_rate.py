@@ -40,7 +40,6 @@ proof's stated vertex conditions, not the bounds the blocks are built from.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 
 import numpy as np
@@ -73,7 +72,12 @@ from drake_codesign.control.sampled_checks import (
     check_sampled_block,
     sampled_drift,
 )
-from drake_codesign.control.verify import CheckResult, VerificationReport, VerifyOptions
+from drake_codesign.control.verify import (
+    CheckResult,
+    VerificationReport,
+    VerifyOptions,
+    positive_note,
+)
 from drake_codesign.errors import InconsistentLimitsError, InputError
 from drake_codesign.systems.mixer import squared_rotor_speeds
 from drake_codesign.systems.parameters import QuadrotorParameters
@@ -444,7 +448,7 @@ def thrust_limit(certificate: Certificate, source: str = "certificate") -> float
     a = certificate.assumptions
     if "thrust_limit_N" not in certificate.notes:
         return 2.0 * a.mass * a.g
-    return _positive_note(certificate.notes, "thrust_limit_N", source)
+    return positive_note(certificate.notes, "thrust_limit_N", source)
 
 
 def _budget_failure(limits: RateLimits, error: InconsistentLimitsError) -> CheckResult:
@@ -465,18 +469,6 @@ _DESIGN_NOTES = ("angle_limit", "rate_limit_per_s", "thrust_deviation_N")
 """The design bounds a flat-rate certificate's re-check rebuilds its blocks from."""
 
 
-def _positive_note(notes: dict, key: str, source: str, where: str = "notes") -> float:
-    """``notes[key]`` as a finite positive number; else InputError naming ``<where>.<key>``
-    (a NaN there made the re-check's eigenvalue solver fail with a traceback)."""
-    value = notes.get(key)
-    place = f"{where}.{key}"
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise InputError(source, place, f"expected a number, got {value!r}")
-    if not (math.isfinite(value) and value > 0):
-        raise InputError(source, place, f"expected a finite positive number, got {value}")
-    return float(value)
-
-
 def _limits_of(problem: _Problem, source: str, field: str) -> RateLimits:
     """The limits a flat-rate certificate's assumptions and notes describe (the blocks'
     :class:`~drake_codesign.control.rate_blocks.RateLimits`), about its own vehicle: the
@@ -485,7 +477,7 @@ def _limits_of(problem: _Problem, source: str, field: str) -> RateLimits:
     leak = notes.get("thrust_leak", "tilt")
     if leak not in THRUST_LEAKS:
         raise InputError(source, "notes.thrust_leak", f"expected one of {THRUST_LEAKS}")
-    design = {key: _positive_note(notes, key, source) for key in _DESIGN_NOTES}
+    design = {key: positive_note(notes, key, source) for key in _DESIGN_NOTES}
     try:
         return RateLimits(
             acceleration=a.acceleration, jerk=a.jerk, snap=a.snap, wind=a.wind, mass=a.mass,
@@ -511,7 +503,7 @@ def _sampled_checks(problem: _Problem, options: VerifyOptions, source: str, rng,
     limits = _limits_of(problem, source, "notes")
     try:
         levels = c.notes["sampled"]["levels"]
-        levels = {k: _positive_note(levels, k, source, "notes.sampled.levels") for k in levels}
+        levels = {k: positive_note(levels, k, source, "notes.sampled.levels") for k in levels}
         blocks = rate_blocks(limits)
         drift = sampled_drift(limits)
     except InconsistentLimitsError as error:  # the vehicle's rotors do not fit the set
