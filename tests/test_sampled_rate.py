@@ -14,6 +14,7 @@ from drake_codesign.control.sampled_checks import (
     check_sampled_block,
     effect_box,
     hold_map,
+    recheck_sampled,
     sampled_drift,
 )
 from drake_codesign.control.synthesis.sampled_rate import SampledSynthesisResult, synthesize_sampled
@@ -45,6 +46,17 @@ def map0():
         for b in rate_blocks(settings)
     )  # fmt: skip
     return SampledSynthesisResult(settings, sampled_drift(settings), solutions, gains, 0.0)
+
+
+@pytest.mark.parametrize(
+    "P", [np.diag([1.0, 1.0, -1.0, 1.0]), np.full((4, 4), np.nan)], ids=["indefinite", "nan"]
+)
+def test_the_sampled_recheck_fails_a_matrix_that_is_no_ellipsoid(P):
+    """A NaN P raised LinAlgError from the eigenvalue solver instead of failing (-1)."""
+    settings = _settings()
+    x_block = rate_blocks(settings)[0]
+    K = np.array([-1.0, -1.0, -1.0, -1.0])
+    assert recheck_sampled(x_block, P, K, sampled_drift(settings), 1.0) == -1.0
 
 
 @pytest.mark.slow

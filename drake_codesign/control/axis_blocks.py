@@ -280,6 +280,32 @@ def vertex_gram(P: np.ndarray, K: np.ndarray, lam: float, A, B, d) -> np.ndarray
     return M
 
 
+def set_bound_margins(
+    P: np.ndarray,
+    K: np.ndarray,
+    feedback_limit: float,
+    state_limits,
+    state_level: float = 1.0,
+) -> list[float] | None:
+    """The margins of a block's bounds on its ellipsoid {e: e'P e <= 1}, numpy only.
+
+    Args:
+        P: (n, n) the ellipsoid's matrix.  K: (n,) the block's feedback row.
+        feedback_limit: c of |K e| <= c on the ellipsoid (N, N m or 1/s^2).
+        state_limits: (index, bound) pairs: |e_i| <= bound on {e'P e <= state_level}.
+        state_level: the level of the set the state bounds are about (1: the ellipsoid).
+
+    Returns:
+        [c - sqrt(K P^-1 K'), bound - sqrt(state_level (P^-1)_ii) ...], or None when P is
+        not finite and positive definite (no ellipsoid).
+    """
+    if not np.isfinite(P).all() or not np.linalg.eigvalsh(P)[0] > 0:
+        return None
+    P_inv = np.linalg.inv(P)
+    margins = [feedback_limit - math.sqrt(max(K @ P_inv @ K, 0.0))]
+    return margins + [bound - math.sqrt(state_level * P_inv[i, i]) for i, bound in state_limits]
+
+
 def ellipsoid_margin(
     P: np.ndarray,
     K: np.ndarray,
@@ -290,23 +316,19 @@ def ellipsoid_margin(
     """The worst margin of a block's conditions on {e: e'P e <= 1}, numpy only (>= 0: all hold).
 
     Args:
-        P: (n, n) the ellipsoid's matrix; not finite and positive definite: -1 (no ellipsoid).
-        K: (n,) the block's feedback row.
-        feedback_limit: c of |K e| <= c on the ellipsoid (N, N m or 1/s^2).
-        state_limits: (index, bound) pairs: |e_i| <= bound on the ellipsoid.
+        P, K, feedback_limit, state_limits: as :func:`set_bound_margins`; P not finite and
+            positive definite: -1 (no ellipsoid).
         vertices: (A (n, n), B (n, 1), d (n,)) triples: invariance is checked at each with its
             best multiplier (golden section; the min eigenvalue of :func:`vertex_gram` is
             concave in lam).
 
     Returns:
-        min over c - sqrt(K P^-1 K'), bound - sqrt((P^-1)_ii) and each vertex's min
-        eigenvalue; NaN when one is NaN (a NaN margin fails, never drops out).
+        min over :func:`set_bound_margins` and each vertex's min eigenvalue; NaN when one is
+        NaN (a NaN margin fails, never drops out).
     """
-    if not np.isfinite(P).all() or not np.linalg.eigvalsh(P)[0] > 0:
+    margins = set_bound_margins(P, K, feedback_limit, state_limits)
+    if margins is None:
         return -1.0
-    P_inv = np.linalg.inv(P)
-    margins = [feedback_limit - math.sqrt(max(K @ P_inv @ K, 0.0))]
-    margins += [bound - math.sqrt(P_inv[i, i]) for i, bound in state_limits]
     for A, B, d in vertices:
 
         def min_eig(lam, A=A, B=B, d=d):

@@ -70,6 +70,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from drake_codesign.control.axis_blocks import set_bound_margins
 from drake_codesign.control.hold_allowance import HoldInfeasibleError, ratio_jerk_bound
 from drake_codesign.control.hold_allowance import _geometry as _geometry_rate
 from drake_codesign.control.multiplier_search import golden_section_argmax
@@ -218,11 +219,9 @@ def recheck_sampled(block: RateBlock, P, K, drift: SampledDrift, level: float) -
     """Worst margin (>= 0: all hold) of the sample-time conditions, numpy only: invariance
     (S-lemma, best lam per vertex), |K e| <= feedback limit on {V <= 1}, and every state
     bound on the in-between set {V <= level}."""
-    if np.linalg.eigvalsh(P)[0] <= 0:
+    margins = set_bound_margins(P, K, block.feedback_limit, block.state_limits, level)
+    if margins is None:  # not finite and positive definite: no ellipsoid
         return -1.0
-    P_inv = np.linalg.inv(P)
-    margins = [block.feedback_limit - math.sqrt(max(K @ P_inv @ K, 0.0))]
-    margins += [bound - math.sqrt(level * P_inv[i, i]) for i, bound in block.state_limits]
     box = effect_box(block, drift, drift.hold_period)
     for Ad, Bd in discrete_vertices(block, drift.hold_period):
         closed = Ad + Bd @ K[None, :]
