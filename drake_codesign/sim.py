@@ -125,12 +125,18 @@ COMPILED_LAW_MIN_STEPS = 50_000
 """UAV-steps (UAVs x inner samples) from which ``law="auto"`` flies the compiled law."""
 
 
+def uav_steps(n_uavs: int, duration: float, timing: ControlTiming) -> float:
+    """The flight computers' inner samples of a flight: UAVs x duration (s) / inner period."""
+    return n_uavs * duration / timing.attitude_period
+
+
 def compiled_law_pays(n_uavs: int, duration: float, timing: ControlTiming) -> bool:
     """Whether ``law="auto"`` flies the compiled law: the flight is long enough
-    (:data:`COMPILED_LAW_MIN_STEPS`) to win back numba's fixed cost per process, or this
-    process has paid it already (numba imported, by an earlier compiled flight or anyone).
+    (:data:`COMPILED_LAW_MIN_STEPS` :func:`uav_steps`) to win back numba's fixed cost per
+    process, or this process has paid it already (numba imported, by an earlier compiled
+    flight or anyone).
     """
-    steps = n_uavs * duration / timing.attitude_period
+    steps = uav_steps(n_uavs, duration, timing)
     return steps >= COMPILED_LAW_MIN_STEPS or "numba" in sys.modules
 
 

@@ -141,14 +141,12 @@ def flight_law(graph: CampaignGraph, flights: list[FlightJob], workers: int) -> 
         graph: the campaign's tasks.  flights: the flights to fly.  workers: worker
             processes the flights are shared by (>= 1).
     """
-    from drake_codesign.sim import COMPILED_LAW_MIN_STEPS
+    from drake_codesign.sim import COMPILED_LAW_MIN_STEPS, uav_steps
     from drake_codesign.systems.parameters import ControlTiming
 
-    period = ControlTiming().attitude_period
-    steps = sum(
-        len(graph.plans[f.plan].mission.drones) * graph.plans[f.plan].mission.horizon / period
-        for f in flights
-    )
+    timing = ControlTiming()
+    missions = [graph.plans[f.plan].mission for f in flights]
+    steps = sum(uav_steps(len(m.drones), m.horizon, timing) for m in missions)
     return "compiled" if steps / workers >= COMPILED_LAW_MIN_STEPS else "auto"
 
 
