@@ -277,18 +277,12 @@ def _run_module(folder: Path, source: str, *args: str) -> subprocess.CompletedPr
     )
 
 
-_SIGNAL_IN_EMBEDDED_CODE = """
-import ctypes, sys
+_SIGNAL_IN_EXEC = """
+import sys
 from drake_codesign.cli import main as cli, missions
 
-def run(args):
-    # what pybind11's py::exec does while pydrake initializes: Python run by PyRun_String;
-    # the SIGINT arrives while that code runs
-    run_string = ctypes.pythonapi.PyRun_String
-    run_string.restype = ctypes.py_object
-    run_string.argtypes = [ctypes.c_char_p, ctypes.c_int, ctypes.py_object, ctypes.py_object]
-    code = b"import os, signal\\nos.kill(os.getpid(), signal.SIGINT)\\nwhile True: pass"
-    run_string(code, 257, {}, {})  # 257: Py_file_input
+def run(args):  # the SIGINT arrives inside code run from a string, as a dataclass's methods
+    exec("import os, signal\\nos.kill(os.getpid(), signal.SIGINT)\\nwhile True: pass")
 
 missions.run = run
 if __name__ == "__main__":
@@ -296,10 +290,10 @@ if __name__ == "__main__":
 """
 
 
-def test_a_sigint_in_code_drake_runs_exits_130_under_python_m(tmp_path):
+def test_a_sigint_inside_exec_exits_130_under_python_m(tmp_path):
     """``python -m`` ended killed by SIGINT (-2) after printing "error: interrupted": the
-    caught KeyboardInterrupt had set CPython's unhandled-interrupt flag inside PyRun_String."""
-    completed = _run_module(tmp_path, _SIGNAL_IN_EMBEDDED_CODE)
+    caught KeyboardInterrupt had set CPython's unhandled-interrupt flag inside exec."""
+    completed = _run_module(tmp_path, _SIGNAL_IN_EXEC)
     assert (completed.returncode, completed.stderr) == (130, "error: interrupted\n")
 
 

@@ -243,11 +243,13 @@ def main(argv: Sequence[str] | None = None) -> int:
 def _handled_interrupt() -> int:
     """Prints the interrupted line and returns 130, the exit code of a Ctrl-C.
 
-    A Ctrl-C inside Python code that C++ ran through ``PyRun_String`` (pybind11's
-    ``py::exec`` while ``import pydrake`` initializes) sets CPython's "unhandled
-    KeyboardInterrupt" flag even when the exception is caught here; ``python -m`` then ends
-    the process by SIGINT (return code -2) instead of this 130. Running an empty statement
-    through the same C API clears that flag (CPython resets it before each such run).
+    A Ctrl-C inside code run from text through ``PyRun_String`` (Python's ``exec`` and
+    ``eval`` of a string, as ``namedtuple`` and ``dataclasses`` build their methods, and
+    pybind11's ``py::eval``, 14 calls while pydrake imports: counted with gdb) sets
+    CPython's "unhandled KeyboardInterrupt" flag even when the exception is caught here;
+    ``python -m`` then ended the process by SIGINT (return code -2) instead of this 130.
+    Running an empty statement through the same C API clears the flag (CPython resets it
+    before each such run).
     """
     print("error: interrupted", file=sys.stderr)
     if sys.implementation.name == "cpython":
