@@ -3,11 +3,12 @@
 Prints one line per check (what was checked, how many evaluations, the worst margin),
 then whether the certificate claims a proof (``notes.proof``: a proof for the true
 dynamics of the named model) or was checked numerically only; progress goes to stderr.
-The proof is the file's claim: verify re-checks it by sampling and does not re-derive it
-(the SOS multipliers are not in the file), so its verdict says so. An 8-state per-axis
-proof (improved and flat modes) is the exception: its stated vertex conditions are
-re-checked in numpy (:mod:`drake_codesign.control.verify_axes`), so its verdict says that
-the re-check confirmed them (or the FAIL line refutes the proof).
+The proof is the file's claim: verify re-checks it by sampling (and a flat-rate proof's
+per-axis, hold and sampled-data conditions in numpy, :mod:`~drake_codesign.control.verify_rate`)
+and does not re-derive it (the SOS multipliers are not in the file), so its verdict says so.
+An 8-state per-axis proof (improved and flat modes) is the exception: its stated vertex
+conditions are re-checked in numpy (:mod:`drake_codesign.control.verify_axes`), so its
+verdict says that the re-check confirmed them (or the FAIL line refutes the proof).
 Exit codes: 0 every check passed, 1 a check failed or could not be evaluated (a file
 whose numbers overflow or make a matrix singular, or whose limits leave its inputs no room),
 2 the file is not a readable certificate. ``CERT`` is a file or a shipped name.
