@@ -208,7 +208,8 @@ def _refuse_empty(args: argparse.Namespace) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the console script; returns the exit code."""
+    """Runs the command line ``argv`` (None: sys.argv) and returns its exit code (the console
+    script enters through :func:`console`)."""
     try:
         args = build_parser().parse_args(argv)
         args.quiet = getattr(args, "quiet", False)
