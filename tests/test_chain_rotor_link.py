@@ -13,6 +13,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+from drake_codesign import sim
 from drake_codesign.campaign.tasks import CertificateOutcome, PlanOutcome, result_row
 from drake_codesign.cli.main import main
 from drake_codesign.cli.run import failed_links, summary_table
@@ -81,12 +82,20 @@ def planned():
 
 
 def _small_rotors(monkeypatch, max_rotor_speed: float) -> None:
-    """The flight computer's mixer with a rotor speed limit below the certificate's."""
+    """The flight computer's mixer with a rotor speed limit below the certificate's, in the
+    Python law and in the compiled one (``compiled_law.law_arrays`` holds its limit)."""
+    from drake_codesign.systems import compiled_law
 
     def mixed(wrench, parameters):
         return mix(wrench, replace(parameters, max_rotor_speed=max_rotor_speed))
 
+    arrays = compiled_law.law_arrays
+
+    def compiled_arrays(certificate, parameters, gains):
+        return arrays(certificate, replace(parameters, max_rotor_speed=max_rotor_speed), gains)
+
     monkeypatch.setattr(flight_computer, "mix", mixed)
+    monkeypatch.setattr(compiled_law, "law_arrays", compiled_arrays)
 
 
 def _peak_rotor_speed(result) -> float:
@@ -94,9 +103,13 @@ def _peak_rotor_speed(result) -> float:
     return max(float(np.max(v)) for k, v in extra.items() if ".w" in k)
 
 
+@pytest.mark.parametrize("law", ["python", "compiled"])
 def test_a_rotor_level_flight_that_clamps_fails_the_chain_with_exit_4(
-    planned, tmp_path, monkeypatch, capsys
+    planned, tmp_path, monkeypatch, capsys, law
 ):
+    """With either law flying (``law="auto"`` picks one by the flight's length and by
+    whether numba is imported already, so each is forced here)."""
+    monkeypatch.setattr(sim, "compiled_law_pays", lambda *args: law == "compiled")
     mission, name, certificate, margin, plan = planned
     assert rotor_level(certificate)
     flown = fly_and_check(mission, certificate, name, margin, plan)
