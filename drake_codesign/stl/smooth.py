@@ -41,7 +41,12 @@ from drake_codesign.stl.formula import (
     Or,
     Until,
 )
-from drake_codesign.stl.smooth_atoms import AtomTable, soft_error, soft_extreme
+from drake_codesign.stl.smooth_atoms import (
+    AtomTable,
+    shifted_soft_extreme,
+    soft_error,
+    soft_extreme,
+)
 from drake_codesign.stl.windows import window_offsets
 
 #: Reverse step of a block: (adjoint of its values (size, count), adjoint of the atom table).
@@ -168,6 +173,23 @@ def _scatter_add(target: np.ndarray, flat_indices: np.ndarray, weights: np.ndarr
     target.reshape(-1)[: sums.size] += sums
 
 
+def _window_view(signal: np.ndarray, lo: int, width: int, count: int) -> np.ndarray:
+    """View (rows, width, count) of ``signal`` (rows, n), C-contiguous: entry [r, j, t] is
+    ``signal[r, lo + j + t]``; numpy reduces it over j as array operations over (r, t).
+
+    Built with the ``ndarray`` constructor (numpy's ``sliding_window_view`` spends
+    15 us on its arguments, more than a small window's arithmetic).
+
+    Raises:
+        ValueError: a window runs past the signal (lo + width - 1 + count > n).
+    """
+    rows, n = signal.shape
+    if lo + width - 1 + count > n or not signal.flags.c_contiguous:
+        raise ValueError(f"windows [t+{lo}, t+{lo + width - 1}], t < {count}, past {n} samples")
+    item = signal.itemsize
+    return np.ndarray((rows, width, count), signal.dtype, signal, lo * item, (n * item, item, item))
+
+
 class _Compiler:
     """Turns a formula into :class:`_Block` closures for one trace length."""
 
@@ -250,12 +272,32 @@ class _Compiler:
             over, under = max(over, row_over), max(under, row_under)
         padding = None if valid.all() else np.where(valid, 0.0, -sign * np.inf)
         flat_all = flat.ravel()
+        offsets = {(min(lo, n - 1), min(hi, n - 1)) for _, _, lo, hi in members}
+        if padding is None and len(offsets) == 1:
+            # every window whole and alike: the terms come from the members' rows
+            # scaled once, and their peaks from a strided view of those rows
+            rows = flat[:, 0, 0] // n
+            scale = polarity[:, :, 0] * (sign * c)  # (p x) (s C) = x (p s C): the same floats
+            local = flat - (rows * n - np.arange(len(members)) * n)[:, None, None]
+            lo = min(offsets)[0]
+
+            def terms_and_peak(atom_values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+                scaled = atom_values[rows] * scale
+                windows = _window_view(scaled, lo, width, count)
+                return scaled.reshape(-1)[local], np.maximum.reduce(windows, axis=1)[:, :, None]
+
+        else:
+            terms_and_peak = None
 
         def forward(atom_values: np.ndarray) -> tuple[np.ndarray, Backward]:
-            terms = polarity * atom_values.reshape(-1)[flat]
-            if padding is not None:
-                terms = terms + padding
-            values, weights = soft_extreme(terms, c, sign)
+            if terms_and_peak is not None:
+                exponents, peak = terms_and_peak(atom_values)
+                values, weights = shifted_soft_extreme(exponents, peak, c, sign, -1)
+            else:
+                terms = polarity * atom_values.reshape(-1)[flat]
+                if padding is not None:
+                    terms = terms + padding
+                values, weights = soft_extreme(terms, c, sign)
 
             def backward(adjoint: np.ndarray, atom_adjoint: np.ndarray) -> None:
                 _scatter_add(
@@ -302,7 +344,8 @@ class _Compiler:
         for (outer_sign, lo, hi, inner_sign), members in nested.items():
             child = self._leaf_windows(members, inner_sign, min(count + hi, self._n))
             blocks.append(self._window(child, lo, hi, outer_sign, count))
-        sizes = np.cumsum([b.size for b in blocks])[:-1]
+        ends = np.cumsum([b.size for b in blocks])
+        parts = [slice(end - b.size, end) for b, end in zip(blocks, ends, strict=True)]
         c = self._c
 
         def forward(atom_values: np.ndarray) -> tuple[np.ndarray, Backward]:
@@ -311,9 +354,9 @@ class _Compiler:
             values, weights = soft_extreme(stacked, c, sign, axis=0)
 
             def backward(adjoint: np.ndarray, atom_adjoint: np.ndarray) -> None:
-                parts = np.split(adjoint * weights, sizes)
+                weighted = adjoint * weights
                 for (_, block_backward), part in zip(results, parts, strict=True):
-                    block_backward(part, atom_adjoint)
+                    block_backward(weighted[part], atom_adjoint)
 
             return values[None, :], backward
 

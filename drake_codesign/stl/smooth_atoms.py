@@ -18,9 +18,12 @@ from drake_codesign.stl.formula import SIGNALS, Atom, Compare, Distance, In
 #: Shifted exponents are clipped here (see :func:`soft_extreme`).
 _LOWEST_EXPONENT = -700.0
 
+#: The reductions behind ``ndarray.max`` and ``ndarray.sum`` (the same floats).
+_MAXIMUM, _SUM = np.maximum.reduce, np.add.reduce
+
 
 def soft_extreme(
-    terms: np.ndarray, smoothing: float, sign: float, axis: int = -1
+    terms: np.ndarray, smoothing: float, sign: float | np.ndarray, axis: int = -1
 ) -> tuple[np.ndarray, np.ndarray]:
     """Soft max (sign=+1) or soft min (sign=-1) of ``terms`` along ``axis``.
 
@@ -34,22 +37,44 @@ def soft_extreme(
             are ignored (weight below 1e-300), but every slice along ``axis`` needs
             a finite entry.
         smoothing: C > 0, 1/(unit of the terms).
+        sign: +1 or -1, or an array of them broadcastable against ``terms`` (a
+            sign per slice along ``axis``).
 
     Returns:
         values (terms' shape without ``axis``) and weights (the ``terms`` array) =
         d value / d terms (they sum to 1 along ``axis``).
     """
     np.multiply(terms, sign * smoothing, out=terms)
-    peak = terms.max(axis=axis, keepdims=True)
-    np.subtract(terms, peak, out=terms)
+    # the ufuncs' own reductions: what ndarray.max / .sum call, without their
+    # Python wrappers (a microsecond each, at six soft extremes per evaluation)
+    return shifted_soft_extreme(
+        terms, _MAXIMUM(terms, axis=axis, keepdims=True), smoothing, sign, axis
+    )
+
+
+def shifted_soft_extreme(
+    exponents: np.ndarray,
+    peak: np.ndarray,
+    smoothing: float,
+    sign: float | np.ndarray,
+    axis: int,
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`soft_extreme` from the exponents ``sign * smoothing * terms`` and their
+    maximum ``peak`` along ``axis`` (kept, size 1), computed by the caller; the same floats.
+
+    ``exponents`` is overwritten with the weights.
+    """
+    np.subtract(exponents, peak, out=exponents)
     # exp(-700) ~ 1e-304 is still a normal float; lower exponents make exp and sum
     # 20x slower (subnormals) and change the result by less than 1e-300
-    np.maximum(terms, _LOWEST_EXPONENT, out=terms)
-    np.exp(terms, out=terms)
-    total = terms.sum(axis=axis, keepdims=True)
-    values = (peak + np.log(total)) * (sign / smoothing)
-    np.divide(terms, total, out=terms)
-    return np.squeeze(values, axis=axis), terms
+    np.maximum(exponents, _LOWEST_EXPONENT, out=exponents)
+    np.exp(exponents, out=exponents)
+    total = _SUM(exponents, axis=axis, keepdims=True)
+    values = np.log(total)
+    values += peak
+    values *= sign / smoothing
+    np.divide(exponents, total, out=exponents)
+    return values.squeeze(axis), exponents
 
 
 def soft_error(n_terms: int, smoothing: float) -> float:
@@ -194,40 +219,48 @@ class AtomTable:
         compare_c = np.array([a.c for a, _ in compares])[:, None]
         samples = np.arange(m)[None, :]
 
+        # boxes (soft min) and gaps (soft max) share one buffer of terms (6, k, m), k =
+        # boxes + gaps: soft extremes reduce over its first axis, which numpy does fast
+        # (term after term, as over each kind's own buffer: the same floats); its
+        # weights are reused for the gradient
+        n_boxes, n_terms = len(boxes), len(boxes) + len(gaps)
+        soft_rows = np.concatenate([box_rows, gap_rows])
+        soft_sign = np.array([-1.0] * n_boxes + [1.0] * len(gaps))[None, :, None]
+
         def forward(states: np.ndarray) -> tuple[np.ndarray, AtomBackward]:
-            # terms are (6, k, m): soft extremes reduce over the first axis, which numpy
-            # does fast; each kind fills one buffer, reused for its weights
             table = np.empty((n_atoms, n))
             table[:, m:] = np.nan  # never read
+            if n_terms:
+                terms = np.empty((6, n_terms, m))
             if boxes:
                 positions = np.moveaxis(states[box_drones, :m, :3], 2, 0)  # (3, k, m)
-                box_terms = np.empty((6, len(boxes), m))
-                np.subtract(positions, lower, out=box_terms[:3])
-                np.subtract(upper, positions, out=box_terms[3:])
-                table[box_rows, :m], box_weights = soft_extreme(box_terms, c, -1.0, axis=0)
+                np.subtract(positions, lower, out=terms[:3, :n_boxes])
+                np.subtract(upper, positions, out=terms[3:, :n_boxes])
             if gaps:
-                gap_terms = np.empty((6, len(gaps), m))
                 # p_a - p_b of every pair as one product with the (k, n_drones) matrix of
                 # +1 at a, -1 at b: two nonzero terms, so the same floats as the difference
                 positions = np.ascontiguousarray(states[:, :m, :3].transpose(2, 0, 1))
-                np.matmul(gap_incidence, positions, out=gap_terms[:3])
-                np.negative(gap_terms[:3], out=gap_terms[3:])
-                norm, gap_weights = soft_extreme(gap_terms, c, +1.0, axis=0)
-                table[gap_rows, :m] = gap_sign * (norm - gap_c)
+                np.matmul(gap_incidence, positions, out=terms[:3, n_boxes:])
+                np.negative(terms[:3, n_boxes:], out=terms[3:, n_boxes:])
+            if n_terms:
+                extremes, weights = soft_extreme(terms, c, soft_sign, axis=0)
+                table[box_rows, :m] = extremes[:n_boxes]
+                table[gap_rows, :m] = gap_sign * (extremes[n_boxes:] - gap_c)
             if compares:
                 values = states[compare_drones, samples, compare_columns]
                 table[compare_rows, :m] = compare_sign * (values - compare_c)
 
             def backward(adjoint: np.ndarray, gradient: np.ndarray) -> None:
                 # runs at most once per forward: it overwrites the weights
-                for present, rows, weights, summed in (
-                    (boxes, box_rows, box_weights if boxes else None, box_sum),
-                    (gaps, gap_rows, gap_weights if gaps else None, gap_sum),
-                ):
-                    if present:
-                        np.multiply(weights, adjoint[rows, :m], out=weights)
-                        d_positions = np.subtract(weights[:3], weights[3:], out=weights[:3])
-                        gradient[:, :m, :3] += summed(d_positions).transpose(1, 2, 0)
+                if n_terms:
+                    np.multiply(weights, adjoint[soft_rows, :m], out=weights)
+                    d_positions = np.subtract(weights[:3], weights[3:], out=weights[:3])
+                if boxes:
+                    box_part = d_positions[:, :n_boxes]
+                    gradient[:, :m, :3] += box_sum(box_part).transpose(1, 2, 0)
+                if gaps:
+                    gap_part = d_positions[:, n_boxes:]
+                    gradient[:, :m, :3] += gap_sum(gap_part).transpose(1, 2, 0)
                 if compares:
                     np.add.at(
                         gradient,
