@@ -123,7 +123,8 @@ class TrajectoryMap:
         )
 
     def sample_positions(self, waypoints: np.ndarray, start_velocity: np.ndarray) -> np.ndarray:
-        """The positions (n_drones, n, 3) of :meth:`sample_states` alone (the same floats), m."""
+        """The positions (n_drones, n, 3) of :meth:`sample_states` alone (the same floats), m:
+        a transposed view of one product, not C-contiguous."""
         return self._sampled(waypoints, start_velocity, (self.position,))
 
     def _sampled(self, waypoints, start_velocity, matrices) -> np.ndarray:
@@ -132,7 +133,8 @@ class TrajectoryMap:
         blocks = [m @ z for m in matrices]
         # each block: (n, n_drones * 3) -> (n_drones, n, 3)
         per_drone = [b.reshape(self.n_samples, n_drones, 3).transpose(1, 0, 2) for b in blocks]
-        return np.concatenate(per_drone, axis=2)
+        # one block (positions): its view as it is, not a copy (callers copy or only read it)
+        return per_drone[0] if len(per_drone) == 1 else np.concatenate(per_drone, axis=2)
 
     def waypoint_gradient(self, state_gradient: np.ndarray) -> np.ndarray:
         """Chain rule: the gradient with respect to the free waypoints ``p_1 .. p_K``.

@@ -222,7 +222,8 @@ class RobustnessFunction:
         """
         if x.dtype != object:
             return sign * self.value_and_gradient(np.asarray(x, dtype=float))[0]
-        values = np.fromiter((entry.value() for entry in x.flat), dtype=float, count=x.size)
+        # the unbound method mapped over x: no generator frame (10 us of 40 at 72 entries)
+        values = np.fromiter(map(AutoDiffXd.value, x.flat), dtype=float, count=x.size)
         value, gradient = self.value_and_gradient(values)
         if _identity_seeded(x):
             return AutoDiffXd(sign * value, sign * gradient)

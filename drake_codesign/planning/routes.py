@@ -98,6 +98,13 @@ def polyline_hits(points: np.ndarray, boxes: Sequence[KeepOut]) -> bool:
     )
 
 
+def _norms(vectors: np.ndarray) -> np.ndarray:
+    """Euclidean norms of the rows of ``vectors`` (m, 3): ``np.linalg.norm(vectors, axis=1)``
+    bit for bit (numpy adds three terms in order), without its loop over rows of three."""
+    squares = vectors * vectors
+    return np.sqrt(squares[:, 0] + squares[:, 1] + squares[:, 2])
+
+
 class RouteMap:
     """Grid graph of a workspace for shortest routes around keep-out boxes.
 
@@ -144,7 +151,7 @@ class RouteMap:
             rows.append(index[src].ravel())
             cols.append(index[dst].ravel())
             # the grid's slices, not gathered rows of the centres: the same differences
-            lengths.append(np.linalg.norm((grid[src] - grid[dst]).reshape(-1, 3), axis=1))
+            lengths.append(_norms((grid[src] - grid[dst]).reshape(-1, 3)))
         return np.concatenate(rows), np.concatenate(cols), np.concatenate(lengths)
 
     def _graph(self, boxes: Sequence[KeepOut]):
@@ -165,7 +172,9 @@ class RouteMap:
         candidates = np.flatnonzero(free)
         if candidates.size == 0:
             return None
-        distance = np.abs(self.centres[candidates] - point).max(axis=1)
+        gaps = np.abs(self.centres[candidates] - point)
+        # the largest of three columns: a max over rows of three is numpy's slowest reduction
+        distance = np.maximum(np.maximum(gaps[:, 0], gaps[:, 1]), gaps[:, 2])
         return int(candidates[np.argmin(distance)])
 
     def shortest(self, a: np.ndarray, b: np.ndarray, boxes: Sequence[KeepOut]) -> np.ndarray | None:
