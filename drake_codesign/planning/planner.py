@@ -268,6 +268,10 @@ def _solver(
         # no finite-difference check of our analytic gradient at the start of every
         # solve (SNOPT's default "cheap test": evaluations that do not move the iterates)
         solver_options.SetOption(sid, "Verify level", -1)
+        # no iteration log is written (no print file), but SNOPT formats its lines at
+        # the default levels anyway: 3% of a solve at 4 UAVs, the same iterates
+        solver_options.SetOption(sid, "Major print level", 0)
+        solver_options.SetOption(sid, "Minor print level", 0)
     else:
         solver = IpoptSolver()
         sid = solver.solver_id()
