@@ -185,7 +185,7 @@ class AtomTable:
         n, n_atoms, c, m = self._n, self.n_atoms, self._c, self._samples_read
 
         box_rows = np.array([r for _, r in boxes], dtype=int)
-        box_drones = [self._index[a.drone] for a, _ in boxes]
+        box_drones = np.array([self._index[a.drone] for a, _ in boxes], dtype=int)
         lower = (
             np.array([self._regions[a.region].lower for a, _ in boxes]).reshape(-1, 3).T[:, :, None]
         )
@@ -232,18 +232,24 @@ class AtomTable:
             table[:, m:] = np.nan  # never read
             if n_terms:
                 terms = np.empty((6, n_terms, m))
+                # (3, n_drones, m), shared by both kinds
+                positions = np.ascontiguousarray(states[:, :m, :3].transpose(2, 0, 1))
             if boxes:
-                positions = np.moveaxis(states[box_drones, :m, :3], 2, 0)  # (3, k, m)
-                np.subtract(positions, lower, out=terms[:3, :n_boxes])
-                np.subtract(upper, positions, out=terms[3:, :n_boxes])
+                box_positions = positions[:, box_drones]  # (3, k, m)
+                np.subtract(box_positions, lower, out=terms[:3, :n_boxes])
+                np.subtract(upper, box_positions, out=terms[3:, :n_boxes])
+                np.multiply(terms[:, :n_boxes], -c, out=terms[:, :n_boxes])
             if gaps:
                 # p_a - p_b of every pair as one product with the (k, n_drones) matrix of
                 # +1 at a, -1 at b: two nonzero terms, so the same floats as the difference
-                positions = np.ascontiguousarray(states[:, :m, :3].transpose(2, 0, 1))
                 np.matmul(gap_incidence, positions, out=terms[:3, n_boxes:])
                 np.negative(terms[:3, n_boxes:], out=terms[3:, n_boxes:])
+                np.multiply(terms[:, n_boxes:], c, out=terms[:, n_boxes:])
             if n_terms:
-                extremes, weights = soft_extreme(terms, c, soft_sign, axis=0)
+                # the exponents sign * C * term, by kind (a scalar each: faster than a
+                # product with the signs of all rows)
+                peak = np.maximum.reduce(terms, axis=0, keepdims=True)
+                extremes, weights = shifted_soft_extreme(terms, peak, c, soft_sign, 0)
                 table[box_rows, :m] = extremes[:n_boxes]
                 table[gap_rows, :m] = gap_sign * (extremes[n_boxes:] - gap_c)
             if compares:
