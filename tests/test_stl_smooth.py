@@ -165,3 +165,21 @@ def test_nested_windows_of_several_operands_are_one_block_with_the_same_value_an
     assert smooth(whole).epsilon_under == pytest.approx(
         max(smooth(phi).epsilon_under for phi in operands) + np.log(len(operands)) / c
     )
+
+
+def test_a_spec_of_positions_only_takes_the_positions_alone_with_the_same_floats():
+    mission = fbl_reach_avoid(3)
+    n = 121
+    states = np.random.default_rng(4).uniform(-1.0, 5.0, size=(3, n, 9))
+    smooth = stl.SmoothRobustness(mission.spec, mission.drone_names, mission.regions, n, 0.05, 50.0)
+    value, gradient = smooth.value_and_gradient(states)
+    positions = states[:, :, :3]
+    value_p, gradient_p = smooth.value_and_gradient(positions)
+    assert value_p == value == smooth.value(positions)
+    assert gradient_p.shape == (3, n, 3)
+    assert np.array_equal(gradient_p, gradient[:, :, :3]) and not gradient[:, :, 3:].any()
+    speed = stl.SmoothRobustness(
+        stl.Compare("uav1", "vx", "<=", 1.0).always(0, 1), DRONES, REGIONS, 4, 1.0, 10.0
+    )
+    with pytest.raises(ValueError, match=r"\(2, 4, 9\), got \(2, 4, 3\)"):
+        speed.value(np.zeros((2, 4, 3)))

@@ -196,12 +196,9 @@ class RobustnessFunction:
         if self._last_x is None or not np.array_equal(x, self._last_x):
             problem, tm = self._problem, self._problem.trajectory_map
             if self._positions_only:
-                states = np.zeros((*problem.variable_shape[:1], tm.n_samples, 9))
-                states[:, :, :3] = tm.sample_positions(
-                    problem.waypoints(x), problem.start_velocities
-                )
-                value, state_gradient = self._smooth.value_and_gradient(states)
-                gradient = tm.waypoint_gradient(state_gradient[:, :, :3]).ravel()
+                positions = tm.sample_positions(problem.waypoints(x), problem.start_velocities)
+                value, position_gradient = self._smooth.value_and_gradient(positions)
+                gradient = tm.waypoint_gradient(position_gradient).ravel()
             else:
                 value, state_gradient = self._smooth.value_and_gradient(problem.states(x))
                 gradient = tm.waypoint_gradient(state_gradient).ravel()

@@ -85,7 +85,9 @@ class SmoothRobustness:
         epsilon: max of the two, a bound on |smooth - exact|. A planner that needs
             the exact robustness >= r must ask smooth >= r + epsilon_over.
         columns_read: the columns of ``states`` (indices of ``SIGNALS``) the value
-            depends on; the gradient is zero in the others.
+            depends on; the gradient is zero in the others. When they are positions
+            only, ``states`` may be the positions alone, (n_drones, n, 3) (the same
+            floats; the gradient then has that shape too).
 
     Raises:
         InputError: unknown names, or n samples shorter than the spec's horizon.
@@ -121,23 +123,28 @@ class SmoothRobustness:
 
     def _checked(self, states: np.ndarray) -> np.ndarray:
         states = np.asarray(states, dtype=float)
-        if states.shape != self._shape:
-            raise ValueError(f"states must have shape {self._shape}, got {states.shape}")
+        positions = (*self._shape[:2], 3) if self.columns_read <= {0, 1, 2} else None
+        if states.shape != self._shape and states.shape != positions:
+            accepted = f"{self._shape}" + (f" or {positions}" if positions else "")
+            raise ValueError(f"states must have shape {accepted}, got {states.shape}")
         return states
 
     def value(self, states: np.ndarray) -> float:
-        """Smooth robustness at t = 0 of ``states`` (n_drones, n, 9)."""
+        """Smooth robustness at t = 0 of ``states`` (n_drones, n, 9), or their positions
+        (n_drones, n, 3) for a spec of positions only."""
         atom_values, _ = self._atoms(self._checked(states))
         values, _ = self._root.forward(atom_values)
         return float(values[0, 0])
 
     def value_and_gradient(self, states: np.ndarray) -> tuple[float, np.ndarray]:
-        """Smooth robustness at t = 0 and its gradient w.r.t. ``states``, shape (n_drones, n, 9)."""
-        atom_values, atoms_backward = self._atoms(self._checked(states))
+        """Smooth robustness at t = 0 and its gradient w.r.t. ``states``, of their shape
+        ((n_drones, n, 9), or (n_drones, n, 3) for a spec of positions only)."""
+        states = self._checked(states)
+        atom_values, atoms_backward = self._atoms(states)
         values, backward = self._root.forward(atom_values)
         atom_adjoint = np.zeros_like(atom_values)
         backward(np.ones((1, 1)), atom_adjoint)
-        gradient = np.zeros(self._shape)
+        gradient = np.zeros(states.shape)
         atoms_backward(atom_adjoint, gradient)
         return float(values[0, 0]), gradient
 
