@@ -108,9 +108,9 @@ def _signed_sum(select: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
     weight = weight.T[:, None, :, None]  # (slots, 1, n_drones, 1)
 
     def summed(values: np.ndarray) -> np.ndarray:
-        total = weight[0] * values[:, index[:, 0]]
+        total = weight[0] * values.take(index[:, 0], axis=1)
         for slot in range(1, slots):
-            total += weight[slot] * values[:, index[:, slot]]
+            total += weight[slot] * values.take(index[:, slot], axis=1)
         return total
 
     return summed
@@ -259,7 +259,7 @@ class AtomTable:
             def backward(adjoint: np.ndarray, gradient: np.ndarray) -> None:
                 # runs at most once per forward: it overwrites the weights
                 if n_terms:
-                    np.multiply(weights, adjoint[soft_rows, :m], out=weights)
+                    np.multiply(weights, adjoint.take(soft_rows, axis=0)[:, :m], out=weights)
                     d_positions = np.subtract(weights[:3], weights[3:], out=weights[:3])
                 if boxes:
                     box_part = d_positions[:, :n_boxes]
