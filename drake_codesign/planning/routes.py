@@ -98,13 +98,6 @@ def polyline_hits(points: np.ndarray, boxes: Sequence[KeepOut]) -> bool:
     )
 
 
-def _norms(vectors: np.ndarray) -> np.ndarray:
-    """Euclidean norms of the rows of ``vectors`` (m, 3): ``np.linalg.norm(vectors, axis=1)``
-    bit for bit (numpy adds three terms in order), without its loop over rows of three."""
-    squares = vectors * vectors
-    return np.sqrt(squares[:, 0] + squares[:, 1] + squares[:, 2])
-
-
 class RouteMap:
     """Grid graph of a workspace for shortest routes around keep-out boxes.
 
@@ -129,6 +122,7 @@ class RouteMap:
             for lo, hi, n in zip(self.lower, self.upper, self.shape, strict=True)
         ]
         self.centres = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+        self._axes = axes
         self._edges = self._grid_edges()
         self._graphs: dict[tuple, tuple[np.ndarray, object]] = {}
         self._routes: dict[tuple, list[Route]] = {}
@@ -136,7 +130,6 @@ class RouteMap:
     def _grid_edges(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(i, j, length) of every pair of neighbouring cells (26-neighbourhood)."""
         index = np.arange(len(self.centres)).reshape(self.shape)
-        grid = self.centres.reshape(*self.shape, 3)
         rows, cols, lengths = [], [], []
         for step in np.ndindex(3, 3, 3):
             offset = np.array(step) - 1
@@ -150,8 +143,15 @@ class RouteMap:
             )
             rows.append(index[src].ravel())
             cols.append(index[dst].ravel())
-            # the grid's slices, not gathered rows of the centres: the same differences
-            lengths.append(_norms((grid[src] - grid[dst]).reshape(-1, 3)))
+            # a cell's coordinate on an axis is that axis' grid value, so the squared
+            # differences are per axis (1-D) and a length is sqrt((x^2 + y^2) + z^2) of
+            # three of them: the floats of the norm of the cells' differences
+            x2, y2, z2 = (
+                np.square(axis[a] - axis[b])
+                for axis, a, b in zip(self._axes, src, dst, strict=True)
+            )
+            squares = (x2[:, None] + y2[None, :])[:, :, None] + z2[None, None, :]
+            lengths.append(np.sqrt(squares).ravel())
         return np.concatenate(rows), np.concatenate(cols), np.concatenate(lengths)
 
     def _graph(self, boxes: Sequence[KeepOut]):
