@@ -49,11 +49,12 @@ def mission_file(tmp_path):
     return path
 
 
-def test_two_workers_give_the_serial_plan_bit_for_bit(cluster, mission_file):
+@pytest.mark.parametrize("cuts", [(), (10,)])
+def test_two_workers_give_the_serial_plan_bit_for_bit(cluster, mission_file, cuts):
     from distributed import Client
 
     mission = load_mission(str(mission_file))
-    options = PlannerOptions()
+    options = PlannerOptions(screening_cuts=cuts)  # (10,): the halving's rounds on Dask too
     serial = plan(mission, 0.0, options, progress=lambda line: None)
     with Client(cluster) as client:
         parallel = plan(mission, 0.0, options, progress=lambda line: None, client=client)
@@ -153,3 +154,21 @@ def test_planner_options_refuse_bad_cluster_settings():
     with pytest.raises(ValueError, match="not both"):
         PlannerOptions(workers=2, scheduler="tcp://127.0.0.1:8786")
     assert not PlannerOptions().parallel and PlannerOptions(workers=1).parallel
+
+
+def test_successive_halving_screens_half_the_starts_past_the_cut(mission_file):
+    """With a cut at 10 of 30 iterations the better half of the 5 starts goes on: the
+    others stop after one 10-iteration round (fewer evaluations than a full screen)."""
+    mission = load_mission(str(mission_file))
+    full = plan(mission, 0.0, PlannerOptions(), progress=lambda line: None)
+    lines: list[str] = []
+    halved = plan(mission, 0.0, PlannerOptions(screening_cuts=(10,)), progress=lines.append)
+    assert len(halved.starts) == len(full.starts) == 5
+    cut = [s for s, line in zip(halved.starts, lines, strict=False) if "screened out" in line]
+    assert len(cut) == 4  # one finalist
+    by_name = {s.name: s for s in full.starts}
+    shorter = [s for s in cut if s.evaluations < by_name[s.name].evaluations]
+    assert len(shorter) >= 2  # the two cut at 10 iterations (the third went on to 30)
+    assert halved.robustness > 0
+    with pytest.raises(ValueError, match="positive"):
+        PlannerOptions(screening_cuts=(0,))

@@ -1,4 +1,4 @@
-"""The planner's screening of its starts on Dask: one task per start.
+"""The planner's screening of its starts on Dask: one task per start and round.
 
 A ``MathematicalProgram`` does not pickle, so a task gets what describes the
 problem -- the :class:`~drake_codesign.planning.problem.PlanningProblem` (plain
@@ -8,7 +8,9 @@ stages' smoothing C, the start, the margin and the
 :class:`~drake_codesign.planning.program.WaypointProgram` and
 :class:`~drake_codesign.planning.problem.RobustnessFunction` (about 10 ms on Fly-by-Logic's
 map1 with 4 UAVs). It then runs exactly the serial screening
-(:func:`~drake_codesign.planning.planner.screen_starts`) on its one start: the
+(:func:`~drake_codesign.planning.planner.screen_starts`) on its one start, for one
+round of the successive halving (the rounds and the cuts between them are those of
+the serial screen, :func:`~drake_codesign.planning.planner.screen_in_rounds`): the
 same program, the same starting point and the same solver options, so the
 screened points are the serial ones (the tests compare them bit for bit on a
 small mission) and the finalists, which continue in the calling process, are
@@ -30,7 +32,9 @@ from drake_codesign.planning.planner import (
     LIMIT_TIGHTENING,
     PlannerOptions,
     Screened,
+    screen_in_rounds,
     screen_starts,
+    screening_rounds,
 )
 from drake_codesign.planning.problem import PlanningProblem, RobustnessFunction
 from drake_codesign.planning.program import WaypointProgram
@@ -42,8 +46,10 @@ def screen_task(
     start: Start,
     margin: float,
     options: PlannerOptions,
+    iterations: int | None = None,
 ) -> Screened:
-    """Dask task: the screening stages (smoothing C, 1/m, in order) from one start.
+    """Dask task: the screening stages (smoothing C, 1/m, in order) from one start,
+    ``iterations`` per stage (None: ``options.screening_iterations``).
 
     Returns:
         the start's outcome, its best stage (None when no solver returned a feasible
@@ -51,7 +57,7 @@ def screen_task(
     """
     program = WaypointProgram(problem, LIMIT_TIGHTENING)
     functions = [RobustnessFunction(problem, c) for c in smoothings]
-    return screen_starts(problem, [start], functions, margin, options, program)[0]
+    return screen_starts(problem, [start], functions, margin, options, program, iterations)[0]
 
 
 def warm_up() -> bool:
@@ -68,13 +74,14 @@ def screen_on_dask(
     functions: list[RobustnessFunction],
     margin: float,
     options: PlannerOptions,
-) -> tuple[list[Screened], str]:
+) -> tuple[list[Screened], list[int], str]:
     """Screens every start as its own Dask task on ``client`` (None: a client of
-    ``options.workers`` / ``options.scheduler``, for this call).
+    ``options.workers`` / ``options.scheduler``, for this call), round by round of the
+    successive halving (:func:`~drake_codesign.planning.planner.screen_in_rounds`).
 
     Returns:
-        the screened starts in the order of ``starts``, and where they ran
-        (``"dask, N workers"``).
+        the screened starts in the order of ``starts``, their ranking (indices, best
+        first), and where they ran (``"dask, N workers"``).
 
     Raises:
         InputError: ``--workers`` < 1, no scheduler at ``--scheduler``, or a worker
@@ -84,19 +91,25 @@ def screen_on_dask(
     with dask_client(client, options.workers, options.scheduler) as dask:
         workers = _warm_up(dask)
         shared = dask.scatter(problem)
-        tag = uuid.uuid4().hex[:8]
-        futures = []
-        for i, start in enumerate(starts):
-            key = f"planner-screen-{tag}-{i}"
-            args = (shared, smoothings, start, margin, options)  # the future is resolved
-            futures.append(dask.submit(screen_task, *args, key=key, pure=False))
+
+        def screen_round(batch: list[Start], iterations: int) -> list[Screened]:
+            tag, futures = uuid.uuid4().hex[:8], []  # a tag per round: its keys are new
+            for i, start in enumerate(batch):
+                key = f"planner-screen-{tag}-{i}"
+                args = (shared, smoothings, start, margin, options, iterations)
+                futures.append(dask.submit(screen_task, *args, key=key, pure=False))
+            try:
+                return dask.gather(futures)
+            finally:
+                for future in futures:
+                    future.cancel()
+
         try:
-            runs = dask.gather(futures)
+            rounds = screening_rounds(options)
+            runs, order = screen_in_rounds(starts, screen_round, rounds, options, margin)
         finally:
-            for future in futures:
-                future.cancel()
             shared.cancel()
-    return runs, f"dask, {workers} workers"
+    return runs, order, f"dask, {workers} workers"
 
 
 def _warm_up(client) -> int:

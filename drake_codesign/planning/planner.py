@@ -107,6 +107,11 @@ class PlannerOptions:
             15-22% fewer evaluations; the stlpy set at 1 s and 0.05 s unchanged).
         screening_iterations: the same for the screening stages, a cheap screen
             (enough to rank the starts).
+        screening_cuts: successive halving of the screen: after each of these
+            iteration counts (< ``screening_iterations``) only the better half
+            (smooth robustness, rounded up) of the starts still screened goes on, from
+            where it stopped (a new solve); () screens every start for all
+            ``screening_iterations`` at once.
         finalist_iterations: a finalist that the screen left unconverged continues
             its last screening stage from there for up to this many iterations more,
             before the last stage. 70 (100 in all with the screen's 30; was 170):
@@ -143,6 +148,7 @@ class PlannerOptions:
     routes_per_tour: int = 2
     max_iterations: int = 200
     screening_iterations: int = 30
+    screening_cuts: tuple[int, ...] = ()
     finalist_iterations: int = 70
     tolerance: float = 1e-6
     continuous_density: int = 10
@@ -158,6 +164,8 @@ class PlannerOptions:
             raise ValueError(f"selection must be one of {SELECTIONS}, got {self.selection!r}")
         if not self.smoothing_schedule or min(self.smoothing_schedule) <= 0:
             raise ValueError("smoothing_schedule needs positive multiples of the mission's C")
+        if any(isinstance(c, bool) or c < 1 for c in self.screening_cuts):
+            raise ValueError(f"screening_cuts must be positive, got {self.screening_cuts}")
         if self.workers is not None and self.scheduler is not None:
             raise ValueError("give workers or scheduler, not both")
         if self.workers is not None and (isinstance(self.workers, bool) or self.workers < 1):
@@ -437,11 +445,13 @@ def screen_starts(
     margin: float,
     options: PlannerOptions,
     program: WaypointProgram | None = None,
+    iterations: int | None = None,
 ) -> list[Screened]:
     """Runs the screening stages ``functions`` from every start, in this process.
 
-    Each start gets ``options.screening_iterations`` per stage, without the margin
-    constraint; ``program`` is the problem's program (None: one is built).
+    Each start gets ``iterations`` (None: ``options.screening_iterations``) per stage,
+    without the margin constraint; ``program`` is the problem's program (None: one is
+    built).
     """
     program = program or WaypointProgram(problem, LIMIT_TIGHTENING)
     return [
@@ -452,12 +462,78 @@ def screen_starts(
             functions,
             margin,
             options,
-            options.screening_iterations,
+            iterations or options.screening_iterations,
             constrain_last=False,
             program=program,
         )
         for s in starts
     ]
+
+
+def screening_rounds(options: PlannerOptions) -> list[int]:
+    """Iterations of each round of the screen: ``options.screening_iterations`` split at
+    ``options.screening_cuts`` (those inside it)."""
+    total = options.screening_iterations
+    cuts = sorted({c for c in options.screening_cuts if c < total})
+    bounds = [0, *cuts, total]
+    return [b - a for a, b in zip(bounds, bounds[1:], strict=False)]
+
+
+#: One round of the screen: the starts (their points so far), iterations per stage.
+ScreenRound = Callable[[list[Start], int], list[Screened]]
+
+
+def screen_in_rounds(
+    starts: list[Start],
+    screen_round: ScreenRound,
+    rounds: list[int],
+    options: PlannerOptions,
+    margin: float,
+) -> tuple[list[Screened], list[int]]:
+    """Successive halving: every start runs ``rounds[0]`` iterations; before each further
+    round only the better half (rounded up) of the starts of the round before goes on,
+    from its last point (a start the solver finished is not solved again).
+
+    Returns:
+        the screened starts in the order of ``starts`` (outcomes over all their rounds,
+        best stage, last point) and the start indices best first: the last round's
+        starts by their last smooth robustness, then those cut later before those cut
+        earlier. With one round: every start screened at once, ranked by smooth
+        robustness (ties in start order).
+    """
+    runs: list[Screened] = list(screen_round(starts, rounds[0]))
+    latest = [stage for _, stage, _ in runs]
+    alive, cut = list(range(len(starts))), []
+    for iterations in rounds[1:]:
+        ranked = sorted(alive, key=lambda i: _screen_score(latest[i]), reverse=True)
+        keep = set(ranked[: (len(ranked) + 1) // 2])
+        cut = ranked[len(keep) :] + cut
+        alive = [i for i in alive if i in keep]
+        todo = [i for i in alive if runs[i][0].status != "kSolutionFound"]
+        batch = [Start(starts[i].name, runs[i][2].reshape(starts[i].waypoints.shape)) for i in todo]
+        for i, (more, more_stage, x) in zip(todo, screen_round(batch, iterations), strict=True):
+            outcome, stage = _merged(runs[i][0], runs[i][1], more, more_stage, options, margin)
+            runs[i], latest[i] = (outcome, stage, x), more_stage
+    ranked = sorted(alive, key=lambda i: _screen_score(latest[i]), reverse=True)
+    return runs, ranked + cut
+
+
+def _merged(
+    outcome: StartOutcome,
+    stage: StageResult | None,
+    more: StartOutcome,
+    more_stage: StageResult | None,
+    options: PlannerOptions,
+    margin: float,
+) -> tuple[StartOutcome, StageResult | None]:
+    """A start's outcome and best stage after a further solve (``more``) from its point."""
+    outcome = StartOutcome(
+        outcome.name,
+        max(outcome.robustness, more.robustness),
+        outcome.evaluations + more.evaluations,
+        more.status,
+    )
+    return outcome, more_stage if _better(more_stage, stage, options, margin) else stage
 
 
 def _screen_score(stage: StageResult | None) -> float:
@@ -525,11 +601,20 @@ def _plan(
     if screening and (client is not None or options.parallel) and len(starts) > 1:
         from drake_codesign.planning.parallel import screen_on_dask  # the Dask side
 
-        runs, where = screen_on_dask(client, problem, starts, screening, margin, options)
+        runs, order, where = screen_on_dask(client, problem, starts, screening, margin, options)
+    elif screening:
+
+        def screen_round(batch: list[Start], iterations: int) -> list[Screened]:
+            return screen_starts(problem, batch, screening, margin, options, program, iterations)
+
+        rounds = screening_rounds(options)
+        runs, order = screen_in_rounds(starts, screen_round, rounds, options, margin)
+        where = "serial"
     else:
-        runs, where = screen_starts(problem, starts, screening, margin, options, program), "serial"
+        runs = screen_starts(problem, starts, screening, margin, options, program)
+        order, where = list(range(len(runs))), "serial"
     best, best_start, outcomes = _solve_starts(
-        problem, runs, functions, margin, options, report, program
+        problem, runs, order, functions, margin, options, report, program
     )
     best, refinement_evaluations = _refine(problem, best, margin, options, report, program)
     evaluations = refinement_evaluations + sum(o.evaluations for o in outcomes)
@@ -541,21 +626,22 @@ def _plan(
 def _solve_starts(
     problem: PlanningProblem,
     runs: list[Screened],
+    order: list[int],
     functions: list[RobustnessFunction],
     margin: float,
     options: PlannerOptions,
     report: Callable[[str], None],
     program: WaypointProgram,
 ) -> tuple[StageResult, str, list[StartOutcome]]:
-    """Runs the last stage on the finalists of the screened starts ``runs`` (in start
-    order); returns the winner.
+    """Runs the last stage on the finalists (the first ``options.finalists`` of ``order``,
+    the screen's ranking) of the screened starts ``runs`` (in start order); returns the
+    winner.
 
     Raises:
         InputError: no solver returned a feasible point from any start.
     """
     screening, final = functions[:-1], functions[-1:]
-    ranked = sorted(range(len(runs)), key=lambda i: _screen_score(runs[i][1]), reverse=True)
-    finalists = set(ranked[: options.finalists]) if screening else set(ranked)
+    finalists = set(order[: options.finalists]) if screening else set(order)
     outcomes: list[StartOutcome] = []
     best: StageResult | None = None
     best_start = ""
@@ -610,14 +696,7 @@ def _finish(
         x = runs[-1][2]
     runs.append(solve_from_start(problem, outcome.name, x, final, margin, options, program=program))
     for more, more_stage, _ in runs:
-        outcome = StartOutcome(
-            outcome.name,
-            max(outcome.robustness, more.robustness),
-            outcome.evaluations + more.evaluations,
-            more.status,
-        )
-        if _better(more_stage, stage, options, margin):
-            stage = more_stage
+        outcome, stage = _merged(outcome, stage, more, more_stage, options, margin)
     return outcome, stage
 
 
