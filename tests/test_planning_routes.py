@@ -34,6 +34,23 @@ def test_routes_around_a_box_take_both_sides():
     assert sides[0] < 3.0 and sides[1] > 5.0
 
 
+def test_the_way_back_is_the_way_there_reversed_without_a_new_search(monkeypatch):
+    route_map = RouteMap(np.array([0.0, 0.0, 1.0]), np.array([10.0, 10.0, 1.0]))
+    obstacle = box([3, 4, 0], [5, 6, 2])
+    a, b = np.array([1.0, 2.0, 1.0]), np.array([7.5, 8.5, 1.0])
+    there = routes(route_map, a, b, [obstacle], 3)
+    searched = []
+    monkeypatch.setattr(RouteMap, "shortest", lambda *args: searched.append(args))
+    back = routes(route_map, b, a, [obstacle], 3)
+    assert not searched and len(back) == len(there) == 2
+    for way, reverse in zip(there, back, strict=True):
+        assert np.array_equal(reverse.points, way.points[::-1])
+        assert reverse.clearance == way.clearance
+    # another box set is a new search
+    routes(route_map, b, a, [obstacle.grown(0.1)], 3)
+    assert searched
+
+
 def test_a_clear_line_is_one_straight_route_and_a_closing_wall_leaves_none():
     route_map = RouteMap(np.array([0.0, 0.0, 1.0]), np.array([10.0, 10.0, 1.0]))
     a, b = np.array([1.0, 1.0, 1.0]), np.array([9.0, 1.0, 1.0])
