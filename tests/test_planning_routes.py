@@ -51,6 +51,40 @@ def test_the_way_back_is_the_way_there_reversed_without_a_new_search(monkeypatch
     assert searched
 
 
+@pytest.mark.parametrize("upper", [[10.0, 10.0, 3.0], [10.0, 0.4, 10.0], [1.0, 1.0, 1.0]])
+def test_free_cell_graph_is_the_canonical_matrix_of_the_free_pairs(upper):
+    """The graph built row by row is the matrix ``coo_matrix(...).tocsr()`` makes of every
+    free neighbouring pair (26-neighbourhood, once each) at the cells' distance."""
+    from scipy.sparse import coo_matrix
+
+    route_map = RouteMap(np.zeros(3), np.array(upper))
+    obstacle = box([0.3, 0.1, -1], [0.6, 6, 2])
+    free, graph = route_map._graph([obstacle])
+    assert np.array_equal(free, ~obstacle.contains(route_map.centres))
+    index = np.arange(len(free)).reshape(route_map.shape)
+    pairs = []
+    for step in np.ndindex(3, 3, 3):
+        offset = np.array(step) - 1
+        if tuple(offset) <= (0, 0, 0):
+            continue
+        ends = [
+            tuple(
+                slice(max(0, s * o), n - max(0, -s * o))
+                for o, n in zip(offset, index.shape, strict=True)
+            )
+            for s in (-1, 1)
+        ]
+        pairs.append(np.stack([index[ends[0]].ravel(), index[ends[1]].ravel()]))
+    i, j = np.concatenate(pairs, axis=1)
+    keep = free[i] & free[j]
+    i, j = i[keep], j[keep]
+    lengths = np.linalg.norm(route_map.centres[i] - route_map.centres[j], axis=1)
+    expected = coo_matrix((lengths, (i, j)), shape=graph.shape).tocsr()
+    assert np.array_equal(graph.indptr, expected.indptr)
+    assert np.array_equal(graph.indices, expected.indices)
+    np.testing.assert_allclose(graph.data, expected.data, rtol=1e-15)
+
+
 def test_a_clear_line_is_one_straight_route_and_a_closing_wall_leaves_none():
     route_map = RouteMap(np.array([0.0, 0.0, 1.0]), np.array([10.0, 10.0, 1.0]))
     a, b = np.array([1.0, 1.0, 1.0]), np.array([9.0, 1.0, 1.0])

@@ -24,7 +24,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.sparse import coo_matrix
+from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
 #: Most cells of the grid graph (its spacing adapts to the workspace).
@@ -144,21 +144,33 @@ class RouteMap:
         self._routes: dict[tuple, list[Route]] = {}
 
     def _grid_edges(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(i, j, length) of every pair of neighbouring cells (26-neighbourhood)."""
-        index = np.arange(len(self.centres)).reshape(self.shape)
-        rows, cols, lengths = [], [], []
-        for step in np.ndindex(3, 3, 3):
-            offset = np.array(step) - 1
-            if tuple(offset) <= (0, 0, 0):  # each undirected pair once
-                continue
+        """Every pair of neighbouring cells (26-neighbourhood) once, as (n, 13) tables in
+        compressed-row order: ``neighbour[c, k]`` (> c) and ``length[c, k]`` (m) of cell
+        ``c``'s k-th pair, valid where ``valid[c, k]``.
+
+        The 13 offsets are sorted by their step in the cells' index, so a row's
+        neighbours come in increasing order: the rows of a free-cell graph are the
+        valid, free entries as they lie (a canonical CSR matrix, the one
+        ``coo_matrix(...).tocsr()`` builds from the same pairs, without the sort).
+        """
+        n = len(self.centres)
+        index = np.arange(n).reshape(self.shape)
+        strides = np.array(index.strides) // index.itemsize
+        offsets = [np.array(step) - 1 for step in np.ndindex(3, 3, 3)]
+        offsets = [o for o in offsets if tuple(o) > (0, 0, 0)]  # each undirected pair once
+        offsets.sort(key=lambda o: int(o @ strides))
+        neighbour = np.zeros(self.shape + (len(offsets),), dtype=np.int32)
+        length = np.zeros(self.shape + (len(offsets),))
+        valid = np.zeros(self.shape + (len(offsets),), dtype=bool)
+        for k, offset in enumerate(offsets):
             src = tuple(
-                slice(max(0, -o), n - max(0, o)) for o, n in zip(offset, self.shape, strict=True)
+                slice(max(0, -o), size - max(0, o))
+                for o, size in zip(offset, self.shape, strict=True)
             )
             dst = tuple(
-                slice(max(0, o), n - max(0, -o)) for o, n in zip(offset, self.shape, strict=True)
+                slice(max(0, o), size - max(0, -o))
+                for o, size in zip(offset, self.shape, strict=True)
             )
-            rows.append(index[src].ravel())
-            cols.append(index[dst].ravel())
             # a cell's coordinate on an axis is that axis' grid value, so the squared
             # differences are per axis (1-D) and a length is sqrt((x^2 + y^2) + z^2) of
             # three of them: the floats of the norm of the cells' differences
@@ -167,8 +179,10 @@ class RouteMap:
                 for axis, a, b in zip(self._axes, src, dst, strict=True)
             )
             squares = (x2[:, None] + y2[None, :])[:, :, None] + z2[None, None, :]
-            lengths.append(np.sqrt(squares).ravel())
-        return np.concatenate(rows), np.concatenate(cols), np.concatenate(lengths)
+            neighbour[src + (k,)] = index[dst]
+            length[src + (k,)] = np.sqrt(squares)
+            valid[src + (k,)] = True
+        return tuple(a.reshape(n, len(offsets)) for a in (neighbour, length, valid))
 
     def _graph(self, boxes: Sequence[KeepOut]):
         """The free cells' graph (cached per box set): (free mask, sparse matrix)."""
@@ -177,10 +191,12 @@ class RouteMap:
             free = np.ones(len(self.centres), dtype=bool)
             for box in boxes:
                 free &= ~box.contains(self.centres)
-            i, j, length = self._edges
-            keep = free[i] & free[j]
+            neighbour, length, valid = self._edges
+            keep = valid & free[:, None] & free[neighbour]
             n = len(self.centres)
-            matrix = coo_matrix((length[keep], (i[keep], j[keep])), shape=(n, n)).tocsr()
+            indptr = np.zeros(n + 1, dtype=np.int32)
+            np.cumsum(np.count_nonzero(keep, axis=1), out=indptr[1:])
+            matrix = csr_matrix((length[keep], neighbour[keep], indptr), shape=(n, n))
             self._graphs[key] = (free, matrix)
         return self._graphs[key]
 
