@@ -111,7 +111,9 @@ class PlannerOptions:
             iteration counts (< ``screening_iterations``) only the better half
             (smooth robustness, rounded up) of the starts still screened goes on, from
             where it stopped (a new solve); () screens every start for all
-            ``screening_iterations`` at once.
+            ``screening_iterations`` at once. Off by default: a cut at 10 (15, 20)
+            of 30 lost the best start on map0 with 2 and 8 UAVs and map1 with 4
+            (measured, docs/RESEARCH.md), for 20% less time at 4-16 UAVs.
         finalist_iterations: a finalist that the screen left unconverged continues
             its last screening stage from there for up to this many iterations more,
             before the last stage. 70 (100 in all with the screen's 30; was 170):
