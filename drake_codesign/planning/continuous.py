@@ -41,7 +41,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drake_codesign.planning.minjerk import TrajectoryMap, build_trajectory_map, sample_times
+from drake_codesign.planning.minjerk import TrajectoryMap, sample_states_at, sample_times
 from drake_codesign.stl import robustness
 from drake_codesign.stl.exact import BoxLike
 from drake_codesign.stl.formula import (
@@ -191,14 +191,10 @@ def continuous_lower_bound(
     """
     h = aligned_grid_spacing(phi, sample_period, density)
     duration = trajectory_map.n_segments * trajectory_map.segment_duration
-    dense_map = build_trajectory_map(
-        trajectory_map.n_segments,
-        trajectory_map.segment_duration,
-        sample_times(duration, h),
-        trajectory_map.shape,
+    # one dense (n, K + 2) matrix at a time: the largest arrays of a plan (10x the samples)
+    dense_states = sample_states_at(
+        trajectory_map, sample_times(duration, h), waypoints, start_velocity
     )
-
-    dense_states = dense_map.sample_states(waypoints, start_velocity)
     dense = robustness(phi, dense_states, drone_names, regions, h)
     lipschitz = atom_lipschitz(phi, signal_rates(trajectory_map, waypoints, start_velocity))
     bound = dense - lipschitz * h / 2.0

@@ -18,8 +18,13 @@ UAV: :class:`TrajectoryMap` holds these linear maps, built once, and applies the
 to all UAVs and axes with one matrix product.
 
 The maps are dense: ``v_j`` depends on every earlier waypoint, so a sample row has
-up to ``K + 2`` non-zeros out of ``K + 2`` columns; the matrices are tiny
-(``n_samples x (K + 2)``).
+up to ``K + 2`` non-zeros out of ``K + 2`` columns. A map holds ``n_samples x (K + 2)``
+floats, which grows with the square of the horizon (a 200 s plan at 1 s segments and
+0.05 s samples: 6.5 MB a matrix; its 10x denser continuous-time check: 65 MB): the maps
+are built in row blocks of at most :data:`BUILD_BLOCK_BYTES` (the same floats as one
+expression over all rows, which would hold five more such matrices as temporaries), and
+:func:`sample_states_at` holds one matrix at a time. The planner refuses a mission whose
+maps would not fit (:mod:`.memory`).
 
 The same construction with another shape ``h`` gives the min-snap family (degree
 7, ``a = j = 0`` at the waypoints, :mod:`.shapes`): every function here takes a
@@ -44,6 +49,10 @@ END_VELOCITY_GAIN = MIN_JERK.end_velocity_gain
 
 #: Relative tolerance on ``t / sample_period`` when counting samples (DESIGN.md).
 SAMPLE_TOLERANCE = 1e-9
+
+#: Most bytes of one row block's temporaries while a sample map is built (each is an
+#: elementwise expression per row, so the blocks give the floats of one expression).
+BUILD_BLOCK_BYTES = 4 * 2**20
 
 
 def shape_derivatives(s: np.ndarray, shape: SegmentShape = MIN_JERK) -> np.ndarray:
@@ -129,12 +138,7 @@ class TrajectoryMap:
 
     def _sampled(self, waypoints, start_velocity, matrices) -> np.ndarray:
         z = self._stack_columns(waypoints, start_velocity)
-        n_drones = waypoints.shape[0]
-        blocks = [m @ z for m in matrices]
-        # each block: (n, n_drones * 3) -> (n_drones, n, 3)
-        per_drone = [b.reshape(self.n_samples, n_drones, 3).transpose(1, 0, 2) for b in blocks]
-        # one block (positions): its view as it is, not a copy (callers copy or only read it)
-        return per_drone[0] if len(per_drone) == 1 else np.concatenate(per_drone, axis=2)
+        return _per_drone([m @ z for m in matrices], waypoints.shape[0])
 
     def waypoint_gradient(self, state_gradient: np.ndarray) -> np.ndarray:
         """Chain rule: the gradient with respect to the free waypoints ``p_1 .. p_K``.
@@ -159,12 +163,27 @@ class TrajectoryMap:
 
     def _stack_columns(self, waypoints: np.ndarray, start_velocity: np.ndarray) -> np.ndarray:
         """(K + 2, n_drones * 3) matrix whose columns are ``z`` per (drone, axis)."""
-        n_drones = waypoints.shape[0]
-        expected = (n_drones, self.n_segments + 1, 3)
-        if waypoints.shape != expected:
-            raise ValueError(f"waypoints must have shape {expected}, got {waypoints.shape}")
-        z = np.concatenate([waypoints, start_velocity.reshape(n_drones, 1, 3)], axis=1)
-        return z.transpose(1, 0, 2).reshape(self.n_segments + 2, n_drones * 3)
+        return _stack_columns(waypoints, start_velocity, self.n_segments)
+
+
+def _stack_columns(
+    waypoints: np.ndarray, start_velocity: np.ndarray, n_segments: int
+) -> np.ndarray:
+    """(K + 2, n_drones * 3) matrix whose columns are ``z`` per (drone, axis)."""
+    n_drones = waypoints.shape[0]
+    expected = (n_drones, n_segments + 1, 3)
+    if waypoints.shape != expected:
+        raise ValueError(f"waypoints must have shape {expected}, got {waypoints.shape}")
+    z = np.concatenate([waypoints, start_velocity.reshape(n_drones, 1, 3)], axis=1)
+    return z.transpose(1, 0, 2).reshape(n_segments + 2, n_drones * 3)
+
+
+def _per_drone(blocks: list[np.ndarray], n_drones: int) -> np.ndarray:
+    """Products ``(n, n_drones * 3)`` (positions, then velocities, accelerations) as one
+    (n_drones, n, 3 * len(blocks)) array; one block: its transposed view, not a copy
+    (callers copy or only read it)."""
+    per_drone = [b.reshape(b.shape[0], n_drones, 3).transpose(1, 0, 2) for b in blocks]
+    return per_drone[0] if len(per_drone) == 1 else np.concatenate(per_drone, axis=2)
 
 
 def build_trajectory_map(
@@ -181,33 +200,13 @@ def build_trajectory_map(
         times: (n,) sample instants in ``[0, K T]``, s (e.g. from :func:`sample_times`).
         shape: the spline family.
     """
-    if n_segments < 1:
-        raise ValueError(f"n_segments must be at least 1, got {n_segments}")
     T = float(segment_duration)
-    times = np.asarray(times, dtype=float)
-    if times.size and (times.min() < 0.0 or times.max() > n_segments * T * (1 + 1e-12)):
-        raise ValueError("sample times must lie within [0, n_segments * segment_duration]")
-    n_cols = n_segments + 2
-    unit = np.eye(n_cols)
-    start_velocity_col = n_segments + 1
-
-    waypoint_velocity = np.zeros((n_segments + 1, n_cols))
-    displacement = np.zeros((n_segments, n_cols))
-    waypoint_velocity[0] = unit[start_velocity_col]
-    for j in range(n_segments):
-        displacement[j] = unit[j + 1] - unit[j] - T * waypoint_velocity[j]
-        waypoint_velocity[j + 1] = (
-            waypoint_velocity[j] + shape.end_velocity_gain * displacement[j] / T
-        )
-
-    segment = np.minimum(np.floor(times / T).astype(int), n_segments - 1)
-    local_time = times - segment * T
-    h, dh, ddh = shape.derivatives(local_time / T, 3)
-    v_start = waypoint_velocity[segment]
-    dp = displacement[segment]
-    position = unit[segment] + local_time[:, None] * v_start + h[:, None] * dp
-    velocity = v_start + (dh / T)[:, None] * dp
-    acceleration = (ddh / T**2)[:, None] * dp
+    times = _checked_times(n_segments, T, times)
+    waypoint_velocity, displacement = waypoint_maps(n_segments, T, shape)
+    position, velocity, acceleration = (
+        sample_matrix(kind, waypoint_velocity, displacement, T, times, shape)
+        for kind in SAMPLED_KINDS
+    )
     return TrajectoryMap(
         segment_duration=T,
         sample_times=times,
@@ -218,6 +217,111 @@ def build_trajectory_map(
         displacement=displacement,
         shape=shape,
     )
+
+
+#: The sampled quantities, in the order of :meth:`TrajectoryMap.sample_states`.
+SAMPLED_KINDS = ("position", "velocity", "acceleration")
+
+
+def _checked_times(n_segments: int, T: float, times: np.ndarray) -> np.ndarray:
+    if n_segments < 1:
+        raise ValueError(f"n_segments must be at least 1, got {n_segments}")
+    times = np.asarray(times, dtype=float)
+    if times.size and (times.min() < 0.0 or times.max() > n_segments * T * (1 + 1e-12)):
+        raise ValueError("sample times must lie within [0, n_segments * segment_duration]")
+    return times
+
+
+def waypoint_maps(
+    n_segments: int, segment_duration: float, shape: SegmentShape = MIN_JERK
+) -> tuple[np.ndarray, np.ndarray]:
+    """The maps ``waypoint_velocity`` (K + 1, K + 2) and ``displacement`` (K, K + 2)
+    of :class:`TrajectoryMap` (m/s and m per unit of ``z``)."""
+    T = float(segment_duration)
+    n_cols = n_segments + 2
+    unit = np.eye(n_cols)
+    waypoint_velocity = np.zeros((n_segments + 1, n_cols))
+    displacement = np.zeros((n_segments, n_cols))
+    waypoint_velocity[0] = unit[n_segments + 1]
+    for j in range(n_segments):
+        displacement[j] = unit[j + 1] - unit[j] - T * waypoint_velocity[j]
+        waypoint_velocity[j + 1] = (
+            waypoint_velocity[j] + shape.end_velocity_gain * displacement[j] / T
+        )
+    return waypoint_velocity, displacement
+
+
+def sample_matrix(
+    kind: str,
+    waypoint_velocity: np.ndarray,
+    displacement: np.ndarray,
+    segment_duration: float,
+    times: np.ndarray,
+    shape: SegmentShape = MIN_JERK,
+) -> np.ndarray:
+    """One sample map (n, K + 2) of :class:`TrajectoryMap`, built in row blocks.
+
+    Args:
+        kind: ``"position"`` (m), ``"velocity"`` (m/s) or ``"acceleration"`` (m/s^2).
+        waypoint_velocity, displacement: from :func:`waypoint_maps`.
+        segment_duration: T, s.  times: (n,) checked sample instants, s.
+        shape: the spline family.
+    """
+    T = float(segment_duration)
+    n_segments, n_cols = displacement.shape
+    segment = np.minimum(np.floor(times / T).astype(int), n_segments - 1)
+    local_time = times - segment * T
+    h, dh, ddh = shape.derivatives(local_time / T, 3)
+    out = np.empty((times.shape[0], n_cols))
+    block = max(1, BUILD_BLOCK_BYTES // (8 * n_cols))
+    for start in range(0, times.shape[0], block):
+        rows = slice(start, start + block)
+        v_start = waypoint_velocity[segment[rows]]
+        dp = displacement[segment[rows]]
+        if kind == "position":
+            unit = np.zeros_like(dp)
+            unit[np.arange(dp.shape[0]), segment[rows]] = 1.0
+            out[rows] = unit + local_time[rows, None] * v_start + h[rows, None] * dp
+        elif kind == "velocity":
+            out[rows] = v_start + (dh[rows] / T)[:, None] * dp
+        elif kind == "acceleration":
+            out[rows] = (ddh[rows] / T**2)[:, None] * dp
+        else:
+            raise ValueError(f"kind must be one of {SAMPLED_KINDS}, got {kind!r}")
+    return out
+
+
+def sample_states_at(
+    trajectory_map: TrajectoryMap,
+    times: np.ndarray,
+    waypoints: np.ndarray,
+    start_velocity: np.ndarray,
+) -> np.ndarray:
+    """The sampled ``[p, v, a]`` at other ``times`` on the splines of ``trajectory_map``.
+
+    The same floats as ``build_trajectory_map(K, T, times, shape).sample_states(...)``
+    (the same matrices and products), holding one (n, K + 2) matrix at a time instead of
+    three.
+
+    Args:
+        trajectory_map: the plan's maps (its segments, duration, family, waypoint maps).
+        times: (n,) instants in ``[0, K T]``, s.
+        waypoints: (n_drones, K + 1, 3), m.  start_velocity: (n_drones, 3), m/s.
+
+    Returns:
+        (n_drones, n, 9) positions, velocities, accelerations.
+    """
+    tm = trajectory_map
+    times = _checked_times(tm.n_segments, tm.segment_duration, times)
+    z = _stack_columns(waypoints, start_velocity, tm.n_segments)
+    blocks = []
+    for kind in SAMPLED_KINDS:
+        matrix = sample_matrix(
+            kind, tm.waypoint_velocity, tm.displacement, tm.segment_duration, times, tm.shape
+        )
+        blocks.append(matrix @ z)
+        del matrix
+    return _per_drone(blocks, waypoints.shape[0])
 
 
 def waypoint_velocities(
