@@ -67,6 +67,11 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("--synthesize", "", "give either --synthesize or --controller, not both")
     check_cluster_options(args.workers, args.scheduler)
     mission = load_mission(args.mission)
+    # a horizon too long to plan is refused before any synthesis (the planner checks again)
+    from drake_codesign.planning import PlannerOptions
+    from drake_codesign.planning.memory import check_plan_memory
+
+    check_plan_memory(mission, (_planner_options(args) or PlannerOptions()).continuous_density)
     out = Path(args.out) if args.out else Path("runs") / mission.name
     progress = ProgressLine(enabled=not args.quiet)
     chosen = None if args.synthesize else _certificate(args, mission)  # cheap: check first

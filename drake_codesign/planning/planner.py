@@ -64,6 +64,7 @@ from drake_codesign.planning.continuous import (
     continuous_lower_bound,
 )
 from drake_codesign.planning.initial_guess import Start, starting_points
+from drake_codesign.planning.memory import check_plan_memory
 from drake_codesign.planning.minjerk import spline_trajectory
 from drake_codesign.planning.problem import PlanningProblem, RobustnessFunction, build_problem
 from drake_codesign.planning.program import WaypointProgram
@@ -590,6 +591,7 @@ def _plan(
 ) -> PlanResult:
     """:func:`plan` once its arguments are checked."""
     started = time.perf_counter()
+    check_plan_memory(mission, options.continuous_density)  # before any map is allocated
     problem = build_problem(mission)
     try:
         aligned_grid_spacing(mission.spec, problem.sample_period, options.continuous_density)
