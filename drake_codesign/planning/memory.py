@@ -115,12 +115,13 @@ def check_plan_memory(
     """
     estimate = estimate_plan_memory(mission, density)
     if estimate.bytes > limit:
+        uavs = f"{estimate.n_drones} UAV" + ("s" if estimate.n_drones > 1 else "")
         raise InputError(
             mission.source,
             "horizon",
             f"planning {mission.horizon:g} s ({estimate.n_segments} segments of "
             f"{mission.planner.segment_duration:g} s, {estimate.samples} samples, "
-            f"{estimate.n_drones} UAVs) needs an estimated {estimate.bytes / 1e9:.1f} GB, "
+            f"{uavs}) needs an estimated {estimate.bytes / 1e9:.1f} GB, "
             f"more than the planner's limit of {limit / 1e9:.1f} GB: shorten the horizon "
             "or lengthen planner.segment_duration or planner.sample_period",
         )
