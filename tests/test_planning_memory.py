@@ -64,6 +64,40 @@ def test_sample_states_at_equals_a_built_map():
     assert np.array_equal(got, expected)
 
 
+def one_expression_maps(n_segments, T, times, shape):
+    """The sample maps as built before the row blocks (one expression over all rows)."""
+    n_cols = n_segments + 2
+    unit = np.eye(n_cols)
+    waypoint_velocity = np.zeros((n_segments + 1, n_cols))
+    displacement = np.zeros((n_segments, n_cols))
+    waypoint_velocity[0] = unit[n_segments + 1]
+    for j in range(n_segments):
+        displacement[j] = unit[j + 1] - unit[j] - T * waypoint_velocity[j]
+        waypoint_velocity[j + 1] = (
+            waypoint_velocity[j] + shape.end_velocity_gain * displacement[j] / T
+        )
+    segment = np.minimum(np.floor(times / T).astype(int), n_segments - 1)
+    local_time = times - segment * T
+    h, dh, ddh = shape.derivatives(local_time / T, 3)
+    v_start = waypoint_velocity[segment]
+    dp = displacement[segment]
+    position = unit[segment] + local_time[:, None] * v_start + h[:, None] * dp
+    velocity = v_start + (dh / T)[:, None] * dp
+    acceleration = (ddh / T**2)[:, None] * dp
+    return position, velocity, acceleration
+
+
+@pytest.mark.parametrize("shape", [MIN_JERK, MIN_SNAP])
+@pytest.mark.parametrize(("n_segments", "T", "dt"), [(8, 1.0, 0.05), (200, 1.0, 0.05)])
+def test_the_maps_are_the_floats_built_before(shape, n_segments, T, dt):
+    times = sample_times(n_segments * T, dt)
+    tm = build_trajectory_map(n_segments, T, times, shape)
+    expected = one_expression_maps(n_segments, T, times, shape)
+    assert tm.n_samples * (n_segments + 2) * 8 > minjerk.BUILD_BLOCK_BYTES or n_segments < 100
+    for got, want in zip((tm.position, tm.velocity, tm.acceleration), expected, strict=True):
+        assert np.array_equal(got, want)
+
+
 @pytest.mark.parametrize("name", ["reach-avoid", "fbl-multi-mission"])
 def test_the_estimate_counts_what_the_planner_builds(name):
     mission = load_mission(name)
