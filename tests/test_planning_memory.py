@@ -22,6 +22,7 @@ from drake_codesign.planning.minjerk import (
     build_trajectory_map,
     sample_states_at,
     sample_times,
+    waypoint_maps,
 )
 from drake_codesign.planning.planner import plan
 from drake_codesign.planning.problem import build_problem
@@ -65,17 +66,10 @@ def test_sample_states_at_equals_a_built_map():
 
 
 def one_expression_maps(n_segments, T, times, shape):
-    """The sample maps as built before the row blocks (one expression over all rows)."""
-    n_cols = n_segments + 2
-    unit = np.eye(n_cols)
-    waypoint_velocity = np.zeros((n_segments + 1, n_cols))
-    displacement = np.zeros((n_segments, n_cols))
-    waypoint_velocity[0] = unit[n_segments + 1]
-    for j in range(n_segments):
-        displacement[j] = unit[j + 1] - unit[j] - T * waypoint_velocity[j]
-        waypoint_velocity[j + 1] = (
-            waypoint_velocity[j] + shape.end_velocity_gain * displacement[j] / T
-        )
+    """The sample maps as built before the row blocks (one expression over all rows; the
+    waypoint recursion, moved unchanged into ``waypoint_maps``, is reused)."""
+    unit = np.eye(n_segments + 2)
+    waypoint_velocity, displacement = waypoint_maps(n_segments, T, shape)
     segment = np.minimum(np.floor(times / T).astype(int), n_segments - 1)
     local_time = times - segment * T
     h, dh, ddh = shape.derivatives(local_time / T, 3)
