@@ -125,7 +125,7 @@ def test_the_cli_refuses_a_long_horizon_with_exit_2(tmp_path, capsys):
     path = tmp_path / "long.yaml"
     path.write_text(long_mission_text(5000.0))
     capsys.readouterr()
-    assert main(["-q", "plan", str(path), "--delta", "0", "--out", str(tmp_path / "out")]) == 2
+    assert main(["plan", str(path), "--delta", "0", "--out", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err.splitlines()
     assert len(err) == 1 and err[0].startswith(f"error: {path}:horizon: planning 5000 s"), err
     assert not (tmp_path / "out").exists()

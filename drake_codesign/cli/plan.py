@@ -39,6 +39,7 @@ from drake_codesign.mission import Mission, load_mission
 from drake_codesign.outputs import check_owned, staged_output
 from drake_codesign.pipeline import mission_certificate
 from drake_codesign.planning import PlannerOptions, PlanResult, plan
+from drake_codesign.planning.memory import check_plan_memory
 from drake_codesign.report import versions
 from drake_codesign.stl import required_margin
 from drake_codesign.trace import write_trace
@@ -59,9 +60,10 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else Path("runs") / f"{mission.name}-plan"
     check_owned(out, _owned)  # refuse before any work
     check_cluster_options(args.workers, args.scheduler)
+    options = PlannerOptions(selection="sampled", workers=args.workers, scheduler=args.scheduler)
+    check_plan_memory(mission, options.continuous_density)  # before the margin line
     margin, deltas, source = _margin(args, mission)
     log.info("%s: planning with robustness margin %.4f m (%s)", mission.name, margin, source)
-    options = PlannerOptions(selection="sampled", workers=args.workers, scheduler=args.scheduler)
     result = plan(mission, margin, options, progress=log.debug)
     with staged_output(out, owned=_owned) as staging:
         write_trace(staging / "plan.csv", result.to_trace())
