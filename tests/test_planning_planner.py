@@ -196,3 +196,34 @@ def test_paper_case_studies(name):
     result = plan(mission)
     assert result.robustness > 0.0
     assert_flyable(result, mission)
+
+
+def test_snopt_takes_lbfgs_above_the_dense_hessian_size():
+    """Above DENSE_HESSIAN_MAX_VARIABLES the L-BFGS option reaches SNOPT: the same 30-iteration
+    stage from the same start (map0, 4 UAVs: 72 variables, where SNOPT's own default is dense)
+    ends elsewhere than with the dense Hessian, and both end feasible."""
+    from drake_codesign.planning.planner import (
+        DENSE_HESSIAN_MAX_VARIABLES,
+        LIMIT_TIGHTENING,
+        _solver,
+        initial_starts,
+    )
+    from drake_codesign.planning.problem import RobustnessFunction, build_problem
+    from drake_codesign.planning.program import WaypointProgram
+
+    mission = fbl_reach_avoid(4)
+    problem = build_problem(mission)
+    x0 = np.asarray(initial_starts(problem, PlannerOptions())[0].waypoints, dtype=float).ravel()
+    assert x0.size == 72 > DENSE_HESSIAN_MAX_VARIABLES
+    function = RobustnessFunction(problem, float(mission.planner.smoothing))
+    program = WaypointProgram(problem, LIMIT_TIGHTENING)
+    ends = []
+    for variables in (x0.size, DENSE_HESSIAN_MAX_VARIABLES):
+        solver, options = _solver("snopt", PlannerOptions(), 30, variables)
+        assert ("Hessian limited memory" in options.options["SNOPT"]) == (
+            variables > DENSE_HESSIAN_MAX_VARIABLES
+        )
+        _, x = program.solve(solver, options, function, x0, None)
+        assert problem.is_feasible(x)
+        ends.append(x)
+    assert not np.array_equal(ends[0], ends[1])

@@ -75,6 +75,15 @@ log = logging.getLogger(__name__)
 #: Solver names accepted by :class:`PlannerOptions`.
 SOLVERS = ("snopt", "ipopt")
 
+#: Largest program (free waypoint coordinates) for which SNOPT keeps a dense (n, n)
+#: quasi-Newton Hessian; above it, L-BFGS ("Hessian limited memory", SNOPT's own choice
+#: above 75). The dense updates and the QP solves on it run in SNOPT's Fortran, which
+#: Drake builds without optimization: at 72 variables (map0, 4 UAVs) they were 0.55
+#: of the 1.1 ms an evaluation costs inside ``Solve``, and L-BFGS cut the plan's CPU
+#: time 0.425 -> 0.347 s (485 -> 492 evaluations, the same robustness to 1e-6 m); at
+#: 36 (2 UAVs) L-BFGS needed 422 evaluations instead of 339 and was 8% slower.
+DENSE_HESSIAN_MAX_VARIABLES = 36
+
 #: Rankings accepted by :attr:`PlannerOptions.selection`.
 SELECTIONS = ("certified", "sampled")
 
@@ -264,9 +273,11 @@ def initial_starts(problem: PlanningProblem, options: PlannerOptions) -> list[St
 
 
 def _solver(
-    name: str, options: PlannerOptions, iterations: int
+    name: str, options: PlannerOptions, iterations: int, variables: int
 ) -> tuple[SnoptSolver | IpoptSolver, SolverOptions]:
-    """The solver ``name`` with the options of :class:`PlannerOptions`, ``iterations`` at most."""
+    """The solver ``name`` with the options of :class:`PlannerOptions`, ``iterations`` at
+    most, for a program of ``variables`` decision variables (SNOPT's Hessian, see
+    :data:`DENSE_HESSIAN_MAX_VARIABLES`)."""
     solver_options = SolverOptions()
     if name == "snopt":
         solver = SnoptSolver()
@@ -282,6 +293,8 @@ def _solver(
         # the default levels anyway: 3% of a solve at 4 UAVs, the same iterates
         solver_options.SetOption(sid, "Major print level", 0)
         solver_options.SetOption(sid, "Minor print level", 0)
+        if variables > DENSE_HESSIAN_MAX_VARIABLES:
+            solver_options.SetOption(sid, "Hessian limited memory", 0)
     else:
         solver = IpoptSolver()
         sid = solver.solver_id()
@@ -340,7 +353,9 @@ def solve_stage(
     program = program or WaypointProgram(problem, LIMIT_TIGHTENING)
     order = [options.solver] + [s for s in SOLVERS if s != options.solver]
     for name in order:
-        solver, solver_options = _solver(name, options, iterations or options.max_iterations)
+        solver, solver_options = _solver(
+            name, options, iterations or options.max_iterations, x0.size
+        )
         if not (solver.available() and solver.enabled()):
             continue
         before = function.evaluations
