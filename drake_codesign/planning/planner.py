@@ -81,8 +81,9 @@ SOLVERS = ("snopt", "ipopt")
 #: Drake builds without optimization: at 72 variables (map0, 4 UAVs) they were 0.55
 #: of the 1.1 ms an evaluation costs inside ``Solve``, and L-BFGS cut the plan's CPU
 #: time 0.425 -> 0.347 s (485 -> 492 evaluations, the same robustness to 1e-6 m); at
-#: 36 (2 UAVs) L-BFGS needed 422 evaluations instead of 339 and was 8% slower.
-DENSE_HESSIAN_MAX_VARIABLES = 36
+#: 54 (3 UAVs) and 36 (2 UAVs) L-BFGS needed 498 / 422 evaluations instead of 341 / 339
+#: and was 14% / 8% slower.
+DENSE_HESSIAN_MAX_VARIABLES = 54
 
 #: Rankings accepted by :attr:`PlannerOptions.selection`.
 SELECTIONS = ("certified", "sampled")
