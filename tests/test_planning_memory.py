@@ -9,6 +9,7 @@ import subprocess
 import sys
 import textwrap
 import tracemalloc
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -139,17 +140,21 @@ def test_the_limit_is_the_estimate():
         memory.check_plan_memory(mission, 10, limit=estimate.bytes - 1)
 
 
+# The process's own peak (VmHWM of its address space, kB): getrusage's ru_maxrss survives
+# execve on Linux, so under a pytest worker of 500 MB it reported the worker's peak.
 MEASURE = """
-import json, resource, sys
+import json, sys
 from drake_codesign.mission import parse_mission
 from drake_codesign.planning.planner import plan
 mission = parse_mission(sys.stdin.read(), "long.yaml")
 plan(mission, progress=lambda line: None)
-print(json.dumps(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024))
+status = open("/proc/self/status").read().split("VmHWM:")[1]
+print(json.dumps(int(status.split()[0]) * 1024))
 """
 
 
 @pytest.mark.slow
+@pytest.mark.skipif(not Path("/proc/self/status").exists(), reason="needs Linux's /proc")
 def test_a_200_s_plan_stays_within_its_estimate():
     """Peak RSS of a whole process (Python, Drake, SNOPT and the plan) within the estimate."""
     text = long_mission_text(200.0)
