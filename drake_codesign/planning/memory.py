@@ -25,13 +25,13 @@ refuses, before anything is allocated, a mission whose estimate exceeds
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 from drake_codesign.errors import InputError
 from drake_codesign.mission import Mission
 from drake_codesign.planning.continuous import aligned_grid_spacing
-from drake_codesign.planning.minjerk import SAMPLE_TOLERANCE
+from drake_codesign.planning.minjerk import sample_count
+from drake_codesign.planning.problem import segment_count
 
 #: Bytes of one float64.
 FLOAT_BYTES = 8
@@ -79,16 +79,15 @@ def estimate_plan_memory(mission: Mission, density: int) -> MemoryEstimate:
         density: dense samples per sample period of the continuous-time check
             (``PlannerOptions.continuous_density``).
     """
-    T = float(mission.planner.segment_duration)
     dt = float(mission.planner.sample_period)
-    n_segments = max(1, math.ceil(mission.horizon / T - SAMPLE_TOLERANCE))
-    duration = n_segments * T
-    samples = int(math.floor(duration / dt + SAMPLE_TOLERANCE)) + 1
+    n_segments = segment_count(mission)
+    duration = n_segments * float(mission.planner.segment_duration)
+    samples = sample_count(duration, dt)
     try:
         h = aligned_grid_spacing(mission.spec, dt, density)
     except ValueError:  # the planner reports it itself; estimate at the least density
         h = dt / max(1, density)
-    dense_samples = int(math.floor(duration / h + SAMPLE_TOLERANCE)) + 1
+    dense_samples = sample_count(duration, h)
     n_drones = len(mission.drones)
     columns = n_segments + 2
     map_floats = columns * (3 * samples + dense_samples + 6 * n_segments * n_drones)

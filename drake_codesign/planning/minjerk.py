@@ -68,16 +68,21 @@ def shape_derivatives(s: np.ndarray, shape: SegmentShape = MIN_JERK) -> np.ndarr
     return shape.derivatives(s, 4)
 
 
-def sample_times(duration: float, sample_period: float) -> np.ndarray:
-    """The sample instants ``0, dt, 2 dt, ...`` up to ``duration`` inclusive, s.
+def sample_count(duration: float, sample_period: float) -> int:
+    """How many instants ``0, dt, 2 dt, ...`` lie in ``[0, duration]`` (s).
 
     ``duration / sample_period`` within 1e-9 of an integer counts as that
     integer, so a 6 s horizon at 0.05 s has 121 samples.
     """
     if not (sample_period > 0.0 and np.isfinite(sample_period)):
         raise ValueError(f"sample_period must be positive and finite, got {sample_period}")
-    n_intervals = int(np.floor(duration / sample_period + SAMPLE_TOLERANCE))
-    return sample_period * np.arange(n_intervals + 1)
+    return int(np.floor(duration / sample_period + SAMPLE_TOLERANCE)) + 1
+
+
+def sample_times(duration: float, sample_period: float) -> np.ndarray:
+    """The :func:`sample_count` sample instants ``0, dt, 2 dt, ...`` up to ``duration``
+    inclusive, s."""
+    return sample_period * np.arange(sample_count(duration, sample_period))
 
 
 @dataclass(frozen=True)

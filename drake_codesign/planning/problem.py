@@ -107,6 +107,13 @@ class PlanningProblem:
         )
 
 
+def segment_count(mission: Mission) -> int:
+    """K, the segments of ``mission``'s plan: ``ceil(horizon / T)`` (at least 1; a ratio
+    within 1e-9 of an integer counts as that integer)."""
+    T = mission.planner.segment_duration
+    return max(1, math.ceil(mission.horizon / T - SAMPLE_TOLERANCE))
+
+
 def build_problem(mission: Mission) -> PlanningProblem:
     """Checks ``mission`` for planning and builds its :class:`PlanningProblem`.
 
@@ -146,7 +153,7 @@ def build_problem(mission: Mission) -> PlanningProblem:
                 f"drones.{drone.name}.velocity",
                 f"start speed {speed:g} m/s exceeds the velocity limit {limits.velocity:g} m/s",
             )
-    n_segments = max(1, math.ceil(mission.horizon / T - SAMPLE_TOLERANCE))
+    n_segments = segment_count(mission)
     shape = segment_shape(mission.planner.spline)
     trajectory_map = build_trajectory_map(n_segments, T, sample_times(n_segments * T, dt), shape)
     return PlanningProblem(
