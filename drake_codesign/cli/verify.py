@@ -20,14 +20,11 @@ import argparse
 import logging
 import time
 
-import numpy as np
-
 from drake_codesign.cli.certificates import resolve_certificate
 from drake_codesign.control import verify_axes
 from drake_codesign.control.certificate import Certificate
 from drake_codesign.control.modes import MODES
-from drake_codesign.control.verify import verify_certificate
-from drake_codesign.errors import InconsistentLimitsError
+from drake_codesign.control.verify import UNEVALUABLE, verify_certificate
 
 EXIT_NOT_VERIFIED = 1
 VERIFIED_PROOF = "verified (no check refuted it; the file claims a proof, not re-derived here)"
@@ -132,7 +129,7 @@ def run(args: argparse.Namespace) -> int:
     )
     try:
         report = verify_certificate(certificate, source=args.certificate, progress=progress)
-    except (ArithmeticError, np.linalg.LinAlgError, InconsistentLimitsError) as error:
+    except UNEVALUABLE as error:
         # Not a verdict on a sound certificate: its numbers broke the arithmetic of a check
         # (e.g. an eta of 1e308), so no check can vouch for it.
         print(header)

@@ -15,10 +15,8 @@ from __future__ import annotations
 import logging
 import time
 
-import numpy as np
-
 from drake_codesign.control.certificate import Certificate, shipped_certificates
-from drake_codesign.errors import InconsistentLimitsError, InputError
+from drake_codesign.errors import InputError
 
 log = logging.getLogger(__name__)
 
@@ -46,13 +44,13 @@ def refuse_refuted(certificate: Certificate, source: str) -> None:
     """
     if is_shipped(certificate):
         return
-    from drake_codesign.control.verify import verify_certificate
+    from drake_codesign.control.verify import UNEVALUABLE, verify_certificate
 
     started = time.perf_counter()
     log.debug("%s is not a shipped certificate: re-checking it with verify", source)
     try:
         report = verify_certificate(certificate, source=source)
-    except (ArithmeticError, np.linalg.LinAlgError, InconsistentLimitsError) as error:
+    except UNEVALUABLE as error:
         raise InputError(
             source,
             "",

@@ -47,7 +47,7 @@ from drake_codesign.control.coordinates import (
 from drake_codesign.control.delta import GROUPS
 from drake_codesign.control.modes import MODES
 from drake_codesign.control.polynomial import SparsePolynomial, polynomial_parts
-from drake_codesign.errors import InputError
+from drake_codesign.errors import InconsistentLimitsError, InputError
 from drake_codesign.threads import one_blas_thread
 
 
@@ -246,6 +246,12 @@ class _Problem:
             outside = self.V(middle[:, None] * directions) > self.c.eta
             high, low = np.where(outside, middle, high), np.where(outside, low, middle)
         return low[:, None] * directions
+
+
+UNEVALUABLE = (ArithmeticError, np.linalg.LinAlgError, InconsistentLimitsError)
+"""What :func:`verify_certificate` raises when a certificate's numbers break a check's
+arithmetic (an overflow, a singular matrix, limits that leave its inputs no room): no check
+then vouches for the file (``verify`` says NOT VERIFIED, ``run`` refuses the file)."""
 
 
 def verify_certificate(
